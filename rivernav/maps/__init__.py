@@ -1,0 +1,6 @@
+"""Waterway maps: the occupancy grid, its collision queries, and the bundled maps."""
+
+from rivernav.maps.grid import GridMap, as_points
+from rivernav.maps.library import bundled_map_names, grid_sha256, load_map, read_map, write_map
+
+__all__ = ["GridMap", "as_points", "bundled_map_names", "grid_sha256", "load_map", "read_map", "write_map"]

@@ -1,0 +1,241 @@
+"""`GridMap`: an occupancy grid of a waterway in metres, with vectorised collision queries.
+
+Frame: x east, y north, in metres; the map's south-west corner is the origin. Cell (row, col) covers
+x in [col, col + 1) * resolution and y in [(H - row - 1), (H - row)) * resolution, so row 0 is the
+north edge, as in an image of the map.
+
+Clearance rule (used by every query): a point is free at clearance c when the cell containing it is
+water and the distance from that cell's centre to the nearest land cell's centre is greater than c.
+Outside the map counts as land. `segments_free` is exact under this rule: it visits every cell the
+segment touches (a supercover), so no sampled point of a segment reported free can be blocked.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from scipy import ndimage
+
+from rivernav.errors import RivernavError
+from rivernav.maps import raster
+
+
+def as_points(points, name: str = "points") -> np.ndarray:
+    """Points as a float (N, 2) array; a single (x, y) becomes shape (1, 2)."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim == 1:
+        pts = pts[None, :]
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise RivernavError(f"{name} must have shape (N, 2) or (2,), got {np.shape(points)}")
+    return pts
+
+
+def _check_clearance(clearance: float) -> float:
+    clearance = float(clearance)
+    if not np.isfinite(clearance) or clearance < 0:
+        raise RivernavError(f"clearance must be a finite distance >= 0 metres, got {clearance}")
+    return clearance
+
+
+@dataclass(eq=False)
+class GridMap:
+    """A waterway as a boolean occupancy grid (True = land) with `resolution` metres per cell."""
+
+    occupancy: np.ndarray
+    resolution: float
+    name: str = "unnamed"
+    provenance: dict = field(default_factory=dict)
+    default_start: tuple[float, float] | None = None
+    default_goal: tuple[float, float] | None = None
+
+    def __post_init__(self):
+        occ = np.asarray(self.occupancy)
+        if occ.ndim != 2 or min(occ.shape) < 2:
+            raise RivernavError(f"occupancy must be a 2-D array of at least 2x2 cells, got {occ.shape}")
+        if occ.dtype != bool:
+            if not np.isin(occ, (0, 1)).all():
+                raise RivernavError("occupancy must be boolean (True = land) or 0/1 values")
+            occ = occ.astype(bool)
+        if not (np.isfinite(self.resolution) and self.resolution > 0):
+            raise RivernavError(f"resolution must be a positive number of metres per cell, got {self.resolution}")
+        if occ.all():
+            raise RivernavError(f"map {self.name!r} has no water cells")
+        self.occupancy = np.ascontiguousarray(occ)
+        self.occupancy.setflags(write=False)
+        self.resolution = float(self.resolution)
+        self._blocked_cache: dict[float, np.ndarray] = {}
+        self._components_cache: dict[float, np.ndarray] = {}
+        self._free_cache: dict[float, np.ndarray] = {}
+
+    @classmethod
+    def from_array(cls, occupancy, resolution: float, name: str = "unnamed", **kw) -> GridMap:
+        """A map from any 2-D array of land (True/1) and water (False/0) cells."""
+        return cls(np.asarray(occupancy), resolution, name=name, **kw)
+
+    # ----- geometry of the frame -------------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.occupancy.shape
+
+    @property
+    def width(self) -> float:
+        """East-west extent in metres."""
+        return self.shape[1] * self.resolution
+
+    @property
+    def height(self) -> float:
+        """North-south extent in metres."""
+        return self.shape[0] * self.resolution
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """(left, right, bottom, top) in metres, for matplotlib's imshow."""
+        return (0.0, self.width, 0.0, self.height)
+
+    def to_cell_coords(self, points) -> np.ndarray:
+        """Continuous (col, row) coordinates in cell units: cell (r, c) spans [c, c+1) x [r, r+1)."""
+        pts = as_points(points)
+        return np.column_stack((pts[:, 0] / self.resolution, self.shape[0] - pts[:, 1] / self.resolution))
+
+    def world_to_cell(self, points) -> np.ndarray:
+        """Integer (row, col) of the cells containing the points (may lie outside the grid)."""
+        cc = np.floor(self.to_cell_coords(points)).astype(np.int64)
+        return cc[:, ::-1]
+
+    def cell_to_world(self, cells) -> np.ndarray:
+        """Centres (x, y) in metres of cells given as (row, col)."""
+        rc = np.asarray(cells, dtype=float).reshape(-1, 2)
+        return np.column_stack(((rc[:, 1] + 0.5) * self.resolution, (self.shape[0] - rc[:, 0] - 0.5) * self.resolution))
+
+    def inside(self, points) -> np.ndarray:
+        pts = as_points(points)
+        return (pts[:, 0] >= 0) & (pts[:, 0] < self.width) & (pts[:, 1] >= 0) & (pts[:, 1] < self.height)
+
+    # ----- fields over the grid -------------------------------------------------------------
+    @cached_property
+    def distance_field(self) -> np.ndarray:
+        """Metres from each cell centre to the nearest land cell centre (0 on land)."""
+        field_m = ndimage.distance_transform_edt(~self.occupancy) * self.resolution
+        field_m.setflags(write=False)
+        return field_m
+
+    def blocked(self, clearance: float = 0.0) -> np.ndarray:
+        """Cells that are land or within `clearance` metres of land (cached per clearance)."""
+        clearance = _check_clearance(clearance)
+        if clearance not in self._blocked_cache:
+            mask = ~(self.distance_field > clearance)
+            mask.setflags(write=False)
+            self._blocked_cache[clearance] = mask
+        return self._blocked_cache[clearance]
+
+    @cached_property
+    def water_fraction(self) -> float:
+        return float((~self.occupancy).mean())
+
+    # ----- vectorised queries ----------------------------------------------------------------
+    def is_free(self, points, clearance: float = 0.0) -> np.ndarray:
+        """True where a point lies on water more than `clearance` metres from land."""
+        rc = self.world_to_cell(points)
+        return ~raster.lookup(self.blocked(clearance), rc[:, 0], rc[:, 1])
+
+    def clearance(self, points) -> np.ndarray:
+        """Distance to land in metres of each point (its cell's distance field; 0 on land or outside)."""
+        rc = self.world_to_cell(points)
+        h, w = self.shape
+        ok = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
+        out = np.zeros(len(rc))
+        out[ok] = self.distance_field[rc[ok, 0], rc[ok, 1]]
+        return out
+
+    def segments_free(self, a, b, clearance: float = 0.0) -> np.ndarray:
+        """True for each segment a[i] -> b[i] that touches no cell blocked at `clearance`."""
+        a, b = as_points(a, "a"), as_points(b, "b")
+        if a.shape != b.shape:
+            raise RivernavError(f"a and b must hold the same number of points, got {a.shape} and {b.shape}")
+        blocked = self.blocked(clearance)
+        return raster.segments_clear(blocked, self.to_cell_coords(a), self.to_cell_coords(b))
+
+    def ray_distances(self, points, headings, max_range: float) -> np.ndarray:
+        """Metres from each point along each heading (radians, CCW from east) to land, capped at max_range.
+
+        points (N, 2) and headings (N,) or (N, K) for K rays per point; returns the shape of headings.
+        """
+        pts = as_points(points)
+        if not (np.isfinite(max_range) and max_range > 0):
+            raise RivernavError(f"max_range must be a positive distance in metres, got {max_range}")
+        hd = np.asarray(headings, dtype=float)
+        squeeze = hd.ndim == 1
+        hd = hd.reshape(len(pts), -1)
+        origin = np.repeat(self.to_cell_coords(pts), hd.shape[1], axis=0)
+        # In cell coordinates the row axis points south, so a northward heading has negative d(row).
+        direction = np.column_stack((np.cos(hd.ravel()), -np.sin(hd.ravel())))
+        steps = raster.ray_cast(self.occupancy, origin, direction, max_range / self.resolution)
+        out = (steps * self.resolution).reshape(hd.shape)
+        return out[:, 0] if squeeze and out.shape[1] == 1 else out
+
+    def sample_free(self, n: int, rng: np.random.Generator, clearance: float = 0.0) -> np.ndarray:
+        """n points drawn uniformly over the free water (a random free cell, then uniform inside it)."""
+        if n < 0:
+            raise RivernavError(f"n must be >= 0, got {n}")
+        free = self.free_cells(clearance)
+        if len(free) == 0:
+            raise RivernavError(f"no water is farther than clearance={clearance} m from land on {self.name!r}")
+        pick = free[rng.integers(0, len(free), size=n)]
+        rows, cols = np.divmod(pick, self.shape[1])
+        jitter = rng.random((n, 2))
+        x = (cols + jitter[:, 0]) * self.resolution
+        y = (self.shape[0] - rows - jitter[:, 1]) * self.resolution
+        # Jitter in [0, 1) keeps the point inside its cell except at the float edge; clip to be sure.
+        y = np.minimum(y, (self.shape[0] - rows) * self.resolution - 1e-9 * self.resolution)
+        return np.column_stack((x, y))
+
+    def free_cells(self, clearance: float = 0.0) -> np.ndarray:
+        """Flat indices (row * width + col) of the cells free at `clearance`."""
+        clearance = _check_clearance(clearance)
+        if clearance not in self._free_cache:
+            self._free_cache[clearance] = np.flatnonzero(~self.blocked(clearance))
+        return self._free_cache[clearance]
+
+    def components(self, clearance: float = 0.0) -> np.ndarray:
+        """Label of each free cell's 4-connected water body (0 = blocked), as `segments_free` moves."""
+        clearance = _check_clearance(clearance)
+        if clearance not in self._components_cache:
+            labels, _ = ndimage.label(~self.blocked(clearance))
+            self._components_cache[clearance] = labels
+        return self._components_cache[clearance]
+
+    def connected(self, a, b, clearance: float = 0.0) -> np.ndarray:
+        """True where a[i] and b[i] are free and joined by free water at `clearance`."""
+        labels = self.components(clearance)
+        ra, rb = self.world_to_cell(a), self.world_to_cell(b)
+        la = raster.lookup(labels, ra[:, 0], ra[:, 1], outside=0)
+        lb = raster.lookup(labels, rb[:, 0], rb[:, 1], outside=0)
+        return (la > 0) & (la == lb)
+
+    def validate_point(self, point, what: str = "point", clearance: float = 0.0) -> np.ndarray:
+        """The point as an array, or a RivernavError saying why it cannot be used."""
+        p = as_points(point, what)
+        if len(p) != 1 or not np.isfinite(p).all():
+            raise RivernavError(f"{what} must be one finite (x, y) in metres, got {point}")
+        x, y = p[0]
+        if not self.inside(p)[0]:
+            raise RivernavError(
+                f"{what} ({x:.1f}, {y:.1f}) m is outside map {self.name!r}, which spans "
+                f"x in [0, {self.width:.0f}) and y in [0, {self.height:.0f}) m"
+            )
+        if not self.is_free(p, clearance)[0]:
+            where = "on land" if not self.is_free(p)[0] else f"within clearance {clearance} m of land"
+            raise RivernavError(
+                f"{what} ({x:.1f}, {y:.1f}) m is {where} on map {self.name!r}; "
+                f"pick a water point, e.g. map.sample_free(1, rng, clearance={clearance})"
+            )
+        return p[0]
+
+    def __repr__(self) -> str:
+        h, w = self.shape
+        return (
+            f"GridMap({self.name!r}, {h}x{w} cells at {self.resolution:g} m, "
+            f"{self.width / 1000:.1f} x {self.height / 1000:.1f} km, water {100 * self.water_fraction:.1f} %)"
+        )

@@ -1,0 +1,139 @@
+"""Bundled maps by name, and reading/writing maps as files.
+
+A map file is `<name>.npz` (the occupancy grid, bit-packed) beside `<name>.json` (its provenance:
+resolution, shape, source, licence, SHA-256 of the grid, default start and goal). Plain `.npy` grids
+are accepted too, with the same JSON beside them. Loading checks the grid against the recorded shape
+and hash, so a corrupt or mismatched pair fails loudly instead of planning on the wrong map.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable
+from functools import cache, lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from rivernav.errors import RivernavError
+from rivernav.maps import synthetic
+from rivernav.maps.grid import GridMap
+
+DATA_DIR = Path(os.environ.get("RIVERNAV_DATA", Path(__file__).resolve().parents[2] / "data"))
+MAP_DIR = DATA_DIR / "maps"
+
+# Synthetic teaching maps are generated on demand (pure geometry, no randomness).
+SYNTHETIC: dict[str, Callable[[], GridMap]] = {
+    "river_bend": synthetic.river_bend,
+    "meander": synthetic.meander,
+}
+
+
+def grid_sha256(occupancy: np.ndarray) -> str:
+    """Hash of a grid's cells (row-major, one byte per cell) and shape: its identity."""
+    occ = np.ascontiguousarray(occupancy, dtype=np.uint8)
+    return hashlib.sha256(f"{occ.shape[0]}x{occ.shape[1]}:".encode() + occ.tobytes()).hexdigest()
+
+
+def bundled_map_names() -> list[str]:
+    files = sorted(p.stem for p in MAP_DIR.glob("*.npz")) if MAP_DIR.is_dir() else []
+    return sorted(set(files) | set(SYNTHETIC))
+
+
+def load_map(name_or_path: str | os.PathLike) -> GridMap:
+    """A bundled map by name (see `bundled_map_names()`), or a map file by path."""
+    if isinstance(name_or_path, GridMap):
+        return name_or_path
+    text = str(name_or_path)
+    if text in SYNTHETIC:
+        return _synthetic(text)
+    if (MAP_DIR / f"{text}.npz").is_file():
+        return _load_file_cached(str(MAP_DIR / f"{text}.npz"))
+    path = Path(text)
+    if path.suffix in (".npz", ".npy") and path.exists():
+        return read_map(path)
+    if path.suffix in (".npz", ".npy", ".json"):
+        raise RivernavError(f"map file {path} does not exist")
+    raise RivernavError(
+        f"unknown map {text!r}; bundled maps are {', '.join(bundled_map_names())}, "
+        "or pass the path of a .npz/.npy map with its .json beside it"
+    )
+
+
+@cache
+def _synthetic(name: str) -> GridMap:
+    return SYNTHETIC[name]()
+
+
+@lru_cache(maxsize=8)
+def _load_file_cached(path: str) -> GridMap:
+    return read_map(Path(path))
+
+
+def read_map(path: Path) -> GridMap:
+    """Read a map file and its JSON provenance, checking one against the other."""
+    meta_path = path.with_suffix(".json")
+    if not meta_path.is_file():
+        raise RivernavError(f"{path} needs its provenance file {meta_path} (resolution, shape, sha256)")
+    try:
+        meta = json.loads(meta_path.read_text())
+        occupancy = _read_grid(path, meta)
+    except (OSError, ValueError, KeyError, EOFError) as exc:
+        raise RivernavError(f"map file {path} or {meta_path.name} is corrupt: {exc}") from exc
+    expected = tuple(meta.get("shape", occupancy.shape))
+    if occupancy.shape != expected:
+        raise RivernavError(f"{path} holds a {occupancy.shape} grid but {meta_path.name} says {expected}")
+    if "sha256" in meta and grid_sha256(occupancy) != meta["sha256"]:
+        raise RivernavError(f"{path} does not match the sha256 in {meta_path.name}: the grid was changed or corrupted")
+    if "resolution_m" not in meta:
+        raise RivernavError(f"{meta_path.name} must give resolution_m (metres per cell)")
+    return GridMap(
+        occupancy,
+        meta["resolution_m"],
+        name=meta.get("name", path.stem),
+        provenance=meta,
+        default_start=_maybe_point(meta.get("default_start")),
+        default_goal=_maybe_point(meta.get("default_goal")),
+    )
+
+
+def _read_grid(path: Path, meta: dict) -> np.ndarray:
+    if path.suffix == ".npy":
+        return np.load(path, allow_pickle=False).astype(bool)
+    with np.load(path, allow_pickle=False) as z:
+        shape = tuple(int(v) for v in z["shape"])
+        bits = np.unpackbits(z["occupancy_bits"], count=shape[0] * shape[1])
+    return bits.reshape(shape).astype(bool)
+
+
+def _maybe_point(value):
+    return None if value is None else (float(value[0]), float(value[1]))
+
+
+def write_map(grid: GridMap, path: str | os.PathLike, overwrite: bool = False, **provenance) -> Path:
+    """Write `grid` to `path` (.npz) with its provenance JSON; never overwrites unless asked."""
+    path = Path(path).with_suffix(".npz")
+    meta_path = path.with_suffix(".json")
+    for p in (path, meta_path):
+        if p.exists() and not overwrite:
+            raise RivernavError(f"{p} exists; pass overwrite=True to replace it")
+    meta = {**grid.provenance, **provenance}
+    meta.update(
+        name=grid.name,
+        resolution_m=grid.resolution,
+        shape=list(grid.shape),
+        sha256=grid_sha256(grid.occupancy),
+    )
+    if grid.default_start is not None:
+        meta["default_start"] = [round(float(v), 3) for v in grid.default_start]
+    if grid.default_goal is not None:
+        meta["default_goal"] = [round(float(v), 3) for v in grid.default_goal]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    bits = np.packbits(grid.occupancy.ravel())
+    # The zip container carries a timestamp; the grid's identity is the sha256 in the JSON, not the file bytes.
+    with open(path, "wb") as f:
+        np.savez_compressed(f, occupancy_bits=bits, shape=np.array(grid.shape, dtype=np.int64))
+    meta_path.write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
+    return path

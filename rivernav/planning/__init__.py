@@ -1,0 +1,5 @@
+"""Global planners behind one protocol: `planner.plan(problem, budget) -> PlanResult`."""
+
+from rivernav.planning.base import Budget, Planner, PlanningProblem, PlanResult, SegmentCost, Status
+
+__all__ = ["Budget", "PlanResult", "Planner", "PlanningProblem", "SegmentCost", "Status"]

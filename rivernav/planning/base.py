@@ -1,0 +1,128 @@
+"""What every planner shares: the problem it is handed, the result it returns, and its budget.
+
+As in OMPL, the *what* (a `PlanningProblem`: map, start, goal, cost, clearance) is kept apart from the
+*how* (a `Planner`). Every planner returns the same `PlanResult`, so benchmarks and notebooks loop over
+planners without special cases. `plan` may be called again on the same planner and problem to
+continue the search where it stopped.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from rivernav.errors import RivernavError
+from rivernav.maps import GridMap
+
+
+@runtime_checkable
+class SegmentCost(Protocol):
+    """Cost of straight segments, vectorised; see `rivernav.energy` for LengthCost and EnergyCost."""
+
+    name: str
+    unit: str
+
+    def segment_costs(self, a: np.ndarray, b: np.ndarray, prev: np.ndarray | None = None) -> np.ndarray:
+        """Cost of each segment a[i] -> b[i]; `prev[i]` (NaN for none) is the point before a[i], for turning."""
+
+    def lower_bound(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """A cost never above the true cost of any collision-free path from a[i] to b[i] (admissible)."""
+
+    def path_cost(self, path: np.ndarray) -> float:
+        """Total cost of a polyline, turning at its interior waypoints included."""
+
+
+class Status(StrEnum):
+    SOLVED = "solved"
+    NO_SOLUTION = "no solution within the budget"
+    UNREACHABLE = "unreachable"
+
+
+@dataclass
+class PlanningProblem:
+    """Plan from `start` to `goal` (metres) on `grid`, keeping `clearance` metres from land, minimising `cost`."""
+
+    grid: GridMap
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    cost: SegmentCost | None = None
+    clearance: float = 0.0
+
+    def __post_init__(self):
+        from rivernav.energy import LengthCost  # energy imports maps only; kept local to avoid a cycle
+
+        if self.cost is None:
+            self.cost = LengthCost()
+        if not (np.isfinite(self.clearance) and self.clearance >= 0):
+            raise RivernavError(f"clearance must be a finite distance >= 0 metres, got {self.clearance}")
+        self.start = tuple(self.grid.validate_point(self.start, "start", self.clearance))
+        self.goal = tuple(self.grid.validate_point(self.goal, "goal", self.clearance))
+
+    @property
+    def reachable(self) -> bool:
+        """Start and goal lie in the same body of water at this clearance."""
+        return bool(self.grid.connected([self.start], [self.goal], self.clearance)[0])
+
+    @property
+    def trivial(self) -> bool:
+        """Start and goal coincide: the path is the single point."""
+        return bool(np.allclose(self.start, self.goal))
+
+
+@dataclass
+class PlanResult:
+    """What a planner found. Times are CPU seconds since the first `plan` call on this problem."""
+
+    planner: str
+    status: Status
+    path: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
+    cost: float = np.inf
+    length: float = np.inf
+    energy: float = np.inf
+    time_to_first: float = np.inf
+    cost_history: list[tuple[float, float]] = field(default_factory=list)  # (cpu seconds, best cost)
+    samples: int = 0
+    batches: int = 0
+    edges_checked: int = 0
+    elapsed: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def solved(self) -> bool:
+        return self.status is Status.SOLVED
+
+    def cost_at(self, seconds: float) -> float:
+        """Best cost reached within `seconds` of CPU time (inf before the first solution)."""
+        best = np.inf
+        for t, c in self.cost_history:
+            if t <= seconds:
+                best = c
+        return best
+
+
+class Budget:
+    """A CPU-time budget (process time, as OMPL's fair benchmarks use), checked cheaply in loops."""
+
+    def __init__(self, seconds: float):
+        if not np.isfinite(seconds) or seconds <= 0:
+            raise RivernavError(f"budget must be a positive number of CPU seconds, got {seconds}")
+        self.seconds = float(seconds)
+        self.start = time.process_time()
+
+    def elapsed(self) -> float:
+        return time.process_time() - self.start
+
+    def exhausted(self) -> bool:
+        return self.elapsed() >= self.seconds
+
+
+class Planner(Protocol):
+    """Every planner: `plan(problem, budget) -> PlanResult`; calling again continues the search."""
+
+    name: str
+
+    def plan(self, problem: PlanningProblem, budget: float = 5.0) -> PlanResult: ...
