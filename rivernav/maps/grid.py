@@ -95,14 +95,21 @@ class GridMap:
         return (0.0, self.width, 0.0, self.height)
 
     def to_cell_coords(self, points) -> np.ndarray:
-        """Continuous (col, row) coordinates in cell units: cell (r, c) spans [c, c+1) x [r, r+1)."""
-        pts = as_points(points)
-        return np.column_stack((pts[:, 0] / self.resolution, self.shape[0] - pts[:, 1] / self.resolution))
+        """Continuous (col, row-from-south) coordinates in cell units, for `raster` on a south-up grid.
+
+        Both axes grow with x and y, so a cell spans [c, c+1) x [s, s+1) with s = H - 1 - row: the same
+        half-open rule as the metric frame, also on the map's edges.
+        """
+        return as_points(points) / self.resolution
+
+    def south_up(self, grid: np.ndarray) -> np.ndarray:
+        """A (H, W) array viewed with row 0 at the south edge (what `raster` indexes)."""
+        return grid[::-1]
 
     def world_to_cell(self, points) -> np.ndarray:
         """Integer (row, col) of the cells containing the points (may lie outside the grid)."""
-        cc = np.floor(self.to_cell_coords(points)).astype(np.int64)
-        return cc[:, ::-1]
+        cs = np.floor(self.to_cell_coords(points)).astype(np.int64)
+        return np.column_stack((self.shape[0] - 1 - cs[:, 1], cs[:, 0]))
 
     def cell_to_world(self, cells) -> np.ndarray:
         """Centres (x, y) in metres of cells given as (row, col)."""
@@ -155,7 +162,7 @@ class GridMap:
         if a.shape != b.shape:
             raise RivernavError(f"a and b must hold the same number of points, got {a.shape} and {b.shape}")
         blocked = self.blocked(clearance)
-        return raster.segments_clear(blocked, self.to_cell_coords(a), self.to_cell_coords(b))
+        return raster.segments_clear(self.south_up(blocked), self.to_cell_coords(a), self.to_cell_coords(b))
 
     def ray_distances(self, points, headings, max_range: float) -> np.ndarray:
         """Metres from each point along each heading (radians, CCW from east) to land, capped at max_range.
@@ -169,9 +176,8 @@ class GridMap:
         squeeze = hd.ndim == 1
         hd = hd.reshape(len(pts), -1)
         origin = np.repeat(self.to_cell_coords(pts), hd.shape[1], axis=0)
-        # In cell coordinates the row axis points south, so a northward heading has negative d(row).
-        direction = np.column_stack((np.cos(hd.ravel()), -np.sin(hd.ravel())))
-        steps = raster.ray_cast(self.occupancy, origin, direction, max_range / self.resolution)
+        direction = np.column_stack((np.cos(hd.ravel()), np.sin(hd.ravel())))
+        steps = raster.ray_cast(self.south_up(self.occupancy), origin, direction, max_range / self.resolution)
         out = (steps * self.resolution).reshape(hd.shape)
         return out[:, 0] if squeeze and out.shape[1] == 1 else out
 

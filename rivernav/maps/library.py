@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import zipfile
 from collections.abc import Callable
 from functools import cache, lru_cache
 from pathlib import Path
@@ -80,7 +81,7 @@ def read_map(path: Path) -> GridMap:
     try:
         meta = json.loads(meta_path.read_text())
         occupancy = _read_grid(path, meta)
-    except (OSError, ValueError, KeyError, EOFError) as exc:
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
         raise RivernavError(f"map file {path} or {meta_path.name} is corrupt: {exc}") from exc
     expected = tuple(meta.get("shape", occupancy.shape))
     if occupancy.shape != expected:

@@ -1,6 +1,7 @@
 """Exact grid traversal, vectorised over many segments or rays.
 
-All functions work in continuous cell coordinates (col, row): cell (r, c) spans [c, c+1) x [r, r+1).
+All functions work in continuous cell coordinates (u, v) on a grid indexed [v, u]: cell [j, i] spans
+[i, i+1) x [j, j+1). (`GridMap` hands them its grids viewed south-up, so u, v grow with x, y.)
 A segment touches a cell when some point of it lies in the cell; the cells a straight segment touches
 are the ones containing its end points and the ones on either side of every grid line it crosses (a
 supercover). Visiting exactly those cells is what makes `segments_clear` exact, not sampled.
@@ -37,7 +38,7 @@ def segments_clear(blocked: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndar
     ends = np.floor(np.concatenate((a, b))).astype(np.int64)
     end_hit = lookup(blocked, ends[:, 1], ends[:, 0])
     clear = ~(end_hit[:n] | end_hit[n:])
-    for axis in (0, 1):  # axis 0: lines col = k; axis 1: lines row = k
+    for axis in (0, 1):  # axis 0: lines u = k; axis 1: lines v = k
         other = 1 - axis
         lo = np.minimum(a[:, axis], b[:, axis])
         hi = np.maximum(a[:, axis], b[:, axis])

@@ -44,7 +44,7 @@ def meander(size: int = 800, resolution: float = 25.0) -> GridMap:
     """An 800 x 800 meandering river (20 km at 25 m) with islands, narrow passages and dead-end arms.
 
     The centre line is a sine of 1.5 periods across the map; the channel is 30 cells wide with two
-    islands that leave 6-cell passages, one 5-cell narrows, and two side arms that lead nowhere, so
+    islands that leave 6-cell passages, one 7-cell narrows, and two side arms that lead nowhere, so
     planners must find the way through rather than along the widest water.
     """
     cols, rows = _cell_centres(size)
@@ -55,7 +55,7 @@ def meander(size: int = 800, resolution: float = 25.0) -> GridMap:
     dist, along = dist.reshape(cols.shape), centre[nearest, 0].reshape(cols.shape)
     half_width = np.full(cols.shape, 15.0 * k)
     narrows = np.abs(along - 0.62 * size) < 12 * k
-    half_width[narrows] = 2.5 * k
+    half_width[narrows] = 3.5 * k
     water = dist < half_width
     for frac, length in ((0.18, 30), (0.85, 20)):  # dead-end side arms, straight north from the channel
         cx = frac * size
