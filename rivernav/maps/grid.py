@@ -68,6 +68,7 @@ class GridMap:
         self._blocked_cache: dict[float, np.ndarray] = {}
         self._components_cache: dict[float, np.ndarray] = {}
         self._free_cache: dict[float, np.ndarray] = {}
+        self._padded_cache: dict[float, raster.PaddedGrid] = {}
 
     @classmethod
     def from_array(cls, occupancy, resolution: float, name: str = "unnamed", **kw) -> GridMap:
@@ -137,6 +138,13 @@ class GridMap:
             self._blocked_cache[clearance] = mask
         return self._blocked_cache[clearance]
 
+    def padded_south_up(self, clearance: float = 0.0) -> raster.PaddedGrid:
+        """`blocked(clearance)` viewed south-up with a blocked border: what `raster` walks over."""
+        clearance = _check_clearance(clearance)
+        if clearance not in self._padded_cache:
+            self._padded_cache[clearance] = raster.PaddedGrid(self.south_up(self.blocked(clearance)))
+        return self._padded_cache[clearance]
+
     @cached_property
     def water_fraction(self) -> float:
         return float((~self.occupancy).mean())
@@ -161,8 +169,8 @@ class GridMap:
         a, b = as_points(a, "a"), as_points(b, "b")
         if a.shape != b.shape:
             raise RivernavError(f"a and b must hold the same number of points, got {a.shape} and {b.shape}")
-        blocked = self.blocked(clearance)
-        return raster.segments_clear(self.south_up(blocked), self.to_cell_coords(a), self.to_cell_coords(b))
+        blocked = self.padded_south_up(clearance)
+        return raster.segments_clear(blocked, self.to_cell_coords(a), self.to_cell_coords(b))
 
     def ray_distances(self, points, headings, max_range: float) -> np.ndarray:
         """Metres from each point along each heading (radians, CCW from east) to land, capped at max_range.
@@ -177,7 +185,7 @@ class GridMap:
         hd = hd.reshape(len(pts), -1)
         origin = np.repeat(self.to_cell_coords(pts), hd.shape[1], axis=0)
         direction = np.column_stack((np.cos(hd.ravel()), np.sin(hd.ravel())))
-        steps = raster.ray_cast(self.south_up(self.occupancy), origin, direction, max_range / self.resolution)
+        steps = raster.ray_cast(self.padded_south_up(0.0), origin, direction, max_range / self.resolution)
         out = (steps * self.resolution).reshape(hd.shape)
         return out[:, 0] if squeeze and out.shape[1] == 1 else out
 

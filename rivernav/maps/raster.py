@@ -24,6 +24,23 @@ def lookup(grid: np.ndarray, rows: np.ndarray, cols: np.ndarray, outside=True) -
     return out
 
 
+class PaddedGrid:
+    """A boolean grid with a one-cell blocked border, flattened: one fancy-index per lookup, no masks."""
+
+    def __init__(self, grid: np.ndarray):
+        self.h, self.w = grid.shape
+        padded = np.ones((self.h + 2, self.w + 2), dtype=bool)
+        padded[1:-1, 1:-1] = grid
+        self.flat = padded.ravel()
+
+    def at(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """grid[rows, cols]; any index off the grid reads the blocked border."""
+        # ufuncs rather than np.clip: its Python wrapper costs more than the lookup on small arrays
+        r = np.minimum(np.maximum(rows, -1), self.h) + 1
+        c = np.minimum(np.maximum(cols, -1), self.w) + 1
+        return self.flat[r * (self.w + 2) + c]
+
+
 def _ragged_range(first: np.ndarray, count: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For each i, the integers first[i], first[i]+1, ... (count[i] of them), flattened, with owner i."""
     owner = np.repeat(np.arange(len(count)), count)
@@ -32,11 +49,11 @@ def _ragged_range(first: np.ndarray, count: np.ndarray) -> tuple[np.ndarray, np.
     return owner, values
 
 
-def segments_clear(blocked: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def segments_clear(blocked: PaddedGrid, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """True for each segment a[i] -> b[i] (cell coordinates) that touches no blocked cell."""
     n = len(a)
     ends = np.floor(np.concatenate((a, b))).astype(np.int64)
-    end_hit = lookup(blocked, ends[:, 1], ends[:, 0])
+    end_hit = blocked.at(ends[:, 1], ends[:, 0])
     clear = ~(end_hit[:n] | end_hit[n:])
     for axis in (0, 1):  # axis 0: lines u = k; axis 1: lines v = k
         other = 1 - axis
@@ -49,38 +66,46 @@ def segments_clear(blocked: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndar
             continue
         t = (line - a[seg, axis]) / (b[seg, axis] - a[seg, axis])
         across = a[seg, other] + t * (b[seg, other] - a[seg, other])
-        across_lo = np.floor(across - CORNER_EPS).astype(np.int64)
-        across_hi = np.floor(across + CORNER_EPS).astype(np.int64)
-        hit = np.zeros(seg.size, dtype=bool)
-        for side in (line - 1, line):
-            for acr in (across_lo, across_hi):
-                rows, cols = (acr, side) if axis == 0 else (side, acr)
-                hit |= lookup(blocked, rows, cols)
+        cell = np.floor(across).astype(np.int64)
+        hit = _both_sides(blocked, axis, line, cell)
+        # Within CORNER_EPS of a grid corner the segment also touches the diagonal neighbours.
+        near = np.flatnonzero(np.abs(across - np.round(across)) < CORNER_EPS)
+        if near.size:
+            flip = np.where(cell[near] == np.round(across[near]), cell[near] - 1, cell[near] + 1)
+            hit[near] |= _both_sides(blocked, axis, line[near], flip)
         clear &= np.bincount(seg[hit], minlength=n) == 0
     return clear
 
 
-def ray_cast(blocked: np.ndarray, origin: np.ndarray, direction: np.ndarray, max_steps: float) -> np.ndarray:
-    """Distance (cells) along unit `direction` from `origin` to the first blocked cell, capped at max_steps."""
-    n = len(origin)
+def _both_sides(blocked: PaddedGrid, axis: int, line: np.ndarray, cell: np.ndarray) -> np.ndarray:
+    """Blocked state of the two cells either side of grid line `line` at cross-axis index `cell`."""
+    if axis == 0:
+        return blocked.at(cell, line - 1) | blocked.at(cell, line)
+    return blocked.at(line - 1, cell) | blocked.at(line, cell)
+
+
+def ray_cast(blocked: PaddedGrid, origin: np.ndarray, direction: np.ndarray, max_steps: float) -> np.ndarray:
+    """Distance (cells) along unit `direction` from `origin` to the first blocked cell, capped at max_steps.
+
+    Both axes at once: for each ray the next M grid lines in u and in v, shape (n, 2, M). Crossing a line
+    enters a new cell; the first entered cell that is blocked ends the ray. Few, large NumPy operations,
+    because the environment calls this every step with only 8 rays.
+    """
+    o, d = origin[:, :, None], direction[:, :, None]
+    forward = d > 0
+    j = np.arange(int(np.ceil(max_steps)) + 1)
+    base = np.floor(o)
+    # Moving backwards from a point on a line crosses that line at t = 0.
+    line = np.where(forward, base + 1 + j, base - j)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (line - o) / d
+    t[~np.isfinite(t)] = np.inf
+    entered = (line - ~forward).astype(np.int64)
+    across = np.floor(o[:, ::-1] + np.where(np.isinf(t), 0.0, t) * d[:, ::-1]).astype(np.int64)
+    u = np.concatenate((entered[:, :1], across[:, 1:]), axis=1)  # axis-0 lines fix u, axis-1 lines fix v
+    v = np.concatenate((across[:, :1], entered[:, 1:]), axis=1)
+    hit = blocked.at(v, u)
+    first = np.where(hit, t, np.inf).min(axis=(1, 2))
     start = np.floor(origin).astype(np.int64)
-    dist = np.where(lookup(blocked, start[:, 1], start[:, 0]), 0.0, float(max_steps))
-    m = int(np.ceil(max_steps)) + 1
-    j = np.arange(m)[None, :]
-    for axis in (0, 1):
-        other = 1 - axis
-        o, d = origin[:, axis : axis + 1], direction[:, axis : axis + 1]
-        forward = d > 0
-        # Next grid lines in the direction of travel; moving backwards from a line crosses it at t=0.
-        line = np.where(forward, np.floor(o) + 1 + j, np.floor(o) - j)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (line - o) / d
-        t = np.where((d != 0) & (t <= max_steps), t, np.inf)
-        entered = np.where(forward, line, line - 1).astype(np.int64)
-        across = np.floor(origin[:, other : other + 1] + np.nan_to_num(t, posinf=0.0) * direction[:, other : other + 1])
-        across = across.astype(np.int64)
-        rows, cols = (across, entered) if axis == 0 else (entered, across)
-        hit = lookup(blocked, rows, cols) & np.isfinite(t)
-        first = np.where(hit, t, np.inf).min(axis=1)
-        dist = np.minimum(dist, first)
-    return dist[:n]
+    first[blocked.at(start[:, 1], start[:, 0])] = 0.0
+    return np.minimum(first, max_steps)
