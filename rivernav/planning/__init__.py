@@ -1,5 +1,7 @@
 """Global planners behind one protocol: `planner.plan(problem, budget) -> PlanResult`."""
 
+from rivernav.planning.astar import AStar
 from rivernav.planning.base import Budget, Planner, PlanningProblem, PlanResult, SegmentCost, Status
 
 __all__ = ["Budget", "PlanResult", "Planner", "PlanningProblem", "SegmentCost", "Status"]
+__all__ += ["AStar"]
