@@ -1,0 +1,30 @@
+"""Where the batch work runs: CPU core classes (P/E), a pinned `concurrent.futures.Executor`, a simulator.
+
+- `CoreTopology`: which CPUs are performance (P) and efficiency (E) cores (`detect()`, `from_spec("2P+4E")`).
+- `AffinityExecutor`: workers pinned to their class; `submit(fn, *args, kind="compute"|"light")`.
+- `submit(executor, fn, *args, kind=...)`: the same call for any Executor (plain ones ignore `kind`).
+- `simulate_schedule(tasks, topology, policy)`: makespan and energy of P/E-aware vs naive placement.
+"""
+
+from rivernav.scheduler.executor import COMPUTE, KINDS, LIGHT, AffinityExecutor, WorkerStats, submit
+from rivernav.scheduler.topology import (
+    DEFAULT_HYBRID_SPEED_RATIO,
+    CoreTopology,
+    TopologyWarning,
+    format_cpulist,
+    parse_cpulist,
+)
+
+__all__ = [
+    "COMPUTE",
+    "DEFAULT_HYBRID_SPEED_RATIO",
+    "KINDS",
+    "LIGHT",
+    "AffinityExecutor",
+    "CoreTopology",
+    "TopologyWarning",
+    "WorkerStats",
+    "format_cpulist",
+    "parse_cpulist",
+    "submit",
+]
