@@ -1,0 +1,118 @@
+"""Run every notebook through papermill with a profile's parameters; collect the report.
+
+    python scripts/reproduce.py --profile paper --out build        # what `make reproduce` runs
+    python scripts/reproduce.py --profile quick --only 03_bitstar   # one notebook, fast defaults
+
+Executed notebooks go to <out>/notebooks/, figures and tables (each notebook's `report_dir`) to
+<out>/report/, an HTML rendering of each executed notebook and an index page to <out>/report/html/.
+A notebook that already ran with the same source and parameters is skipped, so an interrupted run
+resumes where it stopped (`--force` reruns everything).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = ROOT / "notebooks"
+PROFILES = NOTEBOOKS / "profiles"
+
+
+def profile_parameters(profile: str, stem: str) -> dict:
+    """The parameters a profile sets for one notebook ({} = the notebook's own fast defaults)."""
+    if profile == "quick":
+        return {}
+    path = PROFILES / profile / f"{stem}.json"
+    if not (PROFILES / profile).is_dir():
+        known = sorted(p.name for p in PROFILES.iterdir() if p.is_dir()) + ["quick"]
+        sys.exit(f"unknown profile {profile!r}; known profiles: {', '.join(known)}")
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def fingerprint(notebook: Path, parameters: dict) -> str:
+    digest = hashlib.sha256(notebook.read_bytes())
+    digest.update(json.dumps(parameters, sort_keys=True).encode())
+    return digest.hexdigest()
+
+
+def run_notebook(notebook: Path, out_dir: Path, parameters: dict, force: bool) -> tuple[str, float]:
+    import papermill
+
+    output = out_dir / "notebooks" / notebook.name
+    stamp = output.with_suffix(".done")
+    key = fingerprint(notebook, parameters)
+    if not force and stamp.is_file() and stamp.read_text() == key and output.is_file():
+        return "skipped (already ran with these parameters)", 0.0
+    output.parent.mkdir(parents=True, exist_ok=True)
+    stamp.unlink(missing_ok=True)
+    start = time.perf_counter()
+    papermill.execute_notebook(
+        str(notebook), str(output), parameters=parameters, kernel_name="rivernav", cwd=str(NOTEBOOKS),
+        progress_bar=False,
+    )
+    stamp.write_text(key)
+    return "ran", time.perf_counter() - start
+
+
+def export_html(out_dir: Path, timings: dict[str, float]) -> Path:
+    """HTML of every executed notebook and an index page linking them and the figures and tables."""
+    from nbconvert import HTMLExporter
+
+    html_dir = out_dir / "report" / "html"
+    html_dir.mkdir(parents=True, exist_ok=True)
+    exporter = HTMLExporter()
+    links = []
+    for executed in sorted((out_dir / "notebooks").glob("*.ipynb")):
+        body, _ = exporter.from_filename(str(executed))
+        (html_dir / f"{executed.stem}.html").write_text(body)
+        seconds = timings.get(executed.stem)
+        took = f" ({seconds:.0f} s)" if seconds else ""
+        links.append(f'<li><a href="{executed.stem}.html">{executed.stem}</a>{took}</li>')
+    report = out_dir / "report"
+    figures = sorted(p.relative_to(report) for p in report.glob("**/*.png"))
+    tables = sorted(p.relative_to(report) for p in report.glob("**/*.md") if p.parent != html_dir)
+    items = lambda paths: "".join(f'<li><a href="../{p}">{p}</a></li>' for p in paths)  # noqa: E731
+    index = html_dir / "index.html"
+    index.write_text(
+        "<!doctype html><meta charset='utf-8'><title>rivernav report</title>"
+        "<h1>rivernav reproduction report</h1>"
+        f"<h2>Notebooks</h2><ul>{''.join(links)}</ul>"
+        f"<h2>Tables</h2><ul>{items(tables)}</ul><h2>Figures</h2><ul>{items(figures)}</ul>"
+    )
+    return index
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--profile", default="paper", help="paper (default) or quick (the notebooks' fast defaults)")
+    ap.add_argument("--out", default=str(ROOT / "build"), help="output directory (default: build/)")
+    ap.add_argument("--only", nargs="*", help="notebook stems to run (default: all, in order)")
+    ap.add_argument("--force", action="store_true", help="rerun notebooks that already ran")
+    args = ap.parse_args(argv)
+    out_dir = Path(args.out).resolve()
+    notebooks = sorted(NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
+    if args.only:
+        unknown = set(args.only) - {nb.stem for nb in notebooks}
+        if unknown:
+            sys.exit(f"unknown notebooks {sorted(unknown)}; known: {[nb.stem for nb in notebooks]}")
+        notebooks = [nb for nb in notebooks if nb.stem in args.only]
+    timings, start = {}, time.perf_counter()
+    for i, notebook in enumerate(notebooks, 1):
+        parameters = profile_parameters(args.profile, notebook.stem)
+        parameters["report_dir"] = str(out_dir / "report" / notebook.stem)
+        print(f"[{i}/{len(notebooks)}] {notebook.stem} ({args.profile}) ...", flush=True)
+        status, seconds = run_notebook(notebook, out_dir, parameters, args.force)
+        timings[notebook.stem] = seconds
+        print(f"    {status}" + (f" in {seconds:.0f} s" if seconds else ""), flush=True)
+    index = export_html(out_dir, timings)
+    print(f"done in {time.perf_counter() - start:.0f} s. Report: {index}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
