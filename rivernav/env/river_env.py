@@ -1,0 +1,276 @@
+"""`RiverEnv`: a vessel following a global path down a river through moving traffic (Gymnasium API).
+
+One step: the agent picks one of five heading changes (the paper's Eq. 5 read as -2d, -d, 0, +d, +2d
+with d = `EnvConfig.heading_step`); the vessel turns, sails `dt` seconds at its speed through water
+and drifts with the river current; the traffic moves; then the env checks, over the whole step's
+track, for land (a land cell touched: terminal), traffic (closer than the safe radius: terminal) and
+the goal (within the goal radius: terminal success). Energy per step is the `VesselModel`'s power at
+the speed through water times `dt`: at constant speed through water, sailing against the current
+costs more energy per metre made good.
+
+Rewards (`RewardConfig`): terminal land/vessel penalties and goal reward; progress along the global
+path per metre; a step cost; a small cross-track penalty; and the paper's safe-navigation term
+`safe_bonus * gamma**n`, read as follows: once the vessel has got clear of traffic (no obstacle
+within `caution_radius`) after an encounter, it earns the bonus, discounted by the n steps since it
+got clear. So getting clear quickly pays, and the sum per encounter is bounded (bonus / (1 - gamma))
+and small beside progress, so the agent cannot farm it by circling traffic.
+
+Choices where the paper is silent (see `EnvConfig` for each value):
+- Traffic speed: the paper's 1.5 px/s is "about 0.3 times the actual speed", read as 0.3 x the
+  vessel's speed through water (0.9 m/s for a 3 m/s vessel).
+- Traffic re-draws its directions every 30 s, not the paper's 5 s: that 5 s runs on the paper's pixel
+  clock; at our 5 s step a 5 s re-draw would turn every obstacle at every step, so its velocity
+  (which the state reports so the agent can "predict the obstacle motion trend") would mean nothing.
+- Traffic spawns on water within `traffic_corridor` of the global path (uniformly over it), not over
+  the whole map: on a 20 km map, ten obstacles spread everywhere would almost never meet the vessel.
+- Episodes without options: start and goal on the same water body at `clearance`, a straight-line
+  distance in `route_distance` apart (shrunk on maps too small for it), path planned by A*.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+
+from rivernav.env.config import EnvConfig, RewardConfig
+from rivernav.env.guidance import PathGuide
+from rivernav.env.observation import OBS_DIM, nearest_obstacles, observe, wrap_angle
+from rivernav.env.physics import default_vessel, flow_for, route_planner
+from rivernav.env.traffic import Traffic
+from rivernav.errors import RivernavError
+from rivernav.maps import GridMap, as_points, bundled_map_names, load_map
+
+N_ACTIONS = 5
+ROUTE_ATTEMPTS = 50  # start-goal draws before giving up (each is a vectorised batch of candidates)
+ROUTE_CANDIDATES = 256  # candidate goals per draw
+PLAN_BUDGET = 10.0  # CPU seconds for one A* route; Dijkstra on an 800 x 800 map takes well under one
+
+
+def resolve_map(name_or_grid) -> GridMap:
+    """A GridMap from a name or a GridMap; "achao" falls back to "meander" until the real map is bundled."""
+    if isinstance(name_or_grid, GridMap):
+        return name_or_grid
+    if name_or_grid == "achao" and "achao" not in bundled_map_names():
+        return load_map("meander")
+    return load_map(name_or_grid)
+
+
+def closest_approach(rel_start: np.ndarray, rel_end: np.ndarray) -> np.ndarray:
+    """Minimum |rel| over a step along which each relative vector moves linearly start -> end."""
+    d = rel_end - rel_start
+    dd = np.einsum("ij,ij->i", d, d)
+    t = np.clip(-np.einsum("ij,ij->i", rel_start, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+    closest = rel_start + t[:, None] * d
+    return np.hypot(closest[:, 0], closest[:, 1])
+
+
+class RiverEnv(gym.Env):
+    """Gymnasium env `rivernav/RiverNav-v0`: 36-dim float32 state in [-1, 1], `Discrete(5)` heading changes.
+
+    `reset(seed=..., options={"map": name or GridMap, "start": (x, y), "goal": (x, y), "path": (N, 2)})`;
+    any option left out is drawn from the seed (start, goal) or planned (path, with A*).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, config: EnvConfig | None = None, rewards: RewardConfig | None = None, render_mode=None):
+        self.config = config or EnvConfig()
+        self.rewards = rewards or RewardConfig()
+        if render_mode not in (None, "rgb_array"):
+            raise RivernavError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+        self.observation_space = gym.spaces.Box(-1.0, 1.0, shape=(OBS_DIM,), dtype=np.float32)
+        self.action_space = gym.spaces.Discrete(N_ACTIONS)
+        self.vessel = default_vessel()
+        self.speed = float(self.config.speed or self.vessel.service_speed)
+        self.energy_per_step = float(self.vessel.power(self.speed)) * self.config.dt  # J
+        self.velocity_scale = self.config.velocity_scale or 2.0 * self.speed
+        self._set_map(self.config.map_name)
+        self.guide: PathGuide | None = None
+
+    # ----- world -----------------------------------------------------------------------------
+    def _set_map(self, name_or_grid) -> None:
+        grid = resolve_map(name_or_grid)
+        if getattr(self, "grid", None) is grid:
+            return
+        self.grid = grid
+        self.flow = flow_for(grid, float(self.config.mean_current))
+        cfg = self.config
+        self.traffic = Traffic(grid, cfg.n_obstacles, cfg.obstacle_speed_ratio * self.speed, cfg.obstacle_noise,
+                               cfg.traffic_redraw_s)
+        self._background = None  # render cache
+
+    def _route(self, options: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(start, goal, path) from the options, drawing or planning what is missing."""
+        cfg = self.config
+        path = options.get("path")
+        if path is not None:
+            path = as_points(path, "options['path']")
+            start = self.grid.validate_point(options.get("start", path[0]), "start", cfg.land_clearance)
+            goal = self.grid.validate_point(options.get("goal", path[-1]), "goal", cfg.land_clearance)
+            path = np.vstack([p for p in (start[None], path, goal[None])])
+            return start, goal, path
+        if "start" in options or "goal" in options:
+            if "start" not in options or "goal" not in options:
+                raise RivernavError("options need both 'start' and 'goal' (or a 'path'), not just one")
+            start = self.grid.validate_point(options["start"], "start", cfg.clearance)
+            goal = self.grid.validate_point(options["goal"], "goal", cfg.clearance)
+            path = self._plan(start, goal)
+            if path is None:
+                raise RivernavError(f"no water route from start {tuple(start)} to goal {tuple(goal)} "
+                                    f"at clearance {cfg.clearance} m on map {self.grid.name!r}")
+            return start, goal, path
+        return self._draw_route()
+
+    def _plan(self, start, goal) -> np.ndarray | None:
+        from rivernav.planning import PlanningProblem
+
+        problem = PlanningProblem(self.grid, tuple(start), tuple(goal), clearance=self.config.clearance)
+        result = route_planner().plan(problem, budget=PLAN_BUDGET)
+        return result.path if result.solved and len(result.path) >= 2 else None
+
+    def _route_distance_range(self) -> tuple[float, float]:
+        """`route_distance`, shrunk to fit maps smaller than it (at most 0.3 and 1 x the map diagonal)."""
+        lo, hi = self.config.route_distance
+        diag = math.hypot(self.grid.width, self.grid.height)
+        lo = min(lo, 0.3 * diag)
+        return lo, max(min(hi, diag), lo)
+
+    def _draw_route(self):
+        cfg, rng = self.config, self.np_random
+        lo, hi = self._route_distance_range()
+        for _ in range(ROUTE_ATTEMPTS):
+            start = self.grid.sample_free(1, rng, cfg.clearance)
+            goals = self.grid.sample_free(ROUTE_CANDIDATES, rng, cfg.clearance)
+            dist = np.hypot(*(goals - start).T)
+            ok = (dist >= lo) & (dist <= hi) & self.grid.connected(np.repeat(start, len(goals), 0), goals,
+                                                                  cfg.clearance)
+            if not ok.any():
+                continue
+            goal = goals[np.flatnonzero(ok)[0]]
+            path = self._plan(start[0], goal)
+            if path is not None and PathGuide(path, cfg.waypoint_spacing, 1.0).length <= cfg.max_route_length:
+                return start[0], goal, path
+        raise RivernavError(
+            f"could not draw a start and goal {lo:.0f}-{hi:.0f} m apart on connected water of map "
+            f"{self.grid.name!r} in {ROUTE_ATTEMPTS} tries; lower EnvConfig.route_distance or pass options"
+        )
+
+    # ----- Gymnasium API ---------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        if "map" in options:
+            self._set_map(options["map"])
+        cfg = self.config
+        self.start, self.goal, path = self._route(options)
+        step_length = self.speed * cfg.dt
+        # Window of the path projection: the most arc length one step can gain, twice over (corners).
+        self.guide = PathGuide(path, cfg.waypoint_spacing, 2.0 * (self.speed + self.flow.max_speed) * cfg.dt)
+        self.position = self.start.astype(float).copy()
+        lead = path[1] - path[0]
+        self.heading = float(options.get("heading", math.atan2(lead[1], lead[0])))
+        self.ground_velocity = self._ground_velocity()
+        self.progress, self.deviation = self.guide.project(self.position, 0.0)
+        self.traffic.spawn(self.np_random, self.guide.distance_to, cfg.traffic_corridor, self.position,
+                           cfg.traffic_min_distance)
+        self.steps, self.energy_used = 0, 0.0
+        self.steps_since_clear: int | None = None  # None until the first traffic encounter ends
+        self.in_encounter = False
+        sailing_steps = self.guide.length / step_length
+        self.step_limit = min(cfg.max_episode_steps, math.ceil(cfg.time_limit_factor * sailing_steps) + 20)
+        self.outcome: str | None = None
+        obs, self.last_parts = self._observe()
+        return obs, self._info(None, {})
+
+    def step(self, action):
+        if self.guide is None:
+            raise RivernavError("call reset() before step()")
+        if not self.action_space.contains(action):
+            raise RivernavError(f"action must be an int in 0..{N_ACTIONS - 1}, got {action!r}")
+        cfg, rw = self.config, self.rewards
+        self.heading = float(wrap_angle(self.heading + (int(action) - 2) * cfg.heading_step))
+        self.ground_velocity = self._ground_velocity()
+        old_pos, old_traffic = self.position, self.traffic.positions
+        self.position = old_pos + self.ground_velocity * cfg.dt
+        self.traffic.step(cfg.dt, self.np_random)
+        self.steps += 1
+        self.energy_used += self.energy_per_step
+
+        hit_land = not self.grid.segments_free(old_pos[None], self.position[None], cfg.land_clearance)[0]
+        gaps = closest_approach(old_traffic - old_pos, self.traffic.positions - self.position)
+        nearest_gap = float(gaps.min()) if len(gaps) else math.inf
+        hit_vessel = nearest_gap <= cfg.safe_radius
+        at_goal = closest_approach((self.goal - old_pos)[None], (self.goal - self.position)[None])[0] <= cfg.goal_radius
+        collision = "land" if hit_land else "vessel" if hit_vessel else None
+
+        progress, self.deviation = self.guide.project(self.position, self.progress)
+        terms = {
+            "progress": rw.progress * (progress - self.progress),
+            "step": rw.step_cost,
+            "deviation": rw.deviation * self.deviation,
+            "safe": self._safe_term(nearest_gap),
+            "terminal": 0.0,
+        }
+        self.progress = progress
+        if collision == "land":
+            terms["terminal"] = rw.land_collision
+        elif collision == "vessel":
+            terms["terminal"] = rw.vessel_collision
+        elif at_goal:
+            terms["terminal"] = rw.goal
+        terminated = collision is not None or bool(at_goal)
+        truncated = not terminated and self.steps >= self.step_limit
+        self.outcome = collision or ("goal" if at_goal else "time" if truncated else None)
+        obs, self.last_parts = self._observe()
+        return obs, float(sum(terms.values())), terminated, truncated, self._info(collision, terms)
+
+    def _safe_term(self, nearest_gap: float) -> float:
+        """The paper's safe-navigation reward, safe_bonus * gamma**n, n = steps since getting clear of traffic."""
+        if nearest_gap <= self.config.caution_radius:
+            self.in_encounter, self.steps_since_clear = True, None
+            return 0.0
+        if self.in_encounter:
+            self.in_encounter, self.steps_since_clear = False, 0
+        if self.steps_since_clear is None:
+            return 0.0
+        bonus = self.rewards.safe_bonus * self.rewards.gamma**self.steps_since_clear
+        self.steps_since_clear += 1
+        return bonus
+
+    def _ground_velocity(self) -> np.ndarray:
+        through_water = self.speed * np.array([math.cos(self.heading), math.sin(self.heading)])
+        return through_water + self.flow.velocity(self.position[None])[0]
+
+    def _observe(self):
+        waypoints = self.guide.next_waypoints(self.progress, self.config.n_waypoints)
+        return observe(self.grid, self.position, self.heading, self.ground_velocity, self.goal, waypoints,
+                       self.traffic.positions, self.traffic.velocities, self.config.sensor_range,
+                       self.velocity_scale)
+
+    def _info(self, collision, terms) -> dict:
+        return {
+            "is_success": self.outcome == "goal",
+            "collision": collision,
+            "energy_used": self.energy_used,
+            "distance_to_goal": float(math.hypot(*(self.goal - self.position))),
+            "path_deviation": self.deviation,
+            "progress": self.progress,
+            "route_length": self.guide.length,
+            "steps": self.steps,
+            "reward_terms": terms,
+        }
+
+    # ----- inspection and drawing ------------------------------------------------------------
+    def nearest_obstacles(self) -> np.ndarray:
+        """Indices of the (up to three) obstacles in the current observation, nearest first."""
+        return nearest_obstacles(self.position, self.traffic.positions, 3, self.config.sensor_range)
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from rivernav.env.render import render_rgb
+
+        return render_rgb(self)
