@@ -156,7 +156,9 @@ class FlowField:
         fx, fy = frac[:, :1], frac[:, 1:]
         pad = self._padded
         out = (pad[r0, c0] * (1 - fx) + pad[r0, c1] * fx) * (1 - fy) + (pad[r1, c0] * (1 - fx) + pad[r1, c1] * fx) * fy
-        out[~self.grid.is_free(pts)] = 0.0
+        on_water = np.isfinite(pts).all(axis=1)
+        on_water[on_water] = self.grid.is_free(pts[on_water])
+        out[~on_water] = 0.0
         return out
 
     def __repr__(self) -> str:
