@@ -1,0 +1,154 @@
+"""The DQN agent: epsilon-greedy acting, replay, and the TD update with a periodically synced target.
+
+One `learn()` is one gradient step on a uniform minibatch (paper Sec. 2.3 and Fig. 5):
+    target = r + gamma * (1 - terminated) * max_a' Q_target(s', a')
+    loss   = MSE(Q_online(s, a), target)
+and every `target_sync_interval` gradient steps the target network copies the online one.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import random
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from rivernav.dqn import checkpoint
+from rivernav.dqn.buffer import Batch, ReplayBuffer
+from rivernav.dqn.config import DQNConfig
+from rivernav.dqn.network import QNetwork
+from rivernav.errors import RivernavError
+
+
+class DQNAgent:
+    """Online and target Q-networks, Adam, a replay buffer and the exploration state, all from `seed`."""
+
+    def __init__(self, obs_dim: int, n_actions: int, config: DQNConfig | None = None, seed: int = 0):
+        self.config = config = config or DQNConfig()
+        torch.set_num_threads(config.torch_threads)
+        self.obs_dim, self.n_actions = int(obs_dim), int(n_actions)
+        generator = torch.Generator().manual_seed(int(seed))
+        self.online = QNetwork(obs_dim, n_actions, config.hidden_sizes, config.init, config.init_std, generator)
+        self.target = copy.deepcopy(self.online).requires_grad_(False)
+        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=config.learning_rate, fused=config.fused_adam)
+        self.buffer = ReplayBuffer(config.buffer_size, obs_dim)
+        self.rng = np.random.default_rng(seed)  # exploration and minibatch sampling
+        self.epsilon = config.epsilon_start
+        self.gradient_steps = 0
+
+    # --- acting ---
+    @torch.inference_mode()
+    def q_values(self, obs: np.ndarray) -> np.ndarray:
+        """Q-values (..., n_actions) of the online network for observations (..., obs_dim)."""
+        return self.online(torch.as_tensor(np.asarray(obs, np.float32))).numpy()
+
+    def act(self, obs: np.ndarray, greedy: bool = False) -> int:
+        """The greedy action, or with probability epsilon (unless `greedy`) a uniformly random one."""
+        if not greedy and self.rng.random() < self.epsilon:
+            return int(self.rng.integers(self.n_actions))
+        return int(np.argmax(self.q_values(obs)))
+
+    # --- experience and exploration ---
+    def observe(self, obs, action: int, reward: float, next_obs, terminated: bool, truncated: bool) -> None:
+        """Store one transition; decay epsilon here when the schedule is per step."""
+        self.buffer.add(obs, action, reward, next_obs, terminated, truncated)
+        if self.config.epsilon_schedule == "step":
+            self._decay_epsilon()
+
+    def end_episode(self) -> None:
+        """Call once per finished episode; decays epsilon when the schedule is per episode (the default)."""
+        if self.config.epsilon_schedule == "episode":
+            self._decay_epsilon()
+
+    def _decay_epsilon(self) -> None:
+        self.epsilon = max(self.config.epsilon_min, self.epsilon * self.config.epsilon_decay)
+
+    # --- learning ---
+    def td_loss(self, batch: Batch) -> torch.Tensor:
+        """The paper's MSE between Q_online(s, a) and the target-network TD target."""
+        obs = torch.from_numpy(batch.obs)
+        q = self.online(obs).gather(1, torch.from_numpy(batch.actions)[:, None]).squeeze(1)
+        with torch.no_grad():
+            next_q = self.target(torch.from_numpy(batch.next_obs)).max(dim=1).values
+            alive = 1.0 - torch.from_numpy(batch.terminated).float()  # truncation still bootstraps
+            target = torch.from_numpy(batch.rewards) + self.config.gamma * alive * next_q
+        return F.mse_loss(q, target)
+
+    def learn(self, batch: Batch | None = None) -> float:
+        """One gradient step on `batch` (default: a minibatch from the buffer); returns the loss before it."""
+        batch = batch if batch is not None else self.buffer.sample(self.config.batch_size, self.rng)
+        loss = self.td_loss(batch)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        self.gradient_steps += 1
+        if self.gradient_steps % self.config.target_sync_interval == 0:
+            self.target.load_state_dict(self.online.state_dict())
+        return loss.item()
+
+    # --- persistence ---
+    def _header(self) -> dict:
+        return {"config": self.config.to_dict(), "obs_dim": self.obs_dim, "n_actions": self.n_actions}
+
+    def save(self, path: str | os.PathLike, overwrite: bool = False, **metadata) -> Path:
+        """The small, shippable file: online weights and config (plus `metadata`), enough to act greedily."""
+        return checkpoint.save({**self._header(), "online": self.online.state_dict(), "metadata": metadata},
+                               path, "agent", overwrite)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> DQNAgent:
+        """An agent from `save` (or from a full training checkpoint), ready for `act(obs, greedy=True)`."""
+        data = checkpoint.load(path)
+        if data["kind"] == "training":
+            data = {**data, **data["agent"]}
+        checkpoint.require(data, ("config", "obs_dim", "n_actions", "online"), path)
+        agent = cls(data["obs_dim"], data["n_actions"], DQNConfig.from_dict(data["config"]))
+        agent._load_weights(agent.online, data["online"], path)
+        agent.target.load_state_dict(agent.online.state_dict())
+        agent.metadata = data.get("metadata", {})
+        return agent
+
+    @staticmethod
+    def _load_weights(net: QNetwork, state: dict, path) -> None:
+        expected = {k: tuple(v.shape) for k, v in net.state_dict().items()}
+        found = {k: tuple(v.shape) for k, v in state.items()}
+        if expected != found:
+            raise RivernavError(f"checkpoint {path} holds weights of shapes {found}, the config builds {expected}")
+        net.load_state_dict(state)
+
+    def state_dict(self) -> dict:
+        """Everything that changes while training: resuming from it continues bit for bit."""
+        return {
+            **self._header(),
+            "online": self.online.state_dict(),
+            "target": self.target.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "epsilon": self.epsilon,
+            "gradient_steps": self.gradient_steps,
+            "rng": self.rng.bit_generator.state,
+            "torch_rng": torch.get_rng_state(),
+            "python_rng": list(random.getstate()[1]),  # unused by rivernav; saved so user code resumes too
+        }
+
+    def load_state_dict(self, state: dict, path="state") -> None:
+        checkpoint.require(state, ("online", "target", "optimizer", "buffer", "epsilon", "gradient_steps", "rng"), path)
+        if (state["obs_dim"], state["n_actions"]) != (self.obs_dim, self.n_actions):
+            raise RivernavError(
+                f"checkpoint {path} is for obs_dim={state['obs_dim']}, n_actions={state['n_actions']}; "
+                f"this environment has obs_dim={self.obs_dim}, n_actions={self.n_actions}"
+            )
+        self._load_weights(self.online, state["online"], path)
+        self._load_weights(self.target, state["target"], path)
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.buffer.load_state_dict({k: v.numpy() if torch.is_tensor(v) else v for k, v in state["buffer"].items()})
+        self.epsilon, self.gradient_steps = float(state["epsilon"]), int(state["gradient_steps"])
+        self.rng.bit_generator.state = state["rng"]
+        if "torch_rng" in state:
+            torch.set_rng_state(state["torch_rng"])
+        if "python_rng" in state:
+            random.setstate((3, tuple(int(x) for x in state["python_rng"]), None))

@@ -1,0 +1,95 @@
+"""The DQN's hyperparameters: the paper's Table 1 as defaults, and the knobs the paper leaves open.
+
+Epsilon decays **per episode** by default. The paper gives 0.9 -> x0.995 -> 0.1 without saying per what.
+Per step, 0.9 * 0.995**n reaches 0.1 after n = ln(1/9) / ln(0.995) ~ 438 steps: less than two episodes
+of exploration on a river several kilometres long, before the replay buffer is even a tenth full.
+Per episode, the same schedule explores for ~438 episodes and then keeps 10 %, which is how such
+multiplicative schedules are read in most DQN tutorials the paper's wording follows. `"step"` is kept
+for comparison.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+from rivernav.errors import RivernavError
+
+INITS = ("normal", "xavier", "he")
+EPSILON_SCHEDULES = ("episode", "step")
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    """Hyperparameters of `DQNAgent` and `train`. Steps are environment steps unless said otherwise."""
+
+    # --- the paper, Table 1 and Sec. 2.3 ---
+    gamma: float = 0.9  # paper Table 1: discount factor
+    learning_rate: float = 1e-3  # paper Table 1: Adam, initial learning rate
+    epsilon_start: float = 0.9  # paper Table 1: initial exploration rate
+    epsilon_decay: float = 0.995  # paper Table 1: multiplicative decay
+    epsilon_min: float = 0.1  # paper Table 1: floor
+    buffer_size: int = 20_000  # paper Table 1: replay capacity (transitions)
+    batch_size: int = 32  # paper Table 1
+    target_sync_interval: int = 200  # paper Table 1: copy online -> target every 200 *training* (gradient) steps
+    hidden_sizes: tuple[int, ...] = (256, 256)  # paper Sec. 2.3.3 and Fig. 4: two hidden layers of 256, ReLU
+    init: str = "normal"  # paper Sec. 2.3.1: weights N(0, 0.01); "xavier" / "he" are its named future work
+    init_std: float = 0.01  # paper Sec. 2.3.1, read as the standard deviation; biases zero (our reading: the
+    #                         paper says nothing of biases, and zero is what "break symmetry by the weights" needs)
+    # --- our choices, where the paper is silent ---
+    epsilon_schedule: str = "episode"  # our choice, because per step the paper's schedule floors in ~438 steps
+    train_freq: int = 1  # our choice, because the paper's loop (Fig. 5) learns after every action
+    learning_starts: int = 1_000  # our choice, because 1,000 transitions (~30 batches) avoid fitting the first few
+    total_steps: int = 100_000  # our choice, because it fits the 20-minute training budget on 2 shared cores
+    eval_interval: int = 10_000  # our choice: greedy evaluation 10 times per run is cheap and shows progress
+    eval_episodes: int = 10  # our choice: validation episodes per evaluation (seeds disjoint from training)
+    checkpoint_interval: int = 0  # our choice: 0 saves only at the end (and on Ctrl-C); N > 0 every N steps
+    fused_adam: bool = True  # our choice, because fused Adam is ~30 % faster on CPU (peers.md) with equal maths
+    torch_threads: int = 1  # our choice, because two torch threads were 9-27x slower on this 2-core box
+
+    def __post_init__(self):
+        object.__setattr__(self, "hidden_sizes", tuple(int(h) for h in self.hidden_sizes))
+        checks = [
+            (0 <= self.gamma < 1, "gamma must be in [0, 1)"),
+            (self.learning_rate > 0, "learning_rate must be > 0"),
+            (0 <= self.epsilon_min <= self.epsilon_start <= 1, "need 0 <= epsilon_min <= epsilon_start <= 1"),
+            (0 < self.epsilon_decay <= 1, "epsilon_decay must be in (0, 1]"),
+            (self.batch_size >= 1 and self.buffer_size >= self.batch_size, "need 1 <= batch_size <= buffer_size"),
+            (self.target_sync_interval >= 1 and self.train_freq >= 1, "target_sync_interval, train_freq >= 1"),
+            (self.learning_starts >= 0 and self.total_steps >= 0, "learning_starts and total_steps must be >= 0"),
+            (self.eval_interval >= 0 and self.eval_episodes >= 0, "eval_interval, eval_episodes >= 0 (0 = none)"),
+            (self.checkpoint_interval >= 0, "checkpoint_interval must be >= 0 (0 = only at the end)"),
+            (len(self.hidden_sizes) >= 1 and min(self.hidden_sizes) >= 1, "hidden_sizes needs >= 1 positive size"),
+            (self.init in INITS, f"init must be one of {INITS}"),
+            (self.init_std > 0, "init_std must be > 0"),
+            (self.epsilon_schedule in EPSILON_SCHEDULES, f"epsilon_schedule must be one of {EPSILON_SCHEDULES}"),
+            (self.torch_threads >= 1, "torch_threads must be >= 1"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise RivernavError(f"DQNConfig: {message} (got {self})")
+
+    @property
+    def epsilon_floor_after(self) -> int:
+        """Decays (episodes or steps, per `epsilon_schedule`) until epsilon reaches its floor."""
+        if self.epsilon_decay == 1 or self.epsilon_min <= 0:
+            return math.inf if self.epsilon_min < self.epsilon_start else 0
+        return max(0, math.ceil(math.log(self.epsilon_min / self.epsilon_start) / math.log(self.epsilon_decay)))
+
+    def epsilon_after(self, decays: int) -> float:
+        """Epsilon after `decays` multiplicative decays."""
+        return max(self.epsilon_min, self.epsilon_start * self.epsilon_decay**decays)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict) -> DQNConfig:
+        known = {f.name for f in fields(cls)}
+        unknown = set(values) - known
+        if unknown:
+            raise RivernavError(f"DQNConfig has no fields {sorted(unknown)}; known fields are {sorted(known)}")
+        return cls(**values)
+
+    def replace(self, **changes) -> DQNConfig:
+        return DQNConfig.from_dict({**self.to_dict(), **changes})

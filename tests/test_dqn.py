@@ -1,0 +1,285 @@
+"""Tests of rivernav.dqn: network and config against the paper, TD maths, replay, learning, checkpoints."""
+
+from __future__ import annotations
+
+import os
+import signal
+from collections import deque
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rivernav.dqn import (
+    Batch,
+    DQNAgent,
+    DQNConfig,
+    QNetwork,
+    RandomPolicy,
+    ReplayBuffer,
+    checkpoint,
+    evaluate,
+    evaluation_seeds,
+    summarize,
+    train,
+)
+from rivernav.errors import RivernavError
+
+torch.set_num_threads(1)
+
+
+class Corridor(gym.Env):
+    """A tiny seeded task: moves of -2..+2 along a line; reach +10 (goal) before -4 (land) or 30 steps."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
+    action_space = gym.spaces.Discrete(5)
+
+    def __init__(self, interrupt_at: int | None = None):
+        self.interrupt_at, self.total_steps = interrupt_at, 0
+
+    def _obs(self):
+        x = self.x / 10.0
+        return np.array([x, x * x, self.t / 30.0, 1.0], np.float32).clip(-1, 1)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.x, self.t = float(self.np_random.integers(-2, 3)), 0
+        return self._obs(), {}
+
+    def step(self, action):
+        self.total_steps += 1
+        if self.total_steps == self.interrupt_at:
+            os.kill(os.getpid(), signal.SIGINT)  # as if the user pressed Ctrl-C here
+        self.x += int(action) - 2 + self.np_random.normal(0.0, 0.3)
+        self.t += 1
+        success, land = self.x >= 10, self.x <= -4
+        reward = 1.0 if success else (-1.0 if land else -0.01)
+        info = {"is_success": bool(success), "collision": "land" if land else None}
+        return self._obs(), reward, bool(success or land), self.t >= 30, info
+
+
+TINY = DQNConfig(hidden_sizes=(32, 32), learning_starts=100, epsilon_decay=0.95, eval_interval=200,
+                 eval_episodes=5, total_steps=600, buffer_size=2_000, target_sync_interval=50)
+
+
+# --- config and network against the paper ---
+
+def test_config_defaults_are_the_papers_table_1():
+    c = DQNConfig()
+    paper = {"gamma": 0.9, "learning_rate": 1e-3, "epsilon_start": 0.9, "epsilon_decay": 0.995, "epsilon_min": 0.1,
+             "buffer_size": 20_000, "batch_size": 32, "target_sync_interval": 200, "hidden_sizes": (256, 256),
+             "init": "normal", "init_std": 0.01}
+    assert {k: getattr(c, k) for k in paper} == paper
+    # per step the schedule floors in ~438 decays: the reason the default decays per episode
+    assert c.epsilon_floor_after == 439 and c.epsilon_schedule == "episode"
+
+
+def test_config_rejects_bad_values():
+    for bad in ({"gamma": 1.0}, {"init": "orthogonal"}, {"batch_size": 64, "buffer_size": 32},
+                {"epsilon_min": 0.95}, {"epsilon_schedule": "minute"}):
+        with pytest.raises(RivernavError):
+            DQNConfig(**bad)
+    with pytest.raises(RivernavError, match="no fields"):
+        DQNConfig.from_dict({"gama": 0.9})
+
+
+@pytest.mark.parametrize(("init", "std"), [("normal", lambda i, o: 0.01), ("xavier", lambda i, o: (2 / (i + o)) ** 0.5),
+                                           ("he", lambda i, o: (2 / i) ** 0.5)])
+def test_network_shapes_and_initial_weight_statistics(init, std):
+    net = QNetwork(36, 5, (256, 256), init=init, generator=torch.Generator().manual_seed(1))
+    shapes = [(layer.in_features, layer.out_features) for layer in net.linears]
+    assert shapes == [(36, 256), (256, 256), (256, 5)]
+    assert [type(m).__name__ for m in net.layers] == ["Linear", "ReLU", "Linear", "ReLU", "Linear"]
+    for layer in net.linears:
+        w = layer.weight.detach().numpy()
+        expected = std(layer.in_features, layer.out_features)
+        # a sample std of n normal draws has relative error ~ 1/sqrt(2n): allow 5 of those (and >= 3 %)
+        tol = max(0.03, 5 / np.sqrt(2 * w.size))
+        assert abs(w.std() / expected - 1) < tol, (layer, w.std(), expected)
+        assert abs(w.mean()) < 5 * expected / np.sqrt(w.size)
+        assert not layer.bias.detach().any()
+    assert net(torch.zeros(7, 36)).shape == (7, 5)
+
+
+def test_network_init_is_seeded():
+    a, b, c = (QNetwork(36, 5, generator=torch.Generator().manual_seed(s)) for s in (3, 3, 4))
+    assert all(torch.equal(x, y) for x, y in zip(a.parameters(), b.parameters(), strict=True))
+    assert not torch.equal(a.linears[0].weight, c.linears[0].weight)
+
+
+# --- TD update, replay, exploration ---
+
+def _fixed_batch(rng, n=32, obs_dim=36, terminated=None):
+    return Batch(rng.uniform(-1, 1, (n, obs_dim)).astype(np.float32), rng.integers(0, 5, n),
+                 rng.normal(0, 1, n).astype(np.float32), rng.uniform(-1, 1, (n, obs_dim)).astype(np.float32),
+                 rng.random(n) < 0.3 if terminated is None else terminated, np.zeros(n, bool))
+
+
+def test_one_learning_step_reduces_the_td_loss_on_its_batch():
+    agent = DQNAgent(36, 5, DQNConfig(), seed=0)
+    batch = _fixed_batch(np.random.default_rng(0))
+    before = agent.td_loss(batch).item()
+    assert agent.learn(batch) == pytest.approx(before)
+    assert agent.td_loss(batch).item() < before
+
+
+def test_td_target_bootstraps_on_truncation_not_on_termination():
+    agent = DQNAgent(4, 5, DQNConfig(hidden_sizes=(8,), init="he"), seed=0)
+    rng = np.random.default_rng(1)
+    obs, next_obs = rng.uniform(-1, 1, (2, 4)).astype(np.float32), rng.uniform(-1, 1, (2, 4)).astype(np.float32)
+    buffer = ReplayBuffer(2, 4)
+    buffer.add(obs[0], 1, 0.5, next_obs[0], terminated=True, truncated=False)
+    buffer.add(obs[1], 1, 0.5, next_obs[1], terminated=False, truncated=True)
+    batch = Batch(*(getattr(buffer, n) for n in ("obs", "actions", "rewards", "next_obs", "terminated", "truncated")))
+    q_online = agent.q_values(obs)[:, 1]
+    q_next = agent.q_values(next_obs).max(axis=1)  # target == online before the first sync
+    expected_targets = np.array([0.5, 0.5 + 0.9 * q_next[1]])
+    assert abs(q_next[1]) > 1e-3  # so the two readings differ measurably
+    expected_loss = np.mean((q_online - expected_targets) ** 2)
+    assert agent.td_loss(batch).item() == pytest.approx(expected_loss, rel=1e-5)
+
+
+def test_target_network_syncs_every_200_gradient_steps():
+    agent = DQNAgent(36, 5, DQNConfig(), seed=0)
+    batch = _fixed_batch(np.random.default_rng(2))
+    first_target = agent.target.linears[0].weight.clone()
+    for _ in range(199):
+        agent.learn(batch)
+    assert torch.equal(agent.target.linears[0].weight, first_target)
+    agent.learn(batch)
+    assert torch.equal(agent.target.linears[0].weight, agent.online.linears[0].weight)
+
+
+@settings(max_examples=30, deadline=None)
+@given(capacity=st.integers(1, 6), flags=st.lists(st.tuples(st.booleans(), st.booleans()), min_size=0, max_size=15))
+def test_replay_buffer_keeps_the_last_transitions_with_their_flags(capacity, flags):
+    buffer, model = ReplayBuffer(capacity, 3), deque(maxlen=capacity)
+    for i, (term, trunc) in enumerate(flags):
+        buffer.add(np.full(3, i), i % 5, float(i), np.full(3, i + 1), term, trunc)
+        model.append((i, term, trunc))
+    assert len(buffer) == len(model)
+    stored = sorted(zip(buffer.rewards[: len(buffer)].astype(int), buffer.terminated[: len(buffer)],
+                        buffer.truncated[: len(buffer)], strict=True))
+    assert stored == sorted(model)
+    if model:
+        batch = buffer.sample(64, np.random.default_rng(0))
+        by_id = {i: (te, tr) for i, te, tr in model}
+        assert all(by_id[int(r)] == (te, tr) for r, te, tr in zip(batch.rewards, batch.terminated, batch.truncated,
+                                                                  strict=True))
+        assert np.array_equal(batch.next_obs[:, 0], batch.obs[:, 0] + 1)
+
+
+def test_epsilon_decays_per_episode_by_default_and_per_step_on_request():
+    agent = DQNAgent(4, 5, DQNConfig(hidden_sizes=(8,)), seed=0)
+    for _ in range(10):
+        agent.observe(np.zeros(4), 0, 0.0, np.zeros(4), False, False)
+    assert agent.epsilon == 0.9
+    for _ in range(500):
+        agent.end_episode()
+    assert agent.epsilon == pytest.approx(0.1)
+    stepwise = DQNAgent(4, 5, DQNConfig(hidden_sizes=(8,), epsilon_schedule="step"), seed=0)
+    for _ in range(3):
+        stepwise.observe(np.zeros(4), 0, 0.0, np.zeros(4), False, False)
+    stepwise.end_episode()
+    assert stepwise.epsilon == pytest.approx(0.9 * 0.995**3)
+
+
+# --- learning ---
+
+def test_short_training_run_beats_the_random_policy_clearly():
+    config = TINY.replace(total_steps=2_500, eval_interval=0, epsilon_decay=0.97)
+    result = train(Corridor, config, seed=0, progress=False)
+    seeds = evaluation_seeds(40)
+    trained = summarize(evaluate(result.agent, Corridor(), seeds))["success_rate"]
+    random = summarize(evaluate(RandomPolicy(5, seed=0), Corridor(), seeds))["success_rate"]
+    assert random < 0.4
+    assert trained >= 0.9 and trained > random + 0.5
+
+
+# --- checkpoints ---
+
+def _same_run(a, b):
+    pd.testing.assert_frame_equal(a.episodes, b.episodes)
+    pd.testing.assert_frame_equal(a.evaluations, b.evaluations)
+    for x, y in zip(a.agent.online.parameters(), b.agent.online.parameters(), strict=True):
+        assert torch.equal(x, y)
+
+
+def test_resume_mid_run_gives_the_same_metrics_as_an_uninterrupted_run(tmp_path):
+    whole = train(Corridor, TINY, seed=3, progress=False)
+    ckpt = tmp_path / "run.pt"
+    first = train(Corridor, TINY.replace(total_steps=320), seed=3, checkpoint_path=ckpt, progress=False)
+    assert first.steps == 320 and len(first.episodes) < len(whole.episodes)
+    assert len(checkpoint.load(ckpt)["loop"]["actions"]) > 0  # cut mid-episode: the replay path is exercised
+    resumed = train(Corridor, TINY, seed=3, checkpoint_path=ckpt, resume=True, progress=False)
+    _same_run(whole, resumed)
+    assert len(whole.evaluations) == 3 and whole.best_step > 0
+
+
+def test_ctrl_c_saves_a_checkpoint_that_resumes_exactly(tmp_path):
+    whole = train(Corridor, TINY, seed=4, progress=False)
+    ckpt, metrics = tmp_path / "run.pt", tmp_path / "metrics.csv"
+    with pytest.raises(KeyboardInterrupt, match="resume"):
+        train(lambda: Corridor(interrupt_at=251), TINY, seed=4, checkpoint_path=ckpt, metrics_path=metrics,
+              progress=False)
+    assert len(checkpoint.load(ckpt)["loop"]["actions"]) > 0 and metrics.exists()
+    resumed = train(Corridor, TINY, seed=4, checkpoint_path=ckpt, resume=True, metrics_path=metrics, progress=False)
+    _same_run(whole, resumed)
+    pd.testing.assert_frame_equal(pd.read_csv(metrics), whole.episodes.assign(
+        collision=whole.episodes.collision.replace("", np.nan)), check_dtype=False)
+
+
+def test_saved_agent_loads_and_acts_identically(tmp_path):
+    agent = DQNAgent(36, 5, DQNConfig(init="xavier"), seed=5)
+    path = agent.save(tmp_path / "agent.pt", note="test")
+    loaded = DQNAgent.load(path)
+    obs = np.random.default_rng(0).uniform(-1, 1, (20, 36)).astype(np.float32)
+    assert np.array_equal(loaded.q_values(obs), agent.q_values(obs))
+    assert loaded.config == agent.config and loaded.metadata == {"note": "test"}
+    assert path.stat().st_size < 400_000  # the shipped file is the online weights only
+
+
+def test_nothing_is_overwritten_without_overwrite(tmp_path):
+    agent = DQNAgent(4, 5, DQNConfig(hidden_sizes=(8,)), seed=0)
+    path = agent.save(tmp_path / "a.pt")
+    before = path.read_bytes()
+    with pytest.raises(RivernavError, match="overwrite=True"):
+        DQNAgent(4, 5, DQNConfig(hidden_sizes=(16,)), seed=1).save(path)
+    assert path.read_bytes() == before
+    with pytest.raises(RivernavError, match="resume=True"):
+        train(Corridor, TINY.replace(total_steps=10), checkpoint_path=path, progress=False)
+    assert path.read_bytes() == before
+    DQNAgent(4, 5, DQNConfig(hidden_sizes=(16,)), seed=1).save(path, overwrite=True)
+    assert DQNAgent.load(path).config.hidden_sizes == (16,)
+
+
+def test_corrupt_or_mismatched_checkpoints_give_clear_errors(tmp_path):
+    ckpt = tmp_path / "run.pt"
+    train(Corridor, TINY.replace(total_steps=120, eval_interval=0), seed=0, checkpoint_path=ckpt, progress=False)
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(ckpt.read_bytes()[: ckpt.stat().st_size // 2])
+    with pytest.raises(RivernavError, match="corrupt"):
+        DQNAgent.load(truncated)
+    with pytest.raises(RivernavError, match="does not exist"):
+        DQNAgent.load(tmp_path / "missing.pt")
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"weights": torch.zeros(3)}, foreign)
+    with pytest.raises(RivernavError, match="not a rivernav DQN checkpoint"):
+        DQNAgent.load(foreign)
+    with pytest.raises(RivernavError, match="different config"):
+        train(Corridor, TINY.replace(total_steps=200, gamma=0.5), checkpoint_path=ckpt, resume=True, progress=False)
+    with pytest.raises(RivernavError, match="seed"):
+        train(Corridor, TINY.replace(total_steps=200, eval_interval=0), seed=1, checkpoint_path=ckpt, resume=True,
+              progress=False)
+    agent_file = DQNAgent(4, 5, DQNConfig(hidden_sizes=(8,)), seed=0).save(tmp_path / "agent.pt")
+    with pytest.raises(RivernavError, match="'training'"):
+        train(Corridor, TINY, checkpoint_path=agent_file, resume=True, progress=False)
+    bigger = gym.wrappers.TransformObservation(Corridor(), lambda o: np.concatenate([o, o]),
+                                               gym.spaces.Box(-1.0, 1.0, (8,), np.float32))
+    with pytest.raises(RivernavError, match="obs_dim"):
+        train(lambda: bigger, TINY.replace(eval_interval=0), seed=0, checkpoint_path=ckpt, resume=True,
+              progress=False)
