@@ -1,0 +1,64 @@
+"""Matplotlib drawings of maps, routes and episodes. Drawing only: nothing here computes a result."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import ListedColormap
+
+from rivernav.maps import GridMap
+
+LAND = ListedColormap(["#dbe9f4", "#8c7b5e"])  # water, land
+ROUTE_COLOURS = {"length": "#1f77b4", "energy": "#d62728", "trajectory": "#2ca02c", "dqn": "#9467bd"}
+
+
+def draw_map(ax, grid: GridMap, endpoints: bool = True, km: bool = True):
+    """The occupancy grid in metres (or km), north up, with the default start and goal if it has them."""
+    scale = 1e-3 if km else 1.0
+    ext = [e * scale for e in grid.extent]
+    ax.imshow(grid.occupancy, cmap=LAND, extent=ext, origin="upper", interpolation="nearest", vmin=0, vmax=1)
+    if endpoints and grid.default_start is not None:
+        ax.plot(*(np.array(grid.default_start) * scale), "o", color="#2ca02c", ms=8, label="start", zorder=5)
+        ax.plot(*(np.array(grid.default_goal) * scale), "*", color="#d62728", ms=13, label="goal", zorder=5)
+    unit = "km" if km else "m"
+    ax.set_xlabel(f"x east [{unit}]")
+    ax.set_ylabel(f"y north [{unit}]")
+    ax.set_aspect("equal")
+    return ax
+
+
+def draw_path(ax, path, km: bool = True, **style):
+    """A polyline in metres, drawn in km by default."""
+    path = np.asarray(path, dtype=float)
+    if len(path):
+        scale = 1e-3 if km else 1.0
+        ax.plot(path[:, 0] * scale, path[:, 1] * scale, **{"lw": 2, **style})
+    return ax
+
+
+def draw_episode(ax, grid: GridMap, record, title: str | None = None, km: bool = True):
+    """The planned route, the sailed trajectory and where the episode ended."""
+    draw_map(ax, grid, endpoints=False, km=km)
+    draw_path(ax, record.planned_path, km=km, color=ROUTE_COLOURS["energy"], ls="--", lw=1.5, label="last plan")
+    draw_path(ax, record.trajectory, km=km, color=ROUTE_COLOURS["trajectory"], label="sailed")
+    scale = 1e-3 if km else 1.0
+    end = record.trajectory[-1] * scale
+    ax.plot(*end, "X" if not record.success else "*", color="k", ms=10, label=record.outcome)
+    ax.set_title(title or f"seed {record.seed}: {record.outcome}, {record.replans} replans")
+    return ax
+
+
+def zoom_to(ax, points, margin: float = 500.0, km: bool = True):
+    """Limit the axes to the points' bounding box plus a margin (metres)."""
+    pts = np.asarray(points, dtype=float)
+    scale = 1e-3 if km else 1.0
+    lo, hi = (pts.min(axis=0) - margin) * scale, (pts.max(axis=0) + margin) * scale
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    return ax
+
+
+def new_figure(ncols: int = 1, size: float = 5.0, **kw):
+    """A row of square axes, a consistent size across notebooks."""
+    fig, axes = plt.subplots(1, ncols, figsize=(size * ncols, size), **kw)
+    return fig, axes
