@@ -2,8 +2,21 @@
 
 from rivernav.planning.astar import AStar
 from rivernav.planning.base import Budget, Planner, PlanningProblem, PlanResult, SegmentCost, Status
+from rivernav.planning.bitstar import BatchSnapshot, BITStar, BITStarConfig
 from rivernav.planning.reference import reference_optimum
+from rivernav.planning.sampling import InformedSampler
 
-__all__ = ["Budget", "PlanResult", "Planner", "PlanningProblem", "SegmentCost", "Status"]
-__all__ += ["AStar"]
+__all__ = [
+    "BITStar",
+    "BITStarConfig",
+    "BatchSnapshot",
+    "Budget",
+    "InformedSampler",
+    "PlanResult",
+    "Planner",
+    "PlanningProblem",
+    "SegmentCost",
+    "Status",
+]
 __all__ += ["reference_optimum"]
+__all__ += ["AStar"]

@@ -104,17 +104,30 @@ class PlanResult:
         return best
 
 
-class Budget:
-    """A CPU-time budget (process time, as OMPL's fair benchmarks use), checked cheaply in loops."""
+# Budget clocks. CPU time (all threads of the process) is the default, as OMPL's fair benchmarks use;
+# wall time is the honest measure of a multithreaded planner's speed-up; thread time counts this thread only.
+CLOCKS = {"process": time.process_time, "wall": time.perf_counter, "thread": time.thread_time}
 
-    def __init__(self, seconds: float):
+
+class Budget:
+    """A time budget on one of `CLOCKS` (CPU time of the process by default), checked cheaply in loops."""
+
+    def __init__(self, seconds: float, clock: str = "process"):
         if not np.isfinite(seconds) or seconds <= 0:
             raise RivernavError(f"budget must be a positive number of CPU seconds, got {seconds}")
         self.seconds = float(seconds)
-        self.start = time.process_time()
+        self.clock = self.check_clock(clock)
+        self._now = CLOCKS[clock]
+        self.start = self._now()
+
+    @staticmethod
+    def check_clock(clock: str) -> str:
+        if clock not in CLOCKS:
+            raise RivernavError(f"clock must be one of {sorted(CLOCKS)}, got {clock!r}")
+        return clock
 
     def elapsed(self) -> float:
-        return time.process_time() - self.start
+        return self._now() - self.start
 
     def exhausted(self) -> bool:
         return self.elapsed() >= self.seconds

@@ -1,0 +1,347 @@
+"""BIT* (Batch Informed Trees): Gammell, Srinivasa and Barfoot, ICRA 2015 / IJRR 2020, as OMPL builds it.
+
+BIT* searches a growing random geometric graph in order of estimated solution cost. Each *batch* adds
+samples drawn from the informed set (points that could still improve the best solution), then runs an
+A*-like search: a vertex queue ordered by g(v) + h^(v) feeds an edge queue ordered strictly
+lexicographically by [g(u) + c^(u,v) + h^(v), g(u) + c^(u,v), g(u)]. Edges pass layered cheap tests
+(the batch ends once the best key cannot beat c_best; skip if g(u) + c^ >= g(v); compute the true cost
+and re-test) before their collision result is used; a vertex already in the tree is rewired when the
+edge improves it, and the gain propagates to its descendants. When a batch starts, the tree and samples
+are pruned to the informed set (only when >= 5 % can go, as OMPL does).
+
+Where this kit differs from OMPL, and why:
+
+* **Batched work.** Within a batch the set of states is fixed, so all k-nearest neighbourhoods come
+  from one `cKDTree` query, all heuristic edge costs from one vectorised `cost.lower_bound` call, and
+  the collision result of every neighbour edge that could still help (g^(u) + c^(u,v) + h^(v) < c_best)
+  from one vectorised `grid.segments_free` call, cached across batches. A single-edge check costs
+  ~300 us of NumPy overhead against ~1-2 us per edge in a batch, so precomputing is faster than lazy
+  checking even though some edges are never popped. The cheap tests still run, in order, at pop time.
+* **Samples come from water cells directly** (`sampling.InformedSampler`), and the r-disc radius uses
+  the informed water's area, not the map's.
+* **Turning costs.** With a cost that charges for turning, c(u, v) depends on u's parent (the `prev`
+  of `segment_costs`). An edge is costed with u's current parent when it is popped; when a vertex is
+  rewired, the edges to its children are re-costed with the new parent and the change propagates
+  exactly through the subtree. Such a rewire can make a descendant dearer, so the best path is kept
+  apart from the tree and its reported cost is always `cost.path_cost(path)`: it never increases.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from rivernav.errors import RivernavError
+from rivernav.planning.base import Budget, PlanningProblem, PlanResult, Status
+from rivernav.planning.bitstar_batch import EdgeCache, _Batch
+from rivernav.planning.sampling import InformedSampler
+
+
+@dataclass
+class BITStarConfig:
+    """BIT*'s knobs. Defaults follow OMPL's BITstar unless noted."""
+
+    batch_size: int = 400  # samples per batch; our choice (OMPL: 100): bigger first batches find the narrows
+    # of a winding river sooner, and peers measured better final costs with more (100 -> 2000)
+    rewire_factor: float = 1.1  # OMPL's default; scales the RGG k or radius above its asymptotic minimum
+    neighbours: str = "k"  # "k": k-nearest, k = ceil(rf (e + e/d) log n) (OMPL default); "radius": r-disc
+    max_radius_neighbours: int = 64  # r-disc cap on neighbours per state; our choice, bounds the batch work
+    prune: bool = True  # prune tree and samples to the informed set when a batch starts (OMPL default)
+    prune_fraction: float = 0.05  # only prune if at least this fraction can go (OMPL's pruneThresholdFraction)
+    clock: str = "process"  # budget clock: "process" (CPU seconds of all threads, as OMPL benchmarks) or "wall"
+
+    def __post_init__(self):
+        if int(self.batch_size) < 1:
+            raise RivernavError(f"batch_size must be a positive number of samples, got {self.batch_size}")
+        if not self.rewire_factor > 0:
+            raise RivernavError(f"rewire_factor must be > 0 (OMPL uses 1.1), got {self.rewire_factor}")
+        if self.neighbours not in ("k", "radius"):
+            raise RivernavError(f"neighbours must be 'k' (k-nearest) or 'radius' (r-disc), got {self.neighbours!r}")
+        if not 0 <= self.prune_fraction < 1:
+            raise RivernavError(f"prune_fraction must lie in [0, 1), got {self.prune_fraction}")
+        Budget.check_clock(self.clock)
+
+
+@dataclass
+class BatchSnapshot:
+    """What one batch did, for drawing BIT* batch by batch (recorded only when a planner has an observer)."""
+
+    batch: int
+    samples: np.ndarray  # (M, 2) states not in the tree when the batch ended
+    tree_edges: np.ndarray  # (E, 2, 2) parent -> child segments of the tree
+    c_best: float  # best cost when the batch ended (inf: none yet)
+    c_best_at_start: float  # the informed set this batch sampled from
+    foci: tuple[np.ndarray, np.ndarray]  # start and goal
+    edges_popped: int  # edges taken from the queue during the batch
+    queue_peak: int  # most edges waiting in the queue at once
+    queued_edges: np.ndarray  # (Q, 2, 2) up to 500 best edges still queued when the first edge was popped
+
+
+@dataclass
+class _Search:
+    """All state of one search, kept between `plan` calls so a second call resumes it."""
+
+    problem: PlanningProblem
+    sampler: InformedSampler
+    rng: np.random.Generator
+    X: np.ndarray  # (n, 2) states: index 0 start, 1 goal, then vertices and samples
+    g: np.ndarray  # cost-to-come in the tree (inf: a sample)
+    parent: np.ndarray  # parent index (-1: none)
+    edge_cost: np.ndarray  # true cost of the tree edge parent -> state (turning at the parent included)
+    ids: np.ndarray  # stable id of each state, for the cross-batch collision cache
+    expanded_before: np.ndarray  # expanded in an earlier batch (BIT*'s V_old: no new rewiring edges)
+    next_id: int = 2
+    cache: EdgeCache = field(default_factory=EdgeCache)
+    best_cost: float = np.inf
+    best_path: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
+    pruned_for: float = np.inf
+    elapsed: float = 0.0
+    time_to_first: float = np.inf
+    history: list = field(default_factory=list)
+    samples: int = 0
+    batches: int = 0
+    edges_checked: int = 0
+    batch_seconds: float = 0.0  # wall seconds spent in the vectorised batch work (sampling, kNN, costs, checks)
+
+
+class BITStar:
+    """BIT* behind the planner protocol: `BITStar(seed=0).plan(problem, budget=5.0) -> PlanResult`.
+
+    `observer`, if given, is called with a `BatchSnapshot` after every batch (for teaching figures;
+    the algorithm itself draws nothing). Calling `plan` again with the same problem resumes the search.
+    """
+
+    name = "BIT*"
+
+    def __init__(self, seed: int | np.random.Generator = 0, config: BITStarConfig | None = None, observer=None, **kw):
+        self.config = config if config is not None else BITStarConfig(**kw)
+        if config is not None and kw:
+            raise RivernavError("pass either config=BITStarConfig(...) or keyword options, not both")
+        self.seed = seed
+        self.observer = observer
+        self._search: _Search | None = None
+
+    # ----- protocol -------------------------------------------------------------------------------
+    def plan(self, problem: PlanningProblem, budget: float = 5.0) -> PlanResult:
+        clock = Budget(budget, self.config.clock)
+        search = self._search
+        if search is None or search.problem is not problem:
+            if problem.trivial:
+                return self._trivial(problem)
+            if not problem.reachable:
+                extra = self._extra_unreachable()
+                return PlanResult(self.name, Status.UNREACHABLE, elapsed=clock.elapsed(), extra=extra)
+            search = self._search = self._new_search(problem)
+        self._run(search, clock)
+        search.elapsed += clock.elapsed()
+        return self._result(search)
+
+    # ----- setup ----------------------------------------------------------------------------------
+    def _new_search(self, problem: PlanningProblem) -> _Search:
+        rng = self.seed if isinstance(self.seed, np.random.Generator) else np.random.default_rng(self.seed)
+        sampler = InformedSampler(problem.grid, problem.clearance, problem.cost, problem.start, problem.goal, rng)
+        X = np.array([problem.start, problem.goal], dtype=float)
+        return _Search(
+            problem=problem,
+            sampler=sampler,
+            rng=rng,
+            X=X,
+            g=np.array([0.0, np.inf]),
+            parent=np.array([-1, -1]),
+            edge_cost=np.zeros(2),
+            ids=np.array([0, 1]),
+            expanded_before=np.zeros(2, dtype=bool),
+        )
+
+    def _trivial(self, problem: PlanningProblem) -> PlanResult:
+        path = np.array([problem.start], dtype=float)
+        return PlanResult(
+            self.name, Status.SOLVED, path=path, cost=0.0, length=0.0, energy=0.0, time_to_first=0.0,
+            cost_history=[(0.0, 0.0)],
+        )
+
+    def _extra_unreachable(self) -> dict:
+        return {"reason": "start and goal lie in different bodies of water at this clearance"}
+
+    # ----- hooks MEO-BIT* overrides to spread the batch work over threads ---------------------------
+    def _map(self, fn, *arrays, kind: str = "compute") -> np.ndarray:
+        """fn(*arrays) over aligned arrays; BIT* runs it in this thread, MEO-BIT* in chunks on an executor."""
+        return fn(*arrays)
+
+    def _draw(self, search: _Search, n: int) -> np.ndarray:
+        return search.sampler.sample(n, search.rng, search.best_cost)
+
+    def _knn(self, points: np.ndarray, k: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        tree = cKDTree(points)
+        upper = radius if np.isfinite(radius) else np.inf
+        return self._map(lambda q: tree.query(q, k=k + 1, distance_upper_bound=upper), points)
+
+    # ----- batches ---------------------------------------------------------------------------------
+    def _run(self, search: _Search, clock: Budget) -> None:
+        while not clock.exhausted():
+            batch = self._start_batch(search)
+            finished = self._search_batch(search, batch, clock)
+            search.expanded_before |= batch.expanded & np.isfinite(search.g)
+            search.batches += 1
+            if self.observer is not None:
+                self.observer(self._snapshot(search, batch))
+            if not finished:
+                break
+
+    def _start_batch(self, search: _Search) -> _Batch:
+        tic = time.perf_counter()
+        if self.config.prune and np.isfinite(search.best_cost) and search.best_cost < search.pruned_for:
+            self._prune(search)
+        new = self._draw(search, int(self.config.batch_size))
+        self._add_samples(search, new)
+        batch = _Batch.build(self, search)
+        search.batch_seconds += time.perf_counter() - tic
+        return batch
+
+    def _add_samples(self, search: _Search, pts: np.ndarray) -> None:
+        m = len(pts)
+        search.X = np.concatenate((search.X, pts))
+        search.g = np.concatenate((search.g, np.full(m, np.inf)))
+        search.parent = np.concatenate((search.parent, np.full(m, -1)))
+        search.edge_cost = np.concatenate((search.edge_cost, np.zeros(m)))
+        search.ids = np.concatenate((search.ids, np.arange(search.next_id, search.next_id + m)))
+        search.expanded_before = np.concatenate((search.expanded_before, np.zeros(m, dtype=bool)))
+        search.next_id += m
+        search.samples += m
+
+    def _prune(self, search: _Search) -> None:
+        """Drop what cannot improve c_best; vertices that could, but hang off a poor branch, become samples."""
+        c = search.best_cost
+        f_hat = search.sampler.focal_sum(search.X)
+        in_tree = np.isfinite(search.g)
+        h_hat = search.problem.cost.lower_bound(search.X, np.repeat(search.X[1:2], len(search.X), 0))
+        tol = 1e-9 * max(c, 1.0)
+        keep_state = f_hat < c + tol
+        keep_vertex = in_tree & keep_state & (search.g + h_hat <= c + tol)
+        keep_state[:2] = True
+        keep_vertex[0] = True
+        removable = (~keep_state).sum() + (in_tree & ~keep_vertex).sum()
+        search.pruned_for = c
+        if removable < self.config.prune_fraction * len(search.X):
+            return
+        keep_vertex = _connected_to_root(search.parent, keep_vertex)
+        order = np.flatnonzero(keep_state)
+        remap = np.full(len(search.X), -1)
+        remap[order] = np.arange(len(order))
+        search.X, search.ids = search.X[order], search.ids[order]
+        vertex = keep_vertex[order]
+        search.g = np.where(vertex, search.g[order], np.inf)
+        search.parent = np.where(vertex, remap[np.maximum(search.parent[order], 0)], -1)
+        search.parent[0] = -1
+        search.edge_cost = np.where(vertex, search.edge_cost[order], 0.0)
+        search.expanded_before = search.expanded_before[order] & vertex
+
+    # ----- the search within a batch -----------------------------------------------------------
+    def _search_batch(self, search: _Search, batch: _Batch, clock: Budget) -> bool:
+        """Run the batch's queues; True if the batch finished, False if the budget ran out."""
+        for v in np.flatnonzero(np.isfinite(search.g)):
+            batch.push_vertex(v)
+        checks = 0
+        while True:
+            checks += 1
+            if checks % 32 == 0 and clock.exhausted():
+                return False
+            edge = batch.next_edge()
+            if edge is None:
+                return True
+            self._process_edge(search, batch, *edge, clock)
+
+    def _process_edge(self, search: _Search, batch: _Batch, u: int, j: int, clock: Budget) -> None:
+        v = int(batch.knn[u, j])
+        g = search.g
+        c_hat = batch.c_hat[u, j]
+        if g[u] + c_hat >= g[v]:
+            return
+        c_true = batch.true_cost(u, j)
+        if g[u] + c_true + batch.h_hat[v] >= search.best_cost or g[u] + c_true >= g[v]:
+            return
+        if not batch.free[u, j]:
+            return
+        was_vertex = np.isfinite(g[v])
+        old_parent = int(search.parent[v])
+        search.parent[v] = u
+        search.edge_cost[v] = c_true
+        g[v] = g[u] + c_true
+        batch.children[u].add(v)
+        if was_vertex:
+            batch.children[old_parent].discard(v)
+            batch.propagate(v)
+        batch.push_vertex(v)
+        if np.isfinite(g[1]) and g[1] < search.best_cost:
+            self._improve(search, clock)
+
+    def _improve(self, search: _Search, clock: Budget) -> None:
+        path = _extract(search.X, search.parent, 1)
+        cost = float(search.problem.cost.path_cost(path))
+        if cost < search.best_cost:
+            search.best_cost, search.best_path = cost, path
+            now = search.elapsed + clock.elapsed()
+            search.time_to_first = min(search.time_to_first, now)
+            search.history.append((now, cost))
+
+    # ----- reporting -----------------------------------------------------------------------------
+    def _result(self, search: _Search) -> PlanResult:
+        problem = search.problem
+        solved = np.isfinite(search.best_cost)
+        path = search.best_path
+        length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if solved else np.inf
+        energy = search.best_cost if solved and problem.cost.unit == "J" else (np.nan if solved else np.inf)
+        return PlanResult(
+            planner=self.name,
+            status=Status.SOLVED if solved else Status.NO_SOLUTION,
+            path=path.copy(),
+            cost=search.best_cost,
+            length=length,
+            energy=energy,
+            time_to_first=search.time_to_first,
+            cost_history=list(search.history),
+            samples=search.samples,
+            batches=search.batches,
+            edges_checked=search.edges_checked,
+            elapsed=search.elapsed,
+            extra={"batch_seconds": search.batch_seconds, "clock": self.config.clock, "states": len(search.X)},
+        )
+
+    def _snapshot(self, search: _Search, batch: _Batch) -> BatchSnapshot:
+        in_tree = np.isfinite(search.g)
+        child = np.flatnonzero(in_tree & (search.parent >= 0))
+        edges = np.stack((search.X[search.parent[child]], search.X[child]), axis=1)
+        return BatchSnapshot(
+            batch=search.batches,
+            samples=search.X[~in_tree].copy(),
+            tree_edges=edges,
+            c_best=search.best_cost,
+            c_best_at_start=batch.c_best_at_start,
+            foci=(search.X[0].copy(), search.X[1].copy()),
+            edges_popped=batch.popped,
+            queue_peak=batch.queue_peak,
+            queued_edges=batch.first_queue,
+        )
+
+
+def _connected_to_root(parent: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """keep, minus every vertex whose chain of parents back to the root (index 0) leaves `keep`."""
+    ok = keep.copy()
+    while True:
+        has_parent = parent >= 0
+        nxt = ok & (~has_parent | ok[np.maximum(parent, 0)])
+        nxt[0] = keep[0]
+        if np.array_equal(nxt, ok):
+            return ok
+        ok = nxt
+
+
+def _extract(X: np.ndarray, parent: np.ndarray, v: int) -> np.ndarray:
+    chain = [v]
+    while parent[chain[-1]] >= 0:
+        chain.append(int(parent[chain[-1]]))
+    return X[chain[::-1]].copy()
+

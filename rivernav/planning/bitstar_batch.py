@@ -1,0 +1,261 @@
+"""One BIT* batch: the neighbourhoods, heuristic costs and collision results precomputed for the batch's
+fixed set of states, and the vertex and edge queues that search it (see `bitstar.py` for the algorithm).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+
+from rivernav.energy import LengthCost
+
+
+class EdgeCache:
+    """Collision results of edges already checked, keyed by the stable ids of their two end states."""
+
+    def __init__(self):
+        self.keys = np.empty(0, dtype=np.int64)
+        self.free = np.empty(0, dtype=bool)
+
+    @staticmethod
+    def key(ids_a: np.ndarray, ids_b: np.ndarray) -> np.ndarray:
+        lo, hi = np.minimum(ids_a, ids_b), np.maximum(ids_a, ids_b)
+        return lo.astype(np.int64) << 31 | hi.astype(np.int64)
+
+    def lookup(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(known, free) for each key; `free` is meaningful only where known."""
+        known, free = np.zeros(len(keys), bool), np.zeros(len(keys), bool)
+        if len(self.keys) == 0 or len(keys) == 0:
+            return known, free
+        order = np.argsort(keys)  # sorted needles make searchsorted several times faster
+        pos = np.minimum(np.searchsorted(self.keys, keys[order]), len(self.keys) - 1)
+        known[order] = self.keys[pos] == keys[order]
+        free[order] = self.free[pos]
+        return known, free & known
+
+    def add(self, keys: np.ndarray, free: np.ndarray) -> None:
+        keys = np.concatenate((self.keys, keys))
+        order = np.argsort(keys, kind="stable")
+        self.keys, self.free = keys[order], np.concatenate((self.free, free))[order]
+
+
+def cost_traits(cost) -> tuple[bool, bool]:
+    """(lower bound is the true segment cost, cost charges for turning): lets BIT* skip needless work."""
+    exact = isinstance(cost, LengthCost) or bool(getattr(cost, "lower_bound_is_exact", False))
+    if hasattr(cost, "turning"):
+        return exact, bool(cost.turning)
+    if isinstance(cost, LengthCost):
+        return exact, False
+    # Probe with a U-turn and a right angle: any turning charge shows as a difference.
+    a = np.array([[0.0, 0.0], [0.0, 0.0]])
+    b = np.array([[1.0, 0.0], [0.0, 1.0]])
+    prev = np.array([[1.0, 0.0], [-1.0, 0.0]])
+    with np.errstate(all="ignore"):
+        plain, turned = cost.segment_costs(a, b), cost.segment_costs(a, b, prev)
+    return exact, not np.allclose(plain, turned, equal_nan=True)
+
+
+def neighbour_count(n: int, rewire_factor: float) -> int:
+    """k-nearest RGG constant in 2-D: k = ceil(rf (e + e/d) log n) (Karaman and Frazzoli 2011; OMPL)."""
+    return int(math.ceil(rewire_factor * (math.e + math.e / 2) * math.log(max(n, 2))))
+
+
+def neighbour_radius(n: int, rewire_factor: float, area: float) -> float:
+    """r-disc RGG radius in 2-D over the informed *water* area (OMPL uses the whole map's, too large here)."""
+    return rewire_factor * 2.0 * math.sqrt(1.5) * math.sqrt(area / math.pi) * math.sqrt(math.log(max(n, 2)) / n)
+
+
+class _Batch:
+    """Precomputed neighbour tables (n x k) and the two queues of one BIT* batch."""
+
+    def __init__(self, planner, search):
+        self.planner, self.search = planner, search
+        self.c_best_at_start = search.best_cost
+        n = len(search.X)
+        self.expanded = np.zeros(n, dtype=bool)
+        self.vq: list = []
+        self.eq: list = []
+        self.popped = 0
+        self.queue_peak = 0
+        self.first_queue = np.empty((0, 2, 2))
+        self.record = planner.observer is not None
+        self.children: list[set] = [set() for _ in range(n)]
+        for c in np.flatnonzero(search.parent >= 0):
+            self.children[search.parent[c]].add(int(c))
+
+    @classmethod
+    def build(cls, planner, search) -> _Batch:
+        batch = cls(planner, search)
+        batch._neighbours()
+        batch._edge_tables()
+        return batch
+
+    # ----- precomputation: one vectorised pass over the batch's states ---------------------------------
+    def _neighbours(self) -> None:
+        search, cfg = self.search, self.planner.config
+        X, n = search.X, len(search.X)
+        if cfg.neighbours == "k":
+            k, radius = min(neighbour_count(n, cfg.rewire_factor), n - 1), np.inf
+        else:
+            k = min(cfg.max_radius_neighbours, n - 1)
+            radius = neighbour_radius(n, cfg.rewire_factor, search.sampler.informed_area(search.best_cost))
+        dist, idx = self.planner._knn(X, k, radius)
+        dist, idx = dist.reshape(n, -1), idx.reshape(n, -1)
+        rows = np.arange(n)[:, None]
+        valid = (idx < n) & (idx != rows) & (idx != 0)  # no edge back into the start
+        valid[1] = False  # the goal ends paths; edges out of it cannot help a solution
+        self.knn = np.where(valid, idx, 0)
+        self.valid = valid
+        self._dist = dist
+
+    def _edge_tables(self) -> None:
+        search, planner = self.search, self.planner
+        problem, X, n = search.problem, search.X, len(search.X)
+        cost = problem.cost
+        exact, self.turning = cost_traits(cost)
+        goal = np.repeat(X[1:2], n, 0)
+        self.h_hat = planner._map(cost.lower_bound, X, goal)
+        g_hat = planner._map(cost.lower_bound, np.repeat(X[0:1], n, 0), X)
+        u_idx, j_idx = np.nonzero(self.valid)
+        v_idx = self.knn[u_idx, j_idx]
+        if isinstance(cost, LengthCost):  # the k-d tree already measured these lengths
+            c_hat_flat = self._dist[u_idx, j_idx]
+        else:
+            c_hat_flat = planner._map(cost.lower_bound, X[u_idx], X[v_idx])
+        self.c_hat = np.full(self.knn.shape, np.inf)
+        self.c_hat[u_idx, j_idx] = c_hat_flat
+        # Edges that could still improve the solution: g(u) >= g^(u), so others never pass the first test.
+        useful = g_hat[u_idx] + c_hat_flat + self.h_hat[v_idx] < search.best_cost
+        u_idx, j_idx, v_idx = u_idx[useful], j_idx[useful], v_idx[useful]
+        self.useful = np.zeros(self.knn.shape, dtype=bool)
+        self.useful[u_idx, j_idx] = True
+        self.free = np.zeros(self.knn.shape, dtype=bool)
+        self.free[u_idx, j_idx] = self._collision_free(X, u_idx, v_idx)
+        # c^(u, v) + h^(v) per useful edge (inf elsewhere): expansion adds g(u) and compares with c_best.
+        self.c_plus_h = np.full(self.knn.shape, np.inf)
+        self.c_plus_h[u_idx, j_idx] = c_hat_flat[useful] + self.h_hat[v_idx]
+        if exact:
+            self.base_cost = self.c_hat
+        else:
+            self.base_cost = np.full(self.knn.shape, np.inf)
+            with np.errstate(invalid="ignore"):
+                self.base_cost[u_idx, j_idx] = planner._map(cost.segment_costs, X[u_idx], X[v_idx])
+
+    def _collision_free(self, X: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Collision result of each edge u[i] -> v[i], checking each unseen undirected edge once, in one batch."""
+        search = self.search
+        keys = EdgeCache.key(search.ids[u], search.ids[v])
+        known, free = search.cache.lookup(keys)
+        new_keys, first, inverse = np.unique(keys[~known], return_index=True, return_inverse=True)
+        if len(new_keys):
+            todo = np.flatnonzero(~known)[first]
+            grid, clearance = search.problem.grid, search.problem.clearance
+            result = self.planner._map(lambda a, b: grid.segments_free(a, b, clearance), X[u[todo]], X[v[todo]])
+            search.edges_checked += len(new_keys)
+            search.cache.add(new_keys, result)
+            free[~known] = result[inverse.ravel()]
+        return free
+
+    # ----- the queues ------------------------------------------------------------------------------------
+    def push_vertex(self, v: int) -> None:
+        """(Re)queue a vertex whose cost-to-come is new, so it is expanded (again) with its current cost."""
+        g = self.search.g[v]
+        key = g + self.h_hat[v]
+        if key < self.search.best_cost:
+            heapq.heappush(self.vq, (key, g, v))
+            self.expanded[v] = False
+
+    def expand(self, v: int) -> None:
+        """Queue v's outgoing edges that could help: to samples, and (if v is new) rewiring edges to vertices."""
+        search = self.search
+        self.expanded[v] = True
+        gv = search.g[v]
+        f = gv + self.c_plus_h[v]
+        ok = f < search.best_cost
+        if not ok.any():
+            return
+        nb = self.knn[v]
+        g_nb = search.g[nb]
+        if search.expanded_before[v]:
+            ok &= g_nb == np.inf
+        else:
+            c_hat = self.c_hat[v]
+            ok &= (g_nb == np.inf) | ((gv + c_hat < g_nb) & (search.parent[nb] != v) & (nb != search.parent[v]))
+        c_hat = self.c_hat[v]
+        eq = self.eq
+        for j in ok.nonzero()[0].tolist():
+            heapq.heappush(eq, (f[j], gv + c_hat[j], gv, v, j))
+        if len(eq) > self.queue_peak:
+            self.queue_peak = len(eq)
+
+    def next_edge(self) -> tuple[int, int] | None:
+        """The best queued edge (u, column of v in u's neighbour row), or None when the batch is done.
+
+        Vertices are expanded while their key is no worse than the best edge's (the 2015 paper's rule);
+        entries queued under an old cost-to-come are stale and skipped.
+        """
+        g, vq, eq, expanded = self.search.g, self.vq, self.eq, self.expanded
+        while True:
+            while vq and (not eq or vq[0][0] <= eq[0][0]):
+                key, gv, v = heapq.heappop(vq)
+                if gv != g[v] or expanded[v]:
+                    continue
+                if key >= self.search.best_cost:
+                    vq.clear()
+                    break
+                self.expand(v)
+            if not eq:
+                return None
+            key, _, gu, u, j = heapq.heappop(eq)
+            if gu != g[u]:
+                continue
+            if key >= self.search.best_cost:
+                eq.clear()
+                vq.clear()
+                return None
+            if self.record and self.popped == 0:
+                self._record_queue()
+            self.popped += 1
+            return u, j
+
+    def true_cost(self, u: int, j: int) -> float:
+        """c(u, v), with the turn at u from its current parent when the cost charges for turning."""
+        search = self.search
+        p = search.parent[u]
+        if not self.turning or p < 0:
+            return float(self.base_cost[u, j])
+        X = search.X
+        v = self.knn[u, j]
+        with np.errstate(invalid="ignore"):
+            return float(search.problem.cost.segment_costs(X[u : u + 1], X[v : v + 1], X[p : p + 1])[0])
+
+    def propagate(self, v: int) -> None:
+        """v was rewired: re-cost the edges to its children (turning at v) and pass the change down the subtree."""
+        search = self.search
+        g, X, parent = search.g, search.X, search.parent
+        kids = sorted(self.children[v])
+        if kids and self.turning:
+            with np.errstate(invalid="ignore"):
+                p = parent[v]
+                here, before = np.repeat(X[v : v + 1], len(kids), 0), np.repeat(X[p : p + 1], len(kids), 0)
+                search.edge_cost[kids] = search.problem.cost.segment_costs(here, X[kids], before)
+        frontier = [v]
+        while frontier:
+            nxt = []
+            for p in frontier:
+                kids = list(self.children[p])
+                if not kids:
+                    continue
+                g[kids] = g[p] + search.edge_cost[kids]
+                for c in kids:
+                    self.push_vertex(c)
+                nxt.extend(kids)
+            frontier = nxt
+
+    def _record_queue(self) -> None:
+        best = heapq.nsmallest(500, self.eq)
+        X = self.search.X
+        self.first_queue = np.array([[X[u], X[self.knn[u, j]]] for _, _, _, u, j in best]).reshape(-1, 2, 2)
+
