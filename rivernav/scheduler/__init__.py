@@ -6,7 +6,9 @@
 - `simulate_schedule(tasks, topology, policy)`: makespan and energy of P/E-aware vs naive placement.
 """
 
-from rivernav.scheduler.executor import COMPUTE, KINDS, LIGHT, AffinityExecutor, WorkerStats, submit
+from rivernav.scheduler.executor import COMPUTE, KINDS, LIGHT, AffinityExecutor, WorkerStats, steal_margins, submit
+from rivernav.scheduler.gantt import plot_gantt
+from rivernav.scheduler.simulation import POLICIES, CoreModel, ScheduleResult, Slot, mixed_workload, simulate_schedule
 from rivernav.scheduler.topology import (
     DEFAULT_HYBRID_SPEED_RATIO,
     CoreTopology,
@@ -20,11 +22,19 @@ __all__ = [
     "DEFAULT_HYBRID_SPEED_RATIO",
     "KINDS",
     "LIGHT",
+    "POLICIES",
     "AffinityExecutor",
+    "CoreModel",
     "CoreTopology",
+    "ScheduleResult",
+    "Slot",
     "TopologyWarning",
     "WorkerStats",
     "format_cpulist",
+    "mixed_workload",
     "parse_cpulist",
+    "plot_gantt",
+    "simulate_schedule",
+    "steal_margins",
     "submit",
 ]

@@ -5,11 +5,13 @@ evaluation, DQN inference) for P-workers and light work (I/O, monitoring, bookke
 A class with no workers sends its kind to the other class.
 
 Work stealing, the rule: a worker first takes its own class's queue; when that is empty it takes the
-other class's oldest task if more of those are queued than the other class has idle (or waking)
-workers to start them. Such a task would otherwise wait for a busy worker, so starting it now on the
-"wrong" core shortens the makespan unless an owner frees up within (speed ratio - 1) x its run time,
-which the executor cannot know. An E-worker therefore never takes compute work while a P-worker is
-idle, and a P-worker takes light work only when its own queue is empty.
+other class's oldest task if more of those are queued than the other class's idle (or waking) workers
+will start, plus a margin (`steal_margins`). A P-worker takes light work whenever it would otherwise
+wait (it runs light work no slower), so its margin is 0. An E-worker runs compute work r times slower
+(r = `topology.speed_ratio`); with n_p busy P-workers and tasks of similar size, the q-th queued task
+would finish on a P-worker after about q / n_p P-task times, on this E-worker after r of them, so it
+steals only when q > n_p (r - 1): then starting it now shortens the makespan. An E-worker therefore
+never takes compute work while a P-worker is idle.
 
 Mode "thread" pins each worker thread with `os.sched_setaffinity(0, cpus)` (on Linux pid 0 is the
 calling thread); NumPy, SciPy and torch release the GIL, so threads run in parallel. Mode "process"
@@ -63,8 +65,9 @@ class WorkerStats:
 class _Dispatch:
     """State shared by the executor and its workers (not the executor itself, so it can be collected)."""
 
-    def __init__(self, n_p: int, n_e: int):
+    def __init__(self, n_p: int, n_e: int, margin: dict[str, float]):
         self.lock = threading.Lock()
+        self.margin = margin  # extra queued tasks of a class before the other class steals from it
         self.queues = {P: deque(), E: deque()}
         self.idle = {P: [], E: []}  # wake locks of sleeping workers, held while they sleep
         # Workers woken (or starting) but not yet back at the queues: the other class leaves work to them.
@@ -75,7 +78,7 @@ class _Dispatch:
         """Under the lock, after queueing on `home`: the wake lock of the worker that should start it."""
         other = E if home == P else P
         for cls in (home, other):
-            if self.idle[cls] and (cls == home or len(self.queues[home]) > self.waking[home]):
+            if self.idle[cls] and (cls == home or len(self.queues[home]) > self.waking[home] + self.margin[home]):
                 self.waking[cls] += 1
                 return self.idle[cls].pop()
         return None
@@ -115,7 +118,7 @@ class AffinityExecutor(Executor):
         self.mode = mode
         _check_cpus_allowed(self.topology)
         self._home = {COMPUTE: P if self.topology.n_p else E, LIGHT: E if self.topology.n_e else P}
-        self._dispatch = _Dispatch(self.topology.n_p, self.topology.n_e)
+        self._dispatch = _Dispatch(self.topology.n_p, self.topology.n_e, steal_margins(self.topology))
         self._stats: list[WorkerStats] = []
         self._threads: list[threading.Thread] = []
         ready = threading.Barrier(self.topology.n_workers + 1)
@@ -200,6 +203,18 @@ def submit(executor: Executor, fn, /, *args, kind: str = COMPUTE, **kwargs) -> F
     return executor.submit(fn, *args, **kwargs)
 
 
+def steal_margins(topology: CoreTopology, light_speedup: float = 1.0) -> dict[str, float]:
+    """Queued tasks of each class, beyond its idle workers, before the other class steals (module docstring).
+
+    "P": E-workers steal compute work once n_p (r - 1) tasks wait; "E": P-workers steal light work at once
+    unless they run it slower than E-workers (`light_speedup` < 1).
+    """
+    return {
+        P: topology.n_p * max(0.0, topology.speed_ratio - 1.0),
+        E: topology.n_e * max(0.0, 1.0 / light_speedup - 1.0),
+    }
+
+
 def _check_cpus_allowed(topology: CoreTopology) -> None:
     if not _CAN_PIN:
         return
@@ -231,7 +246,7 @@ def _worker_loop(dispatch: _Dispatch, stats: WorkerStats, ready: threading.Barri
     """Take work by the stealing rule in the module docstring; sleep on a private lock when there is none."""
     own = stats.core_class
     other = E if own == P else P
-    own_queue, other_queue = dispatch.queues[own], dispatch.queues[other]
+    own_queue, other_queue, margin = dispatch.queues[own], dispatch.queues[other], dispatch.margin[other]
     stats.native_id, stats.pinned = threading.get_native_id(), _pin(stats.cpus)
     pool = None
     if context is not None:
@@ -250,7 +265,7 @@ def _worker_loop(dispatch: _Dispatch, stats: WorkerStats, ready: threading.Barri
                 stolen = False
                 if own_queue:
                     item = own_queue.popleft()
-                elif other_queue and len(other_queue) > len(dispatch.idle[other]) + dispatch.waking[other]:
+                elif other_queue and len(other_queue) > len(dispatch.idle[other]) + dispatch.waking[other] + margin:
                     item, stolen = other_queue.popleft(), True
                 elif dispatch.closed:
                     return
