@@ -24,6 +24,8 @@ on another map: what matters for steering is where things are relative to the bo
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from rivernav.maps import GridMap
@@ -87,21 +89,26 @@ def observe(
     velocity_scale: float,
 ) -> tuple[np.ndarray, dict]:
     """The 36-dim float32 observation and its raw parts (metres) for drawing and tests."""
+    seen = nearest_obstacles(position, obstacle_pos, 3, sensor_range)
+    k, m = len(waypoints), len(seen)
+    # Every relative vector at once: goal, waypoints, obstacle positions, obstacle velocities.
+    rel = np.concatenate(((goal - position)[None], waypoints - position, obstacle_pos[seen] - position,
+                          obstacle_vel[seen] - ground_velocity))
+    c, s = math.cos(heading), math.sin(heading)
+    body = rel @ np.array([[c, -s], [s, c]])  # rows (east, north) -> (forward, left)
+    norm = np.hypot(body[:, 0], body[:, 1])
+    scale = np.full(len(body), sensor_range)
+    scale[1 + k + m :] = velocity_scale
+    scaled = body / np.maximum(norm, scale)[:, None]
     obs = np.zeros(OBS_DIM)
     obs[0] = 2 * position[0] / grid.width - 1
     obs[1] = 2 * position[1] / grid.height - 1
     obs[2] = wrap_angle(heading) / np.pi
-    goal_rel = to_body((goal - position)[None, :], heading)
-    obs[3:5] = norm_clip(goal_rel, sensor_range)[0]
-    obs[5] = min(np.hypot(*goal_rel[0]) / np.hypot(grid.width, grid.height), 1.0)
-    if len(waypoints):
-        wp = norm_clip(to_body(waypoints - position, heading), sensor_range)
-        obs[6 : 6 + wp.size] = wp.ravel()
-    seen = nearest_obstacles(position, obstacle_pos, 3, sensor_range)
-    if len(seen):
-        rel_pos = to_body(obstacle_pos[seen] - position, heading) / sensor_range
-        rel_vel = norm_clip(to_body(obstacle_vel[seen] - ground_velocity, heading), velocity_scale)
-        obs[16 : 16 + 4 * len(seen)] = np.column_stack((rel_pos, rel_vel)).ravel()
+    obs[3:5] = scaled[0]
+    obs[5] = min(norm[0] / math.hypot(grid.width, grid.height), 1.0)
+    obs[6 : 6 + 2 * k] = scaled[1 : 1 + k].ravel()
+    if m:
+        obs[16 : 16 + 4 * m] = np.hstack((scaled[1 + k : 1 + k + m], scaled[1 + k + m :])).ravel()
     rays = grid.ray_distances(position[None, :], (heading + TENTACLE_OFFSETS)[None, :], sensor_range)[0]
     obs[28:36] = 2 * rays / sensor_range - 1
     obs = np.clip(obs.astype(np.float32), -1.0, 1.0)

@@ -34,10 +34,11 @@ import math
 import gymnasium as gym
 import numpy as np
 
+from rivernav.env.collision import closest_approach
 from rivernav.env.config import EnvConfig, RewardConfig
 from rivernav.env.guidance import PathGuide
 from rivernav.env.observation import OBS_DIM, nearest_obstacles, observe, wrap_angle
-from rivernav.env.physics import default_vessel, flow_for, route_planner
+from rivernav.env.physics import PointCurrent, default_vessel, flow_for, route_planner
 from rivernav.env.traffic import Traffic
 from rivernav.errors import RivernavError
 from rivernav.maps import GridMap, as_points, bundled_map_names, load_map
@@ -57,13 +58,13 @@ def resolve_map(name_or_grid) -> GridMap:
     return load_map(name_or_grid)
 
 
-def closest_approach(rel_start: np.ndarray, rel_end: np.ndarray) -> np.ndarray:
-    """Minimum |rel| over a step along which each relative vector moves linearly start -> end."""
-    d = rel_end - rel_start
-    dd = np.einsum("ij,ij->i", d, d)
-    t = np.clip(-np.einsum("ij,ij->i", rel_start, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-    closest = rel_start + t[:, None] * d
-    return np.hypot(closest[:, 0], closest[:, 1])
+def _segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> float:
+    """Distance from point p to segment a-b, in scalar arithmetic (one segment per step)."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    px, py = p[0] - a[0], p[1] - a[1]
+    dd = dx * dx + dy * dy
+    t = 0.0 if dd == 0 else min(max((px * dx + py * dy) / dd, 0.0), 1.0)
+    return math.hypot(px - t * dx, py - t * dy)
 
 
 class RiverEnv(gym.Env):
@@ -97,6 +98,10 @@ class RiverEnv(gym.Env):
             return
         self.grid = grid
         self.flow = flow_for(grid, float(self.config.mean_current))
+        self.max_current = self.flow.max_speed  # a property computed over the whole grid: read it once
+        self.current_at = PointCurrent(self.flow)
+        # Land is surely out of reach of a step that starts this far from it (see collision.tracks_clear).
+        self.land_margin = self.config.land_clearance + math.sqrt(2.0) * grid.resolution
         cfg = self.config
         self.traffic = Traffic(grid, cfg.n_obstacles, cfg.obstacle_speed_ratio * self.speed, cfg.obstacle_noise,
                                cfg.traffic_redraw_s)
@@ -168,7 +173,7 @@ class RiverEnv(gym.Env):
         self.start, self.goal, path = self._route(options)
         step_length = self.speed * cfg.dt
         # Window of the path projection: the most arc length one step can gain, twice over (corners).
-        self.guide = PathGuide(path, cfg.waypoint_spacing, 2.0 * (self.speed + self.flow.max_speed) * cfg.dt)
+        self.guide = PathGuide(path, cfg.waypoint_spacing, 2.0 * (self.speed + self.max_current) * cfg.dt)
         self.position = self.start.astype(float).copy()
         lead = path[1] - path[0]
         self.heading = float(options.get("heading", math.atan2(lead[1], lead[0])))
@@ -199,11 +204,11 @@ class RiverEnv(gym.Env):
         self.steps += 1
         self.energy_used += self.energy_per_step
 
-        hit_land = not self.grid.segments_free(old_pos[None], self.position[None], cfg.land_clearance)[0]
+        hit_land = self._hits_land(old_pos, self.position)
         gaps = closest_approach(old_traffic - old_pos, self.traffic.positions - self.position)
         nearest_gap = float(gaps.min()) if len(gaps) else math.inf
         hit_vessel = nearest_gap <= cfg.safe_radius
-        at_goal = closest_approach((self.goal - old_pos)[None], (self.goal - self.position)[None])[0] <= cfg.goal_radius
+        at_goal = _segment_point_distance(old_pos, self.position, self.goal) <= cfg.goal_radius
         collision = "land" if hit_land else "vessel" if hit_vessel else None
 
         progress, self.deviation = self.guide.project(self.position, self.progress)
@@ -241,8 +246,22 @@ class RiverEnv(gym.Env):
         return bonus
 
     def _ground_velocity(self) -> np.ndarray:
-        through_water = self.speed * np.array([math.cos(self.heading), math.sin(self.heading)])
-        return through_water + self.flow.velocity(self.position[None])[0]
+        cu, cv = self.current_at(self.position[0], self.position[1])
+        return np.array([self.speed * math.cos(self.heading) + cu, self.speed * math.sin(self.heading) + cv])
+
+    def _hits_land(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Whether the track a -> b touches land (exact; the cheap scalar test settles most steps)."""
+        row, col = self._cell(a)
+        step = math.hypot(b[0] - a[0], b[1] - a[1])
+        inside = 0.0 <= b[0] < self.grid.width and 0.0 <= b[1] < self.grid.height
+        if inside and 0 <= row < self.grid.shape[0] and 0 <= col < self.grid.shape[1]:
+            if self.grid.distance_field.item(row, col) - self.land_margin > step:
+                return False
+        return not self.grid.segments_free(a[None], b[None], self.config.land_clearance)[0]
+
+    def _cell(self, p: np.ndarray) -> tuple[int, int]:
+        res = self.grid.resolution
+        return math.floor(self.grid.shape[0] - p[1] / res), math.floor(p[0] / res)
 
     def _observe(self):
         waypoints = self.guide.next_waypoints(self.progress, self.config.n_waypoints)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rivernav.env.collision import tracks_clear
 from rivernav.maps import GridMap
 
 # Candidate spawn points drawn per obstacle per round; water near the path is a small part of the map.
@@ -59,7 +60,7 @@ class Traffic:
             self.velocities = self._random_velocities(rng, self.n)
             self.next_redraw += self.redraw_s
         proposed = self.positions + self.velocities * dt + rng.normal(0.0, self.noise_std, (self.n, 2))
-        ok = self.grid.segments_free(self.positions, proposed)
+        ok = tracks_clear(self.grid, self.positions, proposed)
         self.positions = np.where(ok[:, None], proposed, self.positions)
         blocked = ~ok
         if blocked.any():
