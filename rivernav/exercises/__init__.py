@@ -1,0 +1,20 @@
+"""Classroom exercises: one module per exercise, each with a `check(...)` that gives the student feedback.
+
+| module                   | the student writes                                   | the check uses               |
+|--------------------------|------------------------------------------------------|------------------------------|
+| `ex1_informed_sampler`   | `sample_informed(start, goal, c_best, n, rng)`       | KS / chi-square, InformedSampler |
+| `ex2_current_route`      | a prediction: which side of the island, per current  | FlowField, EnergyCost, AStar |
+| `ex3_reward_term`        | `proximity_penalty(gap, safe_radius, caution_radius)`| RewardConfig, RiverEnv       |
+| `ex4_epsilon`            | `decays_to_floor`, `decay_for`, `floor_episode`      | DQNConfig, DQNAgent          |
+| `ex5_scheduling`         | a placement policy for tasks on a 2P+4E topology     | CoreTopology, the scheduler  |
+
+The notebooks are in `notebooks/exercises/`; reference solutions live apart, in
+`rivernav.exercises.solutions` (for teachers and for the tests that run every solution through its check).
+Modules are imported lazily, so `check` of one exercise never pays for another's imports (torch, ...).
+"""
+
+from rivernav.exercises.feedback import Feedback
+
+EXERCISES = ("ex1_informed_sampler", "ex2_current_route", "ex3_reward_term", "ex4_epsilon", "ex5_scheduling")
+
+__all__ = ["EXERCISES", "Feedback"]

@@ -1,0 +1,1 @@
+"""Reference solutions, one module per exercise (same names as `rivernav.exercises`). Teachers: spoilers."""
