@@ -175,7 +175,7 @@ class RiverEnv(gym.Env):
         # Window of the path projection: the most arc length one step can gain, twice over (corners).
         self.guide = PathGuide(path, cfg.waypoint_spacing, 2.0 * (self.speed + self.max_current) * cfg.dt)
         self.position = self.start.astype(float).copy()
-        lead = path[1] - path[0]
+        lead = self.guide.points[1] - self.guide.points[0]  # the guide has dropped repeated points
         self.heading = float(options.get("heading", math.atan2(lead[1], lead[0])))
         self.ground_velocity = self._ground_velocity()
         self.progress, self.deviation = self.guide.project(self.position, 0.0)

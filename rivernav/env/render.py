@@ -1,0 +1,74 @@
+"""Drawing the env: the map, the global path, the traffic, the vessel and what it senses.
+
+`draw_state(ax, env)` draws onto any matplotlib axes (the notebooks use it); `render_rgb(env)` draws
+into an off-screen Agg canvas and returns the RGB frame for `render_mode="rgb_array"`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from rivernav.env.observation import TENTACLE_OFFSETS
+
+LAND, WATER = (0.80, 0.74, 0.60), (0.72, 0.85, 0.95)
+
+
+def map_image(grid) -> np.ndarray:
+    """RGB image of land and water, row 0 north (imshow with origin='upper' and `grid.extent`)."""
+    return np.where(grid.occupancy[..., None], LAND, WATER)
+
+
+def draw_state(ax, env, sensed: bool = True, zoom: float | None = None) -> None:
+    """The map, path, waypoints, goal, traffic and vessel; with `sensed`, the rays and seen obstacles too.
+
+    `zoom` (metres) crops to a square of that half-width around the vessel.
+    """
+    env = env.unwrapped
+    ax.imshow(map_image(env.grid), extent=env.grid.extent, origin="upper", interpolation="nearest")
+    path = env.guide.points
+    ax.plot(path[:, 0], path[:, 1], "-", color="tab:blue", lw=1.2, label="global path")
+    ax.plot(*env.start, "o", color="tab:green", ms=6, label="start")
+    ax.plot(*env.goal, "*", color="tab:red", ms=12, label="goal")
+    obstacles = env.traffic.positions
+    if len(obstacles):
+        ax.scatter(obstacles[:, 0], obstacles[:, 1], s=25, color="tab:orange", edgecolor="k", zorder=4,
+                   label="traffic")
+        ax.quiver(obstacles[:, 0], obstacles[:, 1], env.traffic.velocities[:, 0], env.traffic.velocities[:, 1],
+                  color="tab:orange", angles="xy", scale_units="xy", scale=1 / 120.0, width=0.004, zorder=4)
+    x, y = env.position
+    if sensed:
+        parts = env.last_parts
+        ends = env.position + parts["rays"][:, None] * np.column_stack(
+            (np.cos(env.heading + TENTACLE_OFFSETS), np.sin(env.heading + TENTACLE_OFFSETS)))
+        for end in ends:
+            ax.plot([x, end[0]], [y, end[1]], "-", color="0.3", lw=0.8)
+        wp = parts["waypoints"]
+        if len(wp):
+            ax.plot(wp[:, 0], wp[:, 1], "s", color="tab:purple", ms=5, label="next waypoints")
+        for i in parts["seen"]:
+            ax.plot([x, obstacles[i, 0]], [y, obstacles[i, 1]], ":", color="tab:orange", lw=1.2)
+    ax.plot(x, y, "o", color="k", ms=6, label="vessel")
+    ax.annotate("", xy=(x + 120 * math.cos(env.heading), y + 120 * math.sin(env.heading)), xytext=(x, y),
+                arrowprops={"arrowstyle": "->", "color": "k", "lw": 1.5})
+    if zoom:
+        ax.set_xlim(x - zoom, x + zoom)
+        ax.set_ylim(y - zoom, y + zoom)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+
+
+def render_rgb(env, size_px: int = 480) -> np.ndarray:
+    """The current state as an (size_px, size_px, 3) uint8 RGB frame."""
+    dpi = 80
+    fig = Figure(figsize=(size_px / dpi, size_px / dpi), dpi=dpi)
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_axes((0, 0, 1, 1))
+    draw_state(ax, env, sensed=True)
+    ax.set_axis_off()
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
