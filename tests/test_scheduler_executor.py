@@ -196,3 +196,11 @@ def test_dropped_executor_stops_its_workers():
     for thread in threads:
         thread.join(TIMEOUT)
         assert not thread.is_alive()
+
+
+def test_workloads_give_the_same_answer_everywhere():
+    from rivernav.scheduler.workloads import numpy_kernel, python_loop
+
+    with AffinityExecutor(spec("1P+1E"), mode="process") as ex:
+        assert ex.submit(python_loop, 1000).result(TIMEOUT) == sum(i * i % 7 for i in range(1000))
+        assert ex.submit(numpy_kernel, 1000, 3, kind="light").result(TIMEOUT) == numpy_kernel(1000, 3)

@@ -1,6 +1,7 @@
 """CoreTopology: sysfs parsing against fixture trees, allowed-CPU intersection, teaching specs."""
 
 import os
+import threading
 import warnings
 from pathlib import Path
 
@@ -9,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from rivernav.errors import RivernavError
-from rivernav.scheduler import CoreTopology, TopologyWarning, format_cpulist, parse_cpulist
+from rivernav.scheduler import CoreTopology, TopologyWarning, format_cpulist, kernel_affinity, parse_cpulist
 from rivernav.scheduler.topology import DEFAULT_HYBRID_SPEED_RATIO
 
 SYSFS = Path(__file__).parent / "fixtures" / "sysfs"
@@ -155,3 +156,12 @@ def test_topology_validates_itself():
         CoreTopology(frozenset({0}), frozenset(), 1, 2)
     with pytest.raises(RivernavError, match="speed_ratio"):
         CoreTopology(frozenset({0}), frozenset(), 1, 0, speed_ratio=0.0)
+
+
+def test_kernel_affinity_reads_proc_status(tmp_path):
+    task = tmp_path / "self/task/42"
+    task.mkdir(parents=True)
+    (task / "status").write_text("Name:\tpython\nCpus_allowed:\t5\nCpus_allowed_list:\t0,2-3\n")
+    assert kernel_affinity(42, tmp_path) == {0, 2, 3}
+    assert kernel_affinity(7, tmp_path) is None
+    assert kernel_affinity(threading.get_native_id()) == os.sched_getaffinity(0)

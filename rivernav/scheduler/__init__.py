@@ -14,6 +14,7 @@ from rivernav.scheduler.topology import (
     CoreTopology,
     TopologyWarning,
     format_cpulist,
+    kernel_affinity,
     parse_cpulist,
 )
 
@@ -31,6 +32,7 @@ __all__ = [
     "TopologyWarning",
     "WorkerStats",
     "format_cpulist",
+    "kernel_affinity",
     "mixed_workload",
     "parse_cpulist",
     "plot_gantt",

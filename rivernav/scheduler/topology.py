@@ -275,3 +275,19 @@ def _by_max_freq(root: Path, usable):
     values = _per_cpu_values(root, usable, "cpufreq/cpuinfo_max_freq")
     split = None if values is None else _split_by_value(values)
     return None if split is None else (*split, "cpufreq")
+
+
+def kernel_affinity(native_id: int, proc_root: str | os.PathLike = "/proc") -> frozenset[int] | None:
+    """The kernel's own record of a thread's (or process's) allowed CPUs: `Cpus_allowed_list` in its status.
+
+    Looks for a thread of this process first, then a process with that id; None where /proc is missing.
+    """
+    root = Path(proc_root)
+    for status in (root / "self/task" / str(native_id) / "status", root / str(native_id) / "status"):
+        text = _read(status)
+        if text is None:
+            continue
+        for line in text.splitlines():
+            if line.startswith("Cpus_allowed_list:"):
+                return parse_cpulist(line.split(":", 1)[1], f"{status} Cpus_allowed_list")
+    return None
