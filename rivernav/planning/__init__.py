@@ -3,6 +3,7 @@
 from rivernav.planning.astar import AStar
 from rivernav.planning.base import Budget, Planner, PlanningProblem, PlanResult, SegmentCost, Status
 from rivernav.planning.bitstar import BatchSnapshot, BITStar, BITStarConfig
+from rivernav.planning.meo_bitstar import MEOBITStar
 from rivernav.planning.reference import reference_optimum
 from rivernav.planning.sampling import InformedSampler
 
@@ -12,6 +13,7 @@ __all__ = [
     "BatchSnapshot",
     "Budget",
     "InformedSampler",
+    "MEOBITStar",
     "PlanResult",
     "Planner",
     "PlanningProblem",

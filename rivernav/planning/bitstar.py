@@ -52,6 +52,8 @@ class BITStarConfig:
     prune: bool = True  # prune tree and samples to the informed set when a batch starts (OMPL default)
     prune_fraction: float = 0.05  # only prune if at least this fraction can go (OMPL's pruneThresholdFraction)
     clock: str = "process"  # budget clock: "process" (CPU seconds of all threads, as OMPL benchmarks) or "wall"
+    max_batches: int | None = None  # stop after this many batches in total (None: only the budget stops it);
+    # our choice, so that timing comparisons (1 vs 2 threads) can run exactly the same work
 
     def __post_init__(self):
         if int(self.batch_size) < 1:
@@ -60,6 +62,8 @@ class BITStarConfig:
             raise RivernavError(f"rewire_factor must be > 0 (OMPL uses 1.1), got {self.rewire_factor}")
         if self.neighbours not in ("k", "radius"):
             raise RivernavError(f"neighbours must be 'k' (k-nearest) or 'radius' (r-disc), got {self.neighbours!r}")
+        if self.max_batches is not None and int(self.max_batches) < 1:
+            raise RivernavError(f"max_batches must be a positive number of batches or None, got {self.max_batches}")
         if not 0 <= self.prune_fraction < 1:
             raise RivernavError(f"prune_fraction must lie in [0, 1), got {self.prune_fraction}")
         Budget.check_clock(self.clock)
@@ -94,7 +98,8 @@ class _Search:
     ids: np.ndarray  # stable id of each state, for the cross-batch collision cache
     expanded_before: np.ndarray  # expanded in an earlier batch (BIT*'s V_old: no new rewiring edges)
     next_id: int = 2
-    cache: EdgeCache = field(default_factory=EdgeCache)
+    cache: EdgeCache = field(default_factory=EdgeCache)  # collision results, per undirected edge
+    cost_cache: EdgeCache = field(default_factory=lambda: EdgeCache(float, directed=True))  # turn-free costs
     best_cost: float = np.inf
     best_path: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     pruned_for: float = np.inf
@@ -181,7 +186,8 @@ class BITStar:
 
     # ----- batches ---------------------------------------------------------------------------------
     def _run(self, search: _Search, clock: Budget) -> None:
-        while not clock.exhausted():
+        limit = self.config.max_batches
+        while not clock.exhausted() and (limit is None or search.batches < limit):
             batch = self._start_batch(search)
             finished = self._search_batch(search, batch, clock)
             search.expanded_before |= batch.expanded & np.isfinite(search.g)

@@ -13,27 +13,28 @@ from rivernav.energy import LengthCost
 
 
 class EdgeCache:
-    """Collision results of edges already checked, keyed by the stable ids of their two end states."""
+    """Values (collision results, edge costs) of edges already computed, keyed by their end states' stable ids."""
 
-    def __init__(self):
+    def __init__(self, dtype=bool, directed: bool = False):
         self.keys = np.empty(0, dtype=np.int64)
-        self.free = np.empty(0, dtype=bool)
+        self.free = np.empty(0, dtype=dtype)
+        self.directed = directed
 
-    @staticmethod
-    def key(ids_a: np.ndarray, ids_b: np.ndarray) -> np.ndarray:
-        lo, hi = np.minimum(ids_a, ids_b), np.maximum(ids_a, ids_b)
-        return lo.astype(np.int64) << 31 | hi.astype(np.int64)
+    def key(self, ids_a: np.ndarray, ids_b: np.ndarray) -> np.ndarray:
+        if not self.directed:
+            ids_a, ids_b = np.minimum(ids_a, ids_b), np.maximum(ids_a, ids_b)
+        return ids_a.astype(np.int64) << 31 | ids_b.astype(np.int64)
 
     def lookup(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(known, free) for each key; `free` is meaningful only where known."""
-        known, free = np.zeros(len(keys), bool), np.zeros(len(keys), bool)
+        known, free = np.zeros(len(keys), bool), np.zeros(len(keys), self.free.dtype)
         if len(self.keys) == 0 or len(keys) == 0:
             return known, free
         order = np.argsort(keys)  # sorted needles make searchsorted several times faster
         pos = np.minimum(np.searchsorted(self.keys, keys[order]), len(self.keys) - 1)
         known[order] = self.keys[pos] == keys[order]
         free[order] = self.free[pos]
-        return known, free & known
+        return known, np.where(known, free, 0).astype(self.free.dtype)
 
     def add(self, keys: np.ndarray, free: np.ndarray) -> None:
         keys = np.concatenate((self.keys, keys))
@@ -41,20 +42,35 @@ class EdgeCache:
         self.keys, self.free = keys[order], np.concatenate((self.free, free))[order]
 
 
-def cost_traits(cost) -> tuple[bool, bool]:
-    """(lower bound is the true segment cost, cost charges for turning): lets BIT* skip needless work."""
+def cost_traits(cost, probe_points: np.ndarray) -> tuple[bool, bool, float | None]:
+    """(lower bound is the true cost, cost charges for turning, turning cost per radian if it is exactly linear).
+
+    Probed once, through the protocol only: turning = segment_costs(a, b, prev) - segment_costs(a, b)
+    at four angles and two places. When it is rate x angle everywhere probed (as for `EnergyCost`), BIT*
+    adds the turn in scalar arithmetic at pop time instead of an ~1 ms vectorised call for one edge.
+    """
     exact = isinstance(cost, LengthCost) or bool(getattr(cost, "lower_bound_is_exact", False))
-    if hasattr(cost, "turning"):
-        return exact, bool(cost.turning)
     if isinstance(cost, LengthCost):
-        return exact, False
-    # Probe with a U-turn and a right angle: any turning charge shows as a difference.
-    a = np.array([[0.0, 0.0], [0.0, 0.0]])
-    b = np.array([[1.0, 0.0], [0.0, 1.0]])
-    prev = np.array([[1.0, 0.0], [-1.0, 0.0]])
+        return exact, False, None
+    angles = np.array([np.pi / 6, np.pi / 2, 5 * np.pi / 6, np.pi])
+    a = np.repeat(probe_points[:2], len(angles), axis=0)
+    out = np.column_stack((np.cos(angles), np.sin(angles)))
+    out = np.tile(out, (2, 1)) * 1e-3
+    b, prev = a + out, a - np.tile([[1e-3, 0.0]], (len(a), 1))
     with np.errstate(all="ignore"):
-        plain, turned = cost.segment_costs(a, b), cost.segment_costs(a, b, prev)
-    return exact, not np.allclose(plain, turned, equal_nan=True)
+        turn = cost.segment_costs(a, b, prev) - cost.segment_costs(a, b)
+    if np.allclose(turn, 0.0, atol=1e-12):
+        return exact, False, None
+    rate = turn / np.tile(angles, 2)
+    linear = np.isfinite(rate).all() and np.allclose(rate, rate[0], rtol=1e-6)
+    return exact, True, float(rate[0]) if linear else None
+
+
+def turn_angle(prev, a, b) -> float:
+    """Heading change in radians at a between prev -> a and a -> b (scalar arithmetic, for one edge)."""
+    ix, iy = a[0] - prev[0], a[1] - prev[1]
+    ox, oy = b[0] - a[0], b[1] - a[1]
+    return abs(math.atan2(ix * oy - iy * ox, ix * ox + iy * oy))
 
 
 def neighbour_count(n: int, rewire_factor: float) -> int:
@@ -114,7 +130,7 @@ class _Batch:
         search, planner = self.search, self.planner
         problem, X, n = search.problem, search.X, len(search.X)
         cost = problem.cost
-        exact, self.turning = cost_traits(cost)
+        exact, self.turning, self.turn_rate = cost_traits(cost, X[:2])
         goal = np.repeat(X[1:2], n, 0)
         self.h_hat = planner._map(cost.lower_bound, X, goal)
         g_hat = planner._map(cost.lower_bound, np.repeat(X[0:1], n, 0), X)
@@ -139,14 +155,28 @@ class _Batch:
         if exact:
             self.base_cost = self.c_hat
         else:
+            # Only edges that are collision-free need a true cost: the expensive part for an energy cost.
             self.base_cost = np.full(self.knn.shape, np.inf)
+            free = self.free[u_idx, j_idx]
+            self.base_cost[u_idx[free], j_idx[free]] = self._base_costs(X, u_idx[free], v_idx[free])
+
+    def _base_costs(self, X: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """True cost of each edge u[i] -> v[i] without turning, computed once per directed edge, in one batch."""
+        search, cost = self.search, self.search.problem.cost
+        keys = search.cost_cache.key(search.ids[u], search.ids[v])
+        known, value = search.cost_cache.lookup(keys)
+        todo = np.flatnonzero(~known)
+        if len(todo):
             with np.errstate(invalid="ignore"):
-                self.base_cost[u_idx, j_idx] = planner._map(cost.segment_costs, X[u_idx], X[v_idx])
+                fresh = self.planner._map(cost.segment_costs, X[u[todo]], X[v[todo]])
+            value[todo] = fresh
+            search.cost_cache.add(keys[todo], fresh)
+        return value
 
     def _collision_free(self, X: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Collision result of each edge u[i] -> v[i], checking each unseen undirected edge once, in one batch."""
         search = self.search
-        keys = EdgeCache.key(search.ids[u], search.ids[v])
+        keys = search.cache.key(search.ids[u], search.ids[v])
         known, free = search.cache.lookup(keys)
         new_keys, first, inverse = np.unique(keys[~known], return_index=True, return_inverse=True)
         if len(new_keys):
@@ -228,6 +258,8 @@ class _Batch:
             return float(self.base_cost[u, j])
         X = search.X
         v = self.knn[u, j]
+        if self.turn_rate is not None:
+            return float(self.base_cost[u, j]) + self.turn_rate * turn_angle(X[p], X[u], X[v])
         with np.errstate(invalid="ignore"):
             return float(search.problem.cost.segment_costs(X[u : u + 1], X[v : v + 1], X[p : p + 1])[0])
 
