@@ -5,6 +5,7 @@ from rivernav.planning.base import Budget, Planner, PlanningProblem, PlanResult,
 from rivernav.planning.bitstar import BatchSnapshot, BITStar, BITStarConfig
 from rivernav.planning.meo_bitstar import MEOBITStar
 from rivernav.planning.reference import reference_optimum
+from rivernav.planning.rrtstar import InformedRRTStar, RRTStar, RRTStarConfig
 from rivernav.planning.sampling import InformedSampler
 
 __all__ = [
@@ -22,3 +23,4 @@ __all__ = [
 ]
 __all__ += ["reference_optimum"]
 __all__ += ["AStar"]
+__all__ += ["InformedRRTStar", "RRTStar", "RRTStarConfig"]
