@@ -22,6 +22,7 @@ class Feedback:
     exercise: str
     items: list[tuple[str, str]] = field(default_factory=list)  # (PASS | FAIL | NOTE, message)
     attempted: bool = True
+    todo: str = "your function still raises NotImplementedError"  # why an unattempted exercise counts as one
 
     def ok(self, condition: bool, good: str, bad: str) -> bool:
         """Record one property: `good` is shown when it holds, `bad` (what is wrong, how to fix it) when not."""
@@ -42,7 +43,7 @@ class Feedback:
 
     def __str__(self) -> str:
         if not self.attempted:
-            return f"{self.exercise}: not attempted yet (your function still raises NotImplementedError)."
+            return f"{self.exercise}: not attempted yet ({self.todo})."
         verdict = "all checks passed" if self.passed else f"{len(self.failures)} check(s) failed"
         lines = [f"{self.exercise}: {verdict}"]
         lines += [f"  [{kind}] {message}" for kind, message in self.items]
