@@ -5,7 +5,8 @@ Used by `scripts/build_maps.py` to build the bundled real waterways (`achao`, ..
 1. `read_gshhg(data_dir, bbox)`: the GSHHG polygons (Wessel & Smith 1996) whose extent overlaps a
    lon/lat box, read with NumPy from basemap's packaging of the data (`gshhsmeta_f.dat`, a text index,
    and `gshhs_f.dat`, little-endian float32 (lon, lat) pairs). Each polygon has a level: 1 land,
-   2 lake, 3 island in a lake, 4 pond on such an island.
+   2 lake, 3 island in a lake, 4 pond on such an island. (Eurasia is stored as two halves split at
+   the dateline, ids ending in E/W; scenes far from 180 degrees never see the cut.)
 2. `LocalTransverseMercator`: a conformal projection about the scene centre on a sphere of the
    WGS84 Gaussian mean radius there. Over a 20 km scene its scale error is about 1e-6 (under a
    millimetre per 10 km from the projection, and ~3e-5 from the sphere), far below one 25 m cell.
