@@ -34,7 +34,7 @@ def river_bend(size: int = 200, resolution: float = 10.0) -> GridMap:
         land,
         resolution,
         name="river_bend",
-        provenance={"source": "synthetic: rivernav.maps.synthetic.river_bend", "license": "MIT"},
+        provenance={"source": "synthetic: rivernav.maps.synthetic.river_bend", "licence": "MIT"},
         default_start=start,
         default_goal=goal,
     )
@@ -72,7 +72,7 @@ def meander(size: int = 800, resolution: float = 25.0) -> GridMap:
         land,
         resolution,
         name="meander",
-        provenance={"source": "synthetic: rivernav.maps.synthetic.meander", "license": "MIT"},
+        provenance={"source": "synthetic: rivernav.maps.synthetic.meander", "licence": "MIT"},
         default_start=to_world(start_cell),
         default_goal=to_world(goal_cell),
     )
