@@ -1,0 +1,153 @@
+"""The planner protocol, checked for every planner exported from `rivernav.planning` (baselines included)."""
+
+from __future__ import annotations
+
+import inspect
+import time
+
+import numpy as np
+import pytest
+
+import rivernav.planning as planning
+from rivernav import GridMap, RivernavError, load_map
+from rivernav.planning import PlanningProblem, Status
+
+
+def _planner_classes():
+    found = []
+    for name in planning.__all__:
+        obj = getattr(planning, name)
+        is_planner = callable(getattr(obj, "plan", None)) and isinstance(getattr(obj, "name", None), str)
+        if inspect.isclass(obj) and is_planner:
+            found.append(obj)
+    return found
+
+
+PLANNERS = _planner_classes()
+
+
+def make(cls):
+    """A planner with seed 0 where it takes a seed (grid A* is deterministic and may not)."""
+    return cls(seed=0) if "seed" in inspect.signature(cls).parameters else cls()
+
+
+def fine_sampler_free(grid: GridMap, path: np.ndarray, clearance: float) -> bool:
+    """Independent check: points every resolution/20 along each segment, each tested with `is_free`."""
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(2, int(np.ceil(np.hypot(*(b - a)) / (grid.resolution / 20))) + 1)
+        pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+        if not grid.is_free(pts, clearance).all():
+            return False
+    return True
+
+
+@pytest.fixture(scope="module")
+def bend():
+    return load_map("river_bend")
+
+
+@pytest.fixture(scope="module")
+def ponds():
+    """Two ponds separated by a land wall: no path between them."""
+    occ = np.ones((20, 30), dtype=bool)
+    occ[2:18, 2:13] = False
+    occ[2:18, 17:28] = False
+    return GridMap.from_array(occ, 10.0, name="ponds")
+
+
+def test_the_planners_are_found():
+    names = {cls.__name__ for cls in PLANNERS}
+    assert {"BITStar", "MEOBITStar"} <= names
+
+
+@pytest.mark.parametrize("cls", PLANNERS, ids=lambda c: c.__name__)
+@pytest.mark.parametrize("clearance", [0.0, 25.0])
+def test_solution_is_valid_consistent_and_monotone(cls, bend, clearance):
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal, clearance=clearance)
+    result = make(cls).plan(problem, budget=0.5)
+    assert result.status is Status.SOLVED, f"{cls.__name__} found no path on river_bend in 0.5 s"
+    path = result.path
+    assert path.ndim == 2 and path.shape[1] == 2 and len(path) >= 2
+    np.testing.assert_allclose(path[0], problem.start)
+    np.testing.assert_allclose(path[-1], problem.goal)
+    assert fine_sampler_free(bend, path, clearance)
+    assert result.cost == pytest.approx(problem.cost.path_cost(path), rel=1e-9)
+    assert result.length == pytest.approx(float(np.hypot(*np.diff(path, axis=0).T).sum()), rel=1e-9)
+    costs = [c for _, c in result.cost_history]
+    times = [t for t, _ in result.cost_history]
+    assert costs and all(b <= a for a, b in zip(costs, costs[1:]))
+    assert all(b >= a for a, b in zip(times, times[1:]))
+    assert costs[-1] == pytest.approx(result.cost)
+    assert result.time_to_first == pytest.approx(times[0])
+
+
+@pytest.mark.parametrize("cls", PLANNERS, ids=lambda c: c.__name__)
+def equal_work(cls):
+    """Two planners that stop after the same amount of work (not time), so their runs can be compared."""
+    if cls.__name__.endswith("BITStar"):
+        return [cls(seed=3, max_batches=3) for _ in range(2)]
+    config = getattr(planning, f"{cls.__name__}Config", None) or getattr(planning, "RRTStarConfig", None)
+    if config is not None and "max_samples" in inspect.signature(config).parameters:
+        return [cls(seed=3, config=config(max_samples=400)) for _ in range(2)]
+    if "seed" not in inspect.signature(cls).parameters:
+        return [cls(), cls()]  # deterministic by construction (grid search)
+    pytest.skip(f"{cls.__name__} exposes no work limit to compare equal work under")
+
+
+@pytest.mark.parametrize("cls", PLANNERS, ids=lambda c: c.__name__)
+def test_same_seed_same_path(cls, bend):
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal)
+    a, b = equal_work(cls)
+    ra, rb = a.plan(problem, budget=30.0), b.plan(problem, budget=30.0)
+    assert ra.solved
+    np.testing.assert_array_equal(ra.path, rb.path)
+
+
+@pytest.mark.parametrize("cls", PLANNERS, ids=lambda c: c.__name__)
+def test_unreachable_goal_is_reported_quickly(cls, ponds):
+    problem = PlanningProblem(ponds, (50.0, 100.0), (220.0, 100.0))
+    tic = time.perf_counter()
+    result = make(cls).plan(problem, budget=5.0)
+    assert result.status is Status.UNREACHABLE
+    assert not result.solved and len(result.path) == 0 and result.cost == np.inf
+    assert time.perf_counter() - tic < 1.0
+
+
+@pytest.mark.parametrize("cls", PLANNERS, ids=lambda c: c.__name__)
+def test_start_equal_to_goal_is_the_single_point(cls, bend):
+    problem = PlanningProblem(bend, bend.default_start, bend.default_start)
+    result = make(cls).plan(problem, budget=1.0)
+    assert result.status is Status.SOLVED
+    assert result.cost == 0.0 and len(result.path) == 1
+    np.testing.assert_allclose(result.path[0], problem.start)
+
+
+@pytest.mark.parametrize("budget", [0.0, -1.0, float("nan"), float("inf")])
+@pytest.mark.parametrize("cls", PLANNERS, ids=lambda c: c.__name__)
+def test_bad_budgets_are_refused(cls, bend, budget):
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal)
+    with pytest.raises(RivernavError, match="budget"):
+        make(cls).plan(problem, budget=budget)
+
+
+def test_start_or_goal_on_land_is_refused(bend):
+    land = (1900.0, 1900.0)  # north-east corner: outside the bend
+    assert not bend.is_free([land])[0]
+    with pytest.raises(RivernavError, match="start .* on land"):
+        PlanningProblem(bend, land, bend.default_goal)
+    with pytest.raises(RivernavError, match="goal .* on land"):
+        PlanningProblem(bend, bend.default_start, land)
+
+
+@pytest.mark.parametrize("cls", PLANNERS, ids=lambda c: c.__name__)
+def test_budget_is_respected_and_plan_resumes(cls, bend):
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal)
+    planner = make(cls)
+    tic = time.perf_counter()
+    first = planner.plan(problem, budget=0.3)
+    assert time.perf_counter() - tic < 0.3 + 1.0  # over by at most one batch of work (and a loaded machine)
+    second = planner.plan(problem, budget=0.3)
+    assert second.elapsed >= first.elapsed
+    assert second.cost <= first.cost
+    assert second.samples >= first.samples
+    assert second.cost_history[: len(first.cost_history)] == first.cost_history
