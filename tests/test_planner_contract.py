@@ -86,11 +86,11 @@ def equal_work(cls):
     """Two planners that stop after the same amount of work (not time), so their runs can be compared."""
     if cls.__name__.endswith("BITStar"):
         return [cls(seed=3, max_batches=3) for _ in range(2)]
+    if "seed" not in inspect.signature(cls).parameters:
+        return [cls(), cls()]  # deterministic by construction (grid search)
     config = getattr(planning, f"{cls.__name__}Config", None) or getattr(planning, "RRTStarConfig", None)
     if config is not None and "max_samples" in inspect.signature(config).parameters:
         return [cls(seed=3, config=config(max_samples=400)) for _ in range(2)]
-    if "seed" not in inspect.signature(cls).parameters:
-        return [cls(), cls()]  # deterministic by construction (grid search)
     pytest.skip(f"{cls.__name__} exposes no work limit to compare equal work under")
 
 
