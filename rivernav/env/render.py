@@ -54,9 +54,12 @@ def draw_state(ax, env, sensed: bool = True, zoom: float | None = None) -> None:
     ax.plot(x, y, "o", color="k", ms=6, label="vessel")
     ax.annotate("", xy=(x + 120 * math.cos(env.heading), y + 120 * math.sin(env.heading)), xytext=(x, y),
                 arrowprops={"arrowstyle": "->", "color": "k", "lw": 1.5})
-    if zoom:
-        ax.set_xlim(x - zoom, x + zoom)
-        ax.set_ylim(y - zoom, y + zoom)
+    if zoom:  # a square window around the vessel, slid inside the map
+        w, h = env.grid.width, env.grid.height
+        half = min(zoom, w / 2, h / 2)
+        cx, cy = min(max(x, half), w - half), min(max(y, half), h - half)
+        ax.set_xlim(cx - half, cx + half)
+        ax.set_ylim(cy - half, cy + half)
     ax.set_aspect("equal")
     ax.set_xlabel("x east (m)")
     ax.set_ylabel("y north (m)")
