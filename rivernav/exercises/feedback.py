@@ -25,8 +25,12 @@ class Feedback:
     todo: str = "your function still raises NotImplementedError"  # why an unattempted exercise counts as one
 
     def ok(self, condition: bool, good: str, bad: str) -> bool:
-        """Record one property: `good` is shown when it holds, `bad` (what is wrong, how to fix it) when not."""
-        self.items.append((PASS, good) if condition else (FAIL, bad))
+        """Record one property: `good` is shown when it holds (nothing if empty), `bad` (what is wrong, how to
+        fix it) when not."""
+        if not condition:
+            self.items.append((FAIL, bad))
+        elif good:
+            self.items.append((PASS, good))
         return bool(condition)
 
     def note(self, message: str) -> None:
