@@ -230,8 +230,8 @@ def main() -> None:
               f"({time.process_time() - t:.1f} s)", flush=True)
     jobs = [("ours", p) for p in args.ours] + [("ompl", p) for p in args.ompl]
     # interleave ours and OMPL so drifting load on the box hits both alike
-    ours, theirs = jobs[: len(args.ours)], jobs[len(args.ours) :] + [None] * len(jobs)
-    jobs = [j for pair in zip(ours, theirs, strict=False) for j in pair if j]
+    ours, theirs = jobs[: len(args.ours)], jobs[len(args.ours) :]
+    jobs = [j for i in range(len(jobs)) for j in (ours[i : i + 1] + theirs[i : i + 1])]
     for seed in range(args.seeds):
         for map_name in maps:
             for lib, planner in jobs:
