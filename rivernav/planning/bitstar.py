@@ -75,6 +75,7 @@ class BatchSnapshot:
 
     batch: int
     samples: np.ndarray  # (M, 2) states not in the tree when the batch ended
+    new_samples: np.ndarray  # (B, 2) the samples this batch drew from the informed set
     tree_edges: np.ndarray  # (E, 2, 2) parent -> child segments of the tree
     c_best: float  # best cost when the batch ended (inf: none yet)
     c_best_at_start: float  # the informed set this batch sampled from
@@ -204,6 +205,7 @@ class BITStar:
         new = self._draw(search, int(self.config.batch_size))
         self._add_samples(search, new)
         batch = _Batch.build(self, search)
+        batch.new_samples = new
         search.batch_seconds += time.perf_counter() - tic
         return batch
 
@@ -323,6 +325,7 @@ class BITStar:
         return BatchSnapshot(
             batch=search.batches,
             samples=search.X[~in_tree].copy(),
+            new_samples=batch.new_samples,
             tree_edges=edges,
             c_best=search.best_cost,
             c_best_at_start=batch.c_best_at_start,

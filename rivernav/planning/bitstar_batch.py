@@ -49,8 +49,9 @@ def cost_traits(cost, probe_points: np.ndarray) -> tuple[bool, bool, float | Non
     at four angles and two places. When it is rate x angle everywhere probed (as for `EnergyCost`), BIT*
     adds the turn in scalar arithmetic at pop time instead of an ~1 ms vectorised call for one edge.
     """
-    exact = isinstance(cost, LengthCost) or bool(getattr(cost, "lower_bound_is_exact", False))
-    if isinstance(cost, LengthCost):
+    plain_length = type(cost) is LengthCost  # a subclass may override segment_costs
+    exact = plain_length or bool(getattr(cost, "lower_bound_is_exact", False))
+    if plain_length:
         return exact, False, None
     angles = np.array([np.pi / 6, np.pi / 2, 5 * np.pi / 6, np.pi])
     a = np.repeat(probe_points[:2], len(angles), axis=0)
@@ -96,6 +97,7 @@ class _Batch:
         self.popped = 0
         self.queue_peak = 0
         self.first_queue = np.empty((0, 2, 2))
+        self.new_samples = np.empty((0, 2))
         self.record = planner.observer is not None
         self.children: list[set] = [set() for _ in range(n)]
         for c in np.flatnonzero(search.parent >= 0):
@@ -136,7 +138,7 @@ class _Batch:
         g_hat = planner._map(cost.lower_bound, np.repeat(X[0:1], n, 0), X)
         u_idx, j_idx = np.nonzero(self.valid)
         v_idx = self.knn[u_idx, j_idx]
-        if isinstance(cost, LengthCost):  # the k-d tree already measured these lengths
+        if type(cost) is LengthCost:  # the k-d tree already measured these lengths
             c_hat_flat = self._dist[u_idx, j_idx]
         else:
             c_hat_flat = planner._map(cost.lower_bound, X[u_idx], X[v_idx])

@@ -1,0 +1,180 @@
+"""BIT*: convergence to the reference optimum, informed sampling, queues, caches, turning costs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rivernav import GridMap, RivernavError, load_map
+from rivernav.energy import LengthCost
+from rivernav.planning import BITStar, InformedSampler, PlanningProblem, Status, reference_optimum
+from rivernav.planning.bitstar_batch import EdgeCache, cost_traits, neighbour_count, turn_angle
+
+
+@pytest.fixture(scope="module")
+def bend():
+    return load_map("river_bend")
+
+
+@pytest.fixture(scope="module")
+def bend_problem(bend):
+    return PlanningProblem(bend, bend.default_start, bend.default_goal)
+
+
+def fine_free(grid, path, clearance):
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(2, int(np.ceil(np.hypot(*(b - a)) / (grid.resolution / 20))) + 1)
+        if not grid.is_free(a + np.linspace(0, 1, n)[:, None] * (b - a), clearance).all():
+            return False
+    return True
+
+
+def test_converges_to_within_one_percent_of_the_reference_optimum(bend_problem):
+    optimum, _ = reference_optimum(bend_problem)
+    result = BITStar(seed=0).plan(bend_problem, budget=1.0)
+    assert result.solved
+    # Never below the optimum (that would mean a path clipping land), and within 1 % of it.
+    assert optimum * (1 - 1e-9) <= result.cost <= 1.01 * optimum
+
+
+def test_rgg_neighbour_count_matches_ompl():
+    # Peers' note: k = ceil(1.1 (e + e/2) log n) is about 31 at n = 1000 in 2-D.
+    assert neighbour_count(1000, 1.1) == 31
+    assert neighbour_count(10_000, 1.1) > neighbour_count(1000, 1.1)
+
+
+def test_radius_neighbourhoods_also_solve(bend_problem):
+    result = BITStar(seed=1, neighbours="radius").plan(bend_problem, budget=0.5)
+    assert result.solved and fine_free(bend_problem.grid, result.path, 0.0)
+
+
+def test_later_batches_sample_only_the_informed_set(bend_problem):
+    snaps = []
+    planner = BITStar(seed=2, batch_size=200, max_batches=6, observer=snaps.append)
+    planner.plan(bend_problem, budget=30.0)
+    assert len(snaps) == 6
+    sampler = InformedSampler(bend_problem.grid, 0.0, LengthCost(), bend_problem.start, bend_problem.goal,
+                              np.random.default_rng(0))
+    informed = [s for s in snaps if np.isfinite(s.c_best_at_start)]
+    assert informed, "a solution should exist after the first batch on river_bend"
+    for snap in informed:  # every new sample lies in the informed set of the batch that drew it
+        assert len(snap.new_samples) == 200
+        assert (sampler.focal_sum(snap.new_samples) < snap.c_best_at_start).all()
+    costs = [s.c_best for s in snaps]
+    assert all(b <= a for a, b in zip(costs, costs[1:]))
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.floats(1.01, 1.6), st.integers(0, 2**31 - 1))
+def test_informed_sampler_is_exact_and_its_prefilter_loses_no_cell(bend, factor, seed):
+    start, goal = np.array(bend.default_start), np.array(bend.default_goal)
+    rng = np.random.default_rng(seed)
+    sampler = InformedSampler(bend, 20.0, LengthCost(), start, goal, rng)
+    c_best = factor * float(np.hypot(*(goal - start)))
+    pts = sampler.sample(300, rng, c_best)
+    assert len(pts) == 300
+    assert bend.is_free(pts, 20.0).all()
+    assert (np.hypot(*(pts - start).T) + np.hypot(*(pts - goal).T) < c_best).all()
+    # Brute force: any free point inside the ellipse must lie in a candidate cell.
+    probe = bend.sample_free(4000, rng, 20.0)
+    inside = np.hypot(*(probe - start).T) + np.hypot(*(probe - goal).T) < c_best
+    rc = bend.world_to_cell(probe[inside])
+    assert np.isin(rc[:, 0] * bend.shape[1] + rc[:, 1], sampler.candidates(c_best)).all()
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 10**6), st.booleans()), min_size=1, max_size=60))
+def test_edge_cache_returns_what_was_stored(entries):
+    cache = EdgeCache()
+    a = np.array([e[0] for e in entries])
+    b = np.array([e[1] for e in entries])
+    keys = cache.key(a, b)
+    _, first = np.unique(keys, return_index=True)
+    half = first[: len(first) // 2 + 1]
+    cache.add(keys[half], np.array([entries[i][2] for i in half]))
+    known, free = cache.lookup(cache.key(b, a))  # undirected: (b, a) is the edge (a, b)
+    stored = dict(zip(keys[half].tolist(), [entries[i][2] for i in half]))
+    for k, kn, fr in zip(keys.tolist(), known, free):
+        assert kn == (k in stored)
+        if kn:
+            assert fr == stored[k]
+
+
+def test_turn_angle_and_cost_traits():
+    assert turn_angle((0, 0), (1, 0), (2, 0)) == pytest.approx(0.0)
+    assert turn_angle((0, 0), (1, 0), (1, 1)) == pytest.approx(math.pi / 2)
+    assert turn_angle((0, 0), (1, 0), (0, 0)) == pytest.approx(math.pi)
+    pts = np.array([[10.0, 10.0], [50.0, 20.0]])
+    assert cost_traits(LengthCost(), pts) == (True, False, None)
+    assert cost_traits(TurnSquaredCost(), pts) == (False, True, None)  # nonlinear turning: no scalar shortcut
+    exact, turning, rate = cost_traits(TurnLinearCost(3.0), pts)
+    assert (exact, turning) == (False, True) and rate == pytest.approx(3.0)
+
+
+class TurnLinearCost:
+    """Length plus `rate` metres per radian of heading change (a stub turning cost)."""
+
+    name = "length+turn"
+    unit = "m"
+
+    def __init__(self, rate=50.0):
+        self.rate = rate
+
+    def lower_bound(self, a, b):
+        return LengthCost().segment_costs(a, b)
+
+    def segment_costs(self, a, b, prev=None):
+        base = LengthCost().segment_costs(a, b)
+        if prev is None:
+            return base
+        a, b, prev = (np.asarray(x, float).reshape(-1, 2) for x in (a, b, prev))
+        d_in, d_out = a - prev, b - a
+        angle = np.abs(np.arctan2(d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0], (d_in * d_out).sum(1)))
+        return base + self.rate * self.turn(np.nan_to_num(angle))
+
+    def turn(self, angle):
+        return angle
+
+    def path_cost(self, path):
+        path = np.asarray(path, float)
+        if len(path) < 2:
+            return 0.0
+        prev = np.vstack((np.full((1, 2), np.nan), path[:-2]))
+        return float(self.segment_costs(path[:-1], path[1:], prev).sum())
+
+
+class TurnSquaredCost(TurnLinearCost):
+    def turn(self, angle):
+        return angle**2
+
+
+@pytest.mark.parametrize("cost", [TurnLinearCost(200.0), TurnSquaredCost(200.0)], ids=["linear", "squared"])
+def test_turning_costs_are_reported_exactly_and_never_get_worse(bend, cost):
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal, cost=cost)
+    result = BITStar(seed=4).plan(problem, budget=0.6)
+    assert result.solved and fine_free(bend, result.path, 0.0)
+    assert result.cost == pytest.approx(cost.path_cost(result.path), rel=1e-9)
+    costs = [c for _, c in result.cost_history]
+    assert all(b <= a for a, b in zip(costs, costs[1:]))
+    # Turning is charged: the turn-aware optimum is no shorter than the length optimum.
+    assert result.length >= reference_optimum(problem)[0] * (1 - 1e-9)
+
+
+def test_straight_shot_is_found_in_the_first_batch():
+    # 5 samples + start + goal: every state is every other's neighbour, so the direct edge is queued first.
+    grid = GridMap.from_array(np.zeros((30, 30), bool), 10.0, name="lake")
+    problem = PlanningProblem(grid, (15.0, 15.0), (285.0, 270.0))
+    result = BITStar(seed=0, batch_size=5, max_batches=1).plan(problem, budget=5.0)
+    assert result.status is Status.SOLVED and len(result.path) == 2
+    assert result.cost == pytest.approx(np.hypot(270.0, 255.0))
+
+
+@pytest.mark.parametrize("bad", [dict(batch_size=0), dict(rewire_factor=0), dict(neighbours="grid"),
+                                 dict(prune_fraction=1.5), dict(clock="sundial"), dict(max_batches=0)])
+def test_bad_options_are_refused(bad):
+    with pytest.raises(RivernavError):
+        BITStar(**bad)
