@@ -1,0 +1,89 @@
+"""MEO-BIT*: energy-optimal routes against BIT*'s length-optimal ones, and its threaded batch work."""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import rivernav.planning.meo_bitstar as meo
+from rivernav import load_map
+from rivernav.energy import EnergyCost, LengthCost
+from rivernav.flow import FlowField
+from rivernav.planning import BITStar, MEOBITStar, PlanningProblem
+
+BATCHES = 4  # equal work for every run below, whatever the machine's load
+
+
+@pytest.fixture(scope="module")
+def bend():
+    return load_map("river_bend")
+
+
+@pytest.fixture(scope="module")
+def flow(bend):
+    return FlowField.from_map(bend)  # default_start -> default_goal runs downstream
+
+
+def mean_current(flow, path):
+    """Mean current speed (m/s) along a path, sampled every metre."""
+    pts = np.concatenate([a + np.linspace(0, 1, max(int(np.hypot(*(b - a))), 2))[:, None] * (b - a)
+                          for a, b in zip(path[:-1], path[1:])])
+    return float(np.hypot(*flow.velocity(pts).T).mean())
+
+
+@pytest.fixture(scope="module")
+def routes(bend, flow):
+    """(BIT* length-optimal, MEO-BIT* energy-optimal) results, upstream and downstream."""
+    energy = EnergyCost(flow)
+    out = {}
+    for way, (start, goal) in {"up": (bend.default_goal, bend.default_start),
+                               "down": (bend.default_start, bend.default_goal)}.items():
+        length_problem = PlanningProblem(bend, start, goal, cost=LengthCost())
+        energy_problem = PlanningProblem(bend, start, goal, cost=energy)
+        out[way] = (BITStar(seed=0, max_batches=BATCHES).plan(length_problem, budget=60.0),
+                    MEOBITStar(seed=0, max_batches=BATCHES).plan(energy_problem, budget=60.0), energy)
+    return out
+
+
+def test_upstream_energy_is_no_higher_than_bit_stars(routes):
+    bit, meo_result, energy = routes["up"]
+    assert bit.solved and meo_result.solved
+    assert meo_result.energy == pytest.approx(energy.path_cost(meo_result.path), rel=1e-9)
+    assert meo_result.energy <= energy.path_cost(bit.path)
+
+
+def test_upstream_hugs_the_banks_downstream_rides_the_current(routes, flow):
+    bit_up, meo_up, _ = routes["up"]
+    bit_down, meo_down, _ = routes["down"]
+    assert mean_current(flow, meo_up.path) < mean_current(flow, bit_up.path)
+    assert mean_current(flow, meo_down.path) > mean_current(flow, bit_down.path)
+    # Going against the current costs more than going with it, on the energy-optimal routes.
+    assert meo_up.energy > meo_down.energy
+
+
+def test_one_and_two_workers_give_the_same_path(bend, monkeypatch):
+    monkeypatch.setattr(meo, "MIN_PARALLEL_ROWS", 1)  # force every vectorised job through the executor
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal)
+    one = MEOBITStar(seed=5, workers=1, max_batches=3).plan(problem, budget=60.0)
+    two = MEOBITStar(seed=5, workers=2, max_batches=3).plan(problem, budget=60.0)
+    assert one.solved
+    np.testing.assert_array_equal(one.path, two.path)
+    assert one.edges_checked == two.edges_checked
+
+
+def test_a_plain_executor_plugs_in_and_is_left_running(bend, monkeypatch):
+    monkeypatch.setattr(meo, "MIN_PARALLEL_ROWS", 1)
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal)
+    with ThreadPoolExecutor(2) as pool:
+        result = MEOBITStar(seed=0, executor=pool, max_batches=2).plan(problem, budget=60.0)
+        assert result.solved
+        assert pool.submit(lambda: 7).result() == 7  # the planner did not shut down what it does not own
+
+
+def test_meo_bitstar_budgets_wall_time_by_default():
+    assert MEOBITStar().config.clock == "wall"
+    assert MEOBITStar(clock="process").config.clock == "process"
+    with pytest.raises(ValueError, match="workers"):
+        MEOBITStar(workers=0)
