@@ -71,7 +71,8 @@ class RiverEnv(gym.Env):
     """Gymnasium env `rivernav/RiverNav-v0`: 36-dim float32 state in [-1, 1], `Discrete(5)` heading changes.
 
     `reset(seed=..., options={"map": name or GridMap, "start": (x, y), "goal": (x, y), "path": (N, 2)})`;
-    any option left out is drawn from the seed (start, goal) or planned (path, with A*).
+    any option left out is drawn from the seed (start, goal) or planned (path, with A*). A "heading"
+    option (radians, CCW from east) sets the initial heading; by default the bow points along the path.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -115,8 +116,8 @@ class RiverEnv(gym.Env):
             path = as_points(path, "options['path']")
             start = self.grid.validate_point(options.get("start", path[0]), "start", cfg.land_clearance)
             goal = self.grid.validate_point(options.get("goal", path[-1]), "goal", cfg.land_clearance)
-            path = np.vstack([p for p in (start[None], path, goal[None])])
-            return start, goal, path
+            # Used as given (its legs are not re-checked); a start or goal off its ends is joined straight on.
+            return start, goal, np.vstack((start[None], path, goal[None]))
         if "start" in options or "goal" in options:
             if "start" not in options or "goal" not in options:
                 raise RivernavError("options need both 'start' and 'goal' (or a 'path'), not just one")
