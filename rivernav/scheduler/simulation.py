@@ -61,7 +61,7 @@ class Slot:
     kind: str
     start: float
     end: float
-    stolen: bool  # ran on the class its kind does not prefer
+    off_class: bool  # ran on the class its kind does not prefer (stolen, under p_e_aware)
 
 
 @dataclass
