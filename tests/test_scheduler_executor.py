@@ -204,3 +204,15 @@ def test_workloads_give_the_same_answer_everywhere():
     with AffinityExecutor(spec("1P+1E"), mode="process") as ex:
         assert ex.submit(python_loop, 1000).result(TIMEOUT) == sum(i * i % 7 for i in range(1000))
         assert ex.submit(numpy_kernel, 1000, 3, kind="light").result(TIMEOUT) == numpy_kernel(1000, 3)
+
+
+class BrokenContext:
+    """A multiprocessing context whose processes cannot start."""
+
+    def __getattr__(self, name):
+        raise OSError("no processes here")
+
+
+def test_worker_process_that_cannot_start_is_a_clear_error():
+    with pytest.raises(RivernavError, match="could not start"):
+        AffinityExecutor(spec("1P"), mode="process", mp_context=BrokenContext())

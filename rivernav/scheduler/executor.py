@@ -68,6 +68,7 @@ class _Dispatch:
     def __init__(self, n_p: int, n_e: int, margin: dict[str, float]):
         self.lock = threading.Lock()
         self.margin = margin  # extra queued tasks of a class before the other class steals from it
+        self.startup_errors: list[BaseException] = []  # e.g. a worker process that could not start
         self.queues = {P: deque(), E: deque()}
         self.idle = {P: [], E: []}  # wake locks of sleeping workers, held while they sleep
         # Workers woken (or starting) but not yet back at the queues: the other class leaves work to them.
@@ -135,6 +136,10 @@ class AffinityExecutor(Executor):
                 thread.start()
         ready.wait()  # every worker has pinned itself (and started its process) before the first submit
         weakref.finalize(self, self._dispatch.close, False)
+        if self._dispatch.startup_errors:
+            self.shutdown(wait=True)
+            error = self._dispatch.startup_errors[0]
+            raise RivernavError(f"a {mode} worker could not start: {error!r}; try mode='thread'") from error
 
     def submit(self, fn, /, *args, kind: str = COMPUTE, **kwargs) -> Future:
         """Queue `fn(*args, **kwargs)` as `kind` work ("compute" -> P-workers, "light" -> E-workers)."""
@@ -249,9 +254,12 @@ def _worker_loop(dispatch: _Dispatch, stats: WorkerStats, ready: threading.Barri
     own_queue, other_queue, margin = dispatch.queues[own], dispatch.queues[other], dispatch.margin[other]
     stats.native_id, stats.pinned = threading.get_native_id(), _pin(stats.cpus)
     pool = None
-    if context is not None:
-        pool = ProcessPoolExecutor(1, mp_context=context, initializer=_pin, initargs=(stats.cpus,))
-        stats.native_id, stats.pinned = pool.submit(_pinned_process_id, stats.cpus).result()
+    try:
+        if context is not None:
+            pool = ProcessPoolExecutor(1, mp_context=context, initializer=_pin, initargs=(stats.cpus,))
+            stats.native_id, stats.pinned = pool.submit(_pinned_process_id, stats.cpus).result()
+    except BaseException as exc:  # noqa: BLE001 - reported by the constructor, which then shuts down
+        dispatch.startup_errors.append(exc)
     ready.wait()
     wake = threading.Lock()
     wake.acquire()  # held = asleep; whoever pops us from `idle` releases it once
