@@ -44,6 +44,7 @@ def save(payload: dict, path: str | os.PathLike, kind: str, overwrite: bool = Fa
     try:
         with os.fdopen(handle, "wb") as f:
             torch.save(to_storable({"format": FORMAT, "version": VERSION, "kind": kind, **payload}), f)
+        os.chmod(tmp, 0o644)  # mkstemp makes it owner-only; a checkpoint is meant to be shared
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -61,3 +61,13 @@ class QNetwork(nn.Module):
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return self.layers(obs)
+
+    @torch.no_grad()
+    def activation_stds(self, obs: torch.Tensor) -> list[float]:
+        """Standard deviation of each Linear layer's output over a batch: how the init scales the signal."""
+        stds, x = [], obs
+        for module in self.layers:
+            x = module(x)
+            if isinstance(module, torch.nn.Linear):
+                stds.append(float(x.std()))
+        return stds

@@ -1,0 +1,117 @@
+"""DQN training speed: rivernav's loop vs Stable-Baselines3 DQN on the same RiverEnv, interleaved.
+
+Prints two ratios (absolute times drift on this shared box, ratios measured side by side do not):
+1. training env-steps per second, rivernav / SB3 (target >= 1.2): same env (Achao, 10 obstacles), same
+   network (36-256-256-5), lr 1e-3, gamma 0.9, buffer 20k, batch 32, target sync 200, train_freq 1;
+   alternating timed chunks after a warm-up that fills both buffers past learning_starts, median of
+   the per-pair ratios. SB3 keeps its Huber loss and gradient clipping (it has no switch for MSE).
+2. one env step / one gradient step (target <= 0.25), interleaved the same way.
+
+    .venv/bin/pip install stable-baselines3==2.9.2   # optional extra (make bench installs it)
+    .venv/bin/python benchmarks/dqn.py [--rounds 8] [--chunk 400]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+import torch
+
+from rivernav.dqn import DQNAgent, DQNConfig
+from rivernav.dqn.training import _Loop, _one_step, _start_episode  # the exact per-step code of train()
+from rivernav.env import RiverEnv
+
+torch.set_num_threads(1)
+CONFIG = DQNConfig(learning_starts=0)
+
+
+class OursChunk:
+    """rivernav's training loop, advanced `n` steps at a time."""
+
+    def __init__(self, seed=0):
+        self.env = RiverEnv()
+        self.agent = DQNAgent(36, 5, CONFIG, seed)
+        self.loop, self.seed = _Loop(), seed
+        self.obs = _start_episode(self.env, seed, self.loop, None)
+
+    def run(self, n: int) -> float:
+        start = time.perf_counter()
+        for _ in range(n):
+            self.obs = _one_step(self.env, self.agent, CONFIG, self.loop, self.obs, self.seed, None)
+        return time.perf_counter() - start
+
+
+class SB3Chunk:
+    """Stable-Baselines3 DQN with the paper's hyperparameters, `learn(n)` at a time."""
+
+    def __init__(self, seed=0):
+        from stable_baselines3 import DQN
+
+        self.model = DQN(
+            "MlpPolicy", RiverEnv(), learning_rate=CONFIG.learning_rate, buffer_size=CONFIG.buffer_size,
+            learning_starts=0, batch_size=CONFIG.batch_size, gamma=CONFIG.gamma, train_freq=1, gradient_steps=1,
+            target_update_interval=CONFIG.target_sync_interval, exploration_initial_eps=CONFIG.epsilon_start,
+            exploration_final_eps=CONFIG.epsilon_min, policy_kwargs={"net_arch": list(CONFIG.hidden_sizes)},
+            device="cpu", seed=seed, verbose=0,
+        )
+        self.first = True
+
+    def run(self, n: int) -> float:
+        start = time.perf_counter()
+        self.model.learn(total_timesteps=n, reset_num_timesteps=self.first, progress_bar=False)
+        self.first = False
+        return time.perf_counter() - start
+
+
+def step_vs_gradient(rounds: int, n: int = 200) -> list[float]:
+    """Per round: mean env.step time (resets excluded, timed apart) / mean agent.learn() time."""
+    env, agent, rng = RiverEnv(), DQNAgent(36, 5, CONFIG, 0), np.random.default_rng(0)
+    obs, _ = env.reset(seed=0)
+    for _ in range(CONFIG.batch_size * 10):
+        agent.observe(obs, 0, 0.0, obs, False, False)
+    ratios, episode = [], 0
+    for _ in range(rounds):
+        env_time = 0.0
+        for _ in range(n):
+            start = time.perf_counter()
+            obs, _, terminated, truncated, _ = env.step(int(rng.integers(5)))
+            env_time += time.perf_counter() - start
+            if terminated or truncated:
+                episode += 1
+                env.reset(seed=episode)
+        start = time.perf_counter()
+        for _ in range(n):
+            agent.learn()
+        ratios.append(env_time / (time.perf_counter() - start))
+    return ratios
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--rounds", type=int, default=8)
+    parser.add_argument("--chunk", type=int, default=400, help="env steps per timed chunk")
+    parser.add_argument("--warmup", type=int, default=600)
+    args = parser.parse_args()
+
+    ours, sb3 = OursChunk(), SB3Chunk()
+    ours.run(args.warmup), sb3.run(args.warmup)
+    pairs = []
+    for r in range(args.rounds):
+        first, second = (ours, sb3) if r % 2 == 0 else (sb3, ours)  # alternate who goes first
+        times = {id(first): first.run(args.chunk), id(second): second.run(args.chunk)}
+        pairs.append((args.chunk / times[id(ours)], args.chunk / times[id(sb3)]))
+    speed = [o / s for o, s in pairs]
+    print(f"training env-steps/s: rivernav {statistics.median(o for o, _ in pairs):.0f}, "
+          f"SB3 {statistics.median(s for _, s in pairs):.0f}; "
+          f"ratio rivernav/SB3 median {statistics.median(speed):.2f} (pairs {min(speed):.2f}-{max(speed):.2f}; "
+          f"target >= 1.2)")
+    cost = step_vs_gradient(args.rounds)
+    print(f"one env step / one gradient step: median {statistics.median(cost):.2f} "
+          f"(rounds {min(cost):.2f}-{max(cost):.2f}; target <= 0.25)")
+
+
+if __name__ == "__main__":
+    main()
