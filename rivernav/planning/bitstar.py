@@ -192,9 +192,9 @@ class BITStar:
             batch = self._start_batch(search)
             finished = self._search_batch(search, batch, clock)
             search.expanded_before |= batch.expanded & np.isfinite(search.g)
-            search.batches += 1
             if self.observer is not None:
                 self.observer(self._snapshot(search, batch))
+            search.batches += 1
             if not finished:
                 break
 
