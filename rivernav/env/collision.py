@@ -18,8 +18,15 @@ def tracks_clear(grid: GridMap, a: np.ndarray, b: np.ndarray, clearance: float =
     clearance + one cell diagonal + the segment's length cannot touch a blocked cell. (The distance
     field ignores the map edge, which counts as land: both ends inside the rectangle keep it inside.)
     """
-    reach = grid.clearance(a) - clearance - math.sqrt(2.0) * grid.resolution
-    sure = (reach > np.hypot(*(b - a).T)) & grid.inside(b)  # outside the map counts as land
+    h, w = grid.shape
+    rows = np.floor(h - a[:, 1] / grid.resolution).astype(np.int64)
+    cols = np.floor(a[:, 0] / grid.resolution).astype(np.int64)
+    inside_a = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
+    reach = np.zeros(len(a))
+    reach[inside_a] = grid.distance_field[rows[inside_a], cols[inside_a]]
+    reach -= clearance + math.sqrt(2.0) * grid.resolution
+    inside_b = (b[:, 0] >= 0) & (b[:, 0] < grid.width) & (b[:, 1] >= 0) & (b[:, 1] < grid.height)
+    sure = (reach > np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])) & inside_b  # off the map counts as land
     clear = sure.copy()
     if not sure.all():
         check = ~sure
@@ -29,8 +36,8 @@ def tracks_clear(grid: GridMap, a: np.ndarray, b: np.ndarray, clearance: float =
 
 def closest_approach(rel_start: np.ndarray, rel_end: np.ndarray) -> np.ndarray:
     """Minimum |rel| over a step along which each relative vector moves linearly start -> end."""
-    d = rel_end - rel_start
-    dd = np.einsum("ij,ij->i", d, d)
-    t = np.clip(-np.einsum("ij,ij->i", rel_start, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-    closest = rel_start + t[:, None] * d
-    return np.hypot(closest[:, 0], closest[:, 1])
+    dx, dy = rel_end[:, 0] - rel_start[:, 0], rel_end[:, 1] - rel_start[:, 1]
+    x0, y0 = rel_start[:, 0], rel_start[:, 1]
+    dd = dx * dx + dy * dy
+    t = np.minimum(np.maximum(-(x0 * dx + y0 * dy) / np.where(dd > 0, dd, 1.0), 0.0), 1.0)
+    return np.hypot(x0 + t * dx, y0 + t * dy)

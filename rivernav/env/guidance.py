@@ -29,6 +29,9 @@ class PathGuide:
         self.seg_len = np.hypot(*self.seg_vec.T)
         self.arc = np.concatenate(([0.0], np.cumsum(self.seg_len)))  # arc length at each vertex
         self.length = float(self.arc[-1])
+        self._sx, self._sy = self.seg_start[:, 0].copy(), self.seg_start[:, 1].copy()
+        self._vx, self._vy = self.seg_vec[:, 0].copy(), self.seg_vec[:, 1].copy()
+        self._len2 = self.seg_len**2
         self.window = float(window)
         # Waypoints every `spacing` metres after the start, the goal itself last.
         s_wp = np.arange(spacing, self.length, spacing)
@@ -46,16 +49,16 @@ class PathGuide:
         """(arc length, distance) of the nearest path point to `point` within `window` of `s_prev`."""
         lo = np.searchsorted(self.arc, s_prev - self.window, side="right") - 1
         hi = np.searchsorted(self.arc, s_prev + self.window, side="left")
-        lo, hi = max(lo, 0), min(max(hi, lo + 1), len(self.seg_len))
-        start, vec, length = self.seg_start[lo:hi], self.seg_vec[lo:hi], self.seg_len[lo:hi]
-        t = np.clip(np.einsum("ij,ij->i", point - start, vec) / length**2, 0.0, 1.0)
-        foot = start + t[:, None] * vec
-        dist = np.hypot(*(point - foot).T)
-        s = self.arc[lo:hi] + t * length
-        # Keep the projection inside the window even when the nearest foot lies just outside it.
-        s = np.clip(s, s_prev - self.window, s_prev + self.window)
+        lo, hi = max(int(lo), 0), min(max(int(hi), lo + 1), len(self.seg_len))
+        # Column arrays rather than (n, 2) ones: this runs every step on a handful of segments.
+        px, py = point[0] - self._sx[lo:hi], point[1] - self._sy[lo:hi]
+        vx, vy = self._vx[lo:hi], self._vy[lo:hi]
+        t = np.minimum(np.maximum((px * vx + py * vy) / self._len2[lo:hi], 0.0), 1.0)
+        dist = np.hypot(px - t * vx, py - t * vy)
         k = int(np.argmin(dist))
-        return float(s[k]), float(dist[k])
+        s = float(self.arc[lo + k] + t[k] * self.seg_len[lo + k])
+        # Keep the projection inside the window even when the nearest foot lies just outside it.
+        return min(max(s, s_prev - self.window), s_prev + self.window), float(dist[k])
 
     def next_waypoints(self, s: float, n: int) -> np.ndarray:
         """Up to `n` waypoints (metres) strictly ahead of arc length `s`; fewer near the end."""

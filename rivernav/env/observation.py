@@ -103,7 +103,7 @@ def observe(
     obs = np.zeros(OBS_DIM)
     obs[0] = 2 * position[0] / grid.width - 1
     obs[1] = 2 * position[1] / grid.height - 1
-    obs[2] = wrap_angle(heading) / np.pi
+    obs[2] = ((heading + math.pi) % (2 * math.pi) - math.pi) / math.pi
     obs[3:5] = scaled[0]
     obs[5] = min(norm[0] / math.hypot(grid.width, grid.height), 1.0)
     obs[6 : 6 + 2 * k] = scaled[1 : 1 + k].ravel()
@@ -111,5 +111,5 @@ def observe(
         obs[16 : 16 + 4 * m] = np.hstack((scaled[1 + k : 1 + k + m], scaled[1 + k + m :])).ravel()
     rays = grid.ray_distances(position[None, :], (heading + TENTACLE_OFFSETS)[None, :], sensor_range)[0]
     obs[28:36] = 2 * rays / sensor_range - 1
-    obs = np.clip(obs.astype(np.float32), -1.0, 1.0)
+    obs = np.clip(obs, -1.0, 1.0).astype(np.float32)  # float32 of a value in [-1, 1] stays in [-1, 1]
     return obs, {"rays": rays, "seen": seen, "waypoints": waypoints}

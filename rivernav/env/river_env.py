@@ -37,7 +37,7 @@ import numpy as np
 from rivernav.env.collision import closest_approach
 from rivernav.env.config import EnvConfig, RewardConfig
 from rivernav.env.guidance import PathGuide
-from rivernav.env.observation import OBS_DIM, nearest_obstacles, observe, wrap_angle
+from rivernav.env.observation import OBS_DIM, nearest_obstacles, observe
 from rivernav.env.physics import PointCurrent, default_vessel, flow_for, route_planner
 from rivernav.env.traffic import Traffic
 from rivernav.errors import RivernavError
@@ -56,6 +56,22 @@ def resolve_map(name_or_grid) -> GridMap:
     if name_or_grid == "achao" and "achao" not in bundled_map_names():
         return load_map("meander")
     return load_map(name_or_grid)
+
+
+def _action_turn(action) -> int:
+    """The heading change of `action` in units of d (-2..2); a cheap check, `Discrete.contains` costs ~50 us."""
+    try:
+        index = int(action)
+    except (TypeError, ValueError):
+        index = -1
+    if not (0 <= index < N_ACTIONS and index == action):
+        raise RivernavError(f"action must be an int in 0..{N_ACTIONS - 1}, got {action!r}")
+    return index - 2
+
+
+def _wrap(angle: float) -> float:
+    """Angle in [-pi, pi), scalar."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 def _segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> float:
@@ -194,10 +210,9 @@ class RiverEnv(gym.Env):
     def step(self, action):
         if self.guide is None:
             raise RivernavError("call reset() before step()")
-        if not self.action_space.contains(action):
-            raise RivernavError(f"action must be an int in 0..{N_ACTIONS - 1}, got {action!r}")
+        turn = _action_turn(action)
         cfg, rw = self.config, self.rewards
-        self.heading = float(wrap_angle(self.heading + (int(action) - 2) * cfg.heading_step))
+        self.heading = _wrap(self.heading + turn * cfg.heading_step)
         self.ground_velocity = self._ground_velocity()
         old_pos, old_traffic = self.position, self.traffic.positions
         self.position = old_pos + self.ground_velocity * cfg.dt
