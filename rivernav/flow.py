@@ -15,8 +15,11 @@ How it is built (`FlowField.from_map`):
    Hydraulics, ch. 5; the "local depth" idea behind lateral-distribution methods such as Shiono &
    Knight 1991, J. Fluid Mech. 222). So the speed is highest mid-channel and falls to zero at the
    banks, strongly enough that a vessel pushing upstream gains by keeping near a bank.
-3. **Scale.** The field is scaled so its mean speed over the body's water cells is `mean_speed` m/s,
-   with local peaks (next to the boundary discs, in narrows) capped at `peak_ratio` x the mean.
+3. **Scale.** The field is scaled so its discharge-weighted mean speed, sum |u|^2 / sum |u| over the
+   body's water cells (the speed averaged over the water as it moves past), is `mean_speed` m/s. A
+   plain mean over all cells would let still backwaters and open bays, which carry no flow (most of
+   the inner sea on the Achao map), dilute it and inflate the channels. Local peaks are then capped at
+   `peak_ratio` x the mean (rarely reached: next to a boundary disc in open water, in narrows).
 
 `velocity(points)` interpolates bilinearly between cell centres (land cells count as still water, so
 the speed also fades into the banks between cells) and is zero on land and outside the map. Tides:
@@ -46,8 +49,8 @@ class FlowConfig:
     # bank over the body (our choice: a global stand-in for the channel half-width, so only the widest
     # cells flow at full speed, and no cross-section needs to be measured).
     profile_distance: float | None = None
-    # Local speed cap as a multiple of the mean (our choice: keeps the near-singular inflow next to a
-    # small boundary disc in open water from dominating max_speed, which sets EnergyCost's bound).
+    # Local speed cap as a multiple of the mean (our choice: keeps a near-singular inflow next to a
+    # boundary disc in open water from dominating max_speed, which sets EnergyCost's lower bound).
     peak_ratio: float = 3.0
     # Radius of the boundary discs as a fraction of the point's distance to the bank (our choice: 1,
     # so the inflow disc spans the channel cross-section like an inflow boundary), at least one cell.
@@ -114,9 +117,8 @@ class FlowField:
         if mean_speed == 0:
             return cls(grid, np.zeros(grid.shape), np.zeros(grid.shape), desc)
         u_unit, v_unit = _unit_field(grid, upstream, downstream, config)
-        body = _body_mask(grid, upstream)
         raw = np.hypot(u_unit, v_unit)
-        gain = _gain_for_mean(raw[body], mean_speed, config.peak_ratio)
+        gain = mean_speed / _discharge_weighted_mean(raw[_body_mask(grid, upstream)])
         factor = np.minimum(gain, config.peak_ratio * mean_speed / np.maximum(raw, 1e-300))
         return cls(grid, u_unit * factor, v_unit * factor, desc)
 
@@ -137,11 +139,9 @@ class FlowField:
         """An upper bound of |velocity(p)| over the whole map (bilinear weights never exceed the corners)."""
         return float(self.speed.max())
 
-    def mean_speed(self) -> float:
-        """Mean speed over the water cells that move (m/s)."""
-        moving = self.speed[~self.grid.occupancy]
-        moving = moving[moving > 0]
-        return float(moving.mean()) if moving.size else 0.0
+    def discharge_mean_speed(self) -> float:
+        """Discharge-weighted mean speed over the water, sum |u|^2 / sum |u| (m/s; 0 for still water)."""
+        return _discharge_weighted_mean(self.speed[~self.grid.occupancy])
 
     def velocity(self, points) -> np.ndarray:
         """(N, 2) current in m/s at the points: bilinear between cell centres, zero on land and outside."""
@@ -298,15 +298,6 @@ def _bank_profile(distance: np.ndarray, body: np.ndarray, config: FlowConfig) ->
     return np.minimum(distance / d_ref, 1.0) ** config.profile_exponent * body
 
 
-def _gain_for_mean(raw: np.ndarray, mean_speed: float, peak_ratio: float) -> float:
-    """The gain s with mean(min(s * raw, peak_ratio * mean_speed)) = mean_speed (bisection; monotone in s)."""
-    cap = peak_ratio * mean_speed
-    if raw.size == 0 or cap * np.mean(raw > 0) <= mean_speed:
-        raise RivernavError("the current has too few moving cells to reach mean_speed; raise FlowConfig.peak_ratio")
-    lo, hi = 0.0, mean_speed / max(float(raw.mean()), 1e-300)
-    while np.minimum(hi * raw, cap).mean() < mean_speed:
-        hi *= 2
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if np.minimum(mid * raw, cap).mean() < mean_speed else (lo, mid)
-    return hi
+def _discharge_weighted_mean(speed: np.ndarray) -> float:
+    total = float(speed.sum())
+    return float((speed**2).sum()) / total if total > 0 else 0.0

@@ -41,12 +41,22 @@ def body_cells(grid: GridMap, point) -> np.ndarray:
 
 
 @pytest.mark.parametrize("mean", [0.3, 1.2])
-def test_mean_speed_over_the_river_body_is_the_parameter(bend, mean):
+def test_discharge_weighted_mean_speed_over_the_river_body_is_the_parameter(bend, mean):
     grid, _ = bend
     flow = FlowField.from_map(grid, mean_speed=mean)
     speed = np.hypot(flow.u, flow.v)[body_cells(grid, grid.default_start)]
-    assert speed.mean() == pytest.approx(mean, rel=1e-6)
-    assert flow.max_speed <= FlowConfig().peak_ratio * mean + 1e-9
+    assert flow.max_speed < FlowConfig().peak_ratio * mean  # no cell capped on this map, so the mean is exact
+    assert (speed**2).sum() / speed.sum() == pytest.approx(mean, rel=1e-9)
+    assert flow.discharge_mean_speed() == pytest.approx(mean, rel=1e-9)
+
+
+def test_peaks_are_capped_at_peak_ratio_times_the_mean(bend):
+    grid, _ = bend
+    flow = FlowField.from_map(grid, mean_speed=0.5, config=FlowConfig(peak_ratio=1.2))
+    assert flow.max_speed == pytest.approx(0.6)
+    uncapped = FlowField.from_map(grid, mean_speed=0.5)
+    slow = uncapped.speed < 0.6
+    np.testing.assert_allclose(flow.speed[slow], uncapped.speed[slow])  # the cap touches only the peaks
 
 
 def test_current_runs_from_upstream_to_downstream_round_the_bend(bend):
