@@ -7,9 +7,9 @@ of it the wide (350 m) main channel, which bows around the island and is longer.
 1 m/s, fastest mid-channel in the main channel. The vessel sails from
 the west end to the east end at 3 m/s through the water.
 
-The check plans each case with the kit (`FlowField` -> `EnergyCost` -> `AStar`), reads off the
-passage, and compares it with the student's prediction. For the feedback it also plans the best route
-through each passage alone (the other one closed off), so the student sees by how much one wins.
+The check plans each case with the kit (`FlowField` -> `EnergyCost` -> `AStar`) twice, once with each
+passage closed off, so it knows the optimal passage and by how much it wins, and compares that with the
+student's prediction.
 """
 
 from __future__ import annotations
@@ -79,17 +79,22 @@ def _plan(grid: GridMap, flow: FlowField):
     return AStar().plan(PlanningProblem(grid, START, GOAL, EnergyCost(flow), clearance=CLEARANCE), budget=30.0)
 
 
-@lru_cache(maxsize=4)
 def solve(mean_speed: float = MEAN_CURRENT) -> dict:
     """Plan every case: {case: {"route": PlanResult, "passage": str, "north": J, "south": J}} (cached)."""
-    grid = island_reach()
+    return _solve(float(mean_speed))
+
+
+@lru_cache(maxsize=4)
+def _solve(mean_speed: float) -> dict:
+    # Every route passes the island north or south, so the optimum is the cheaper of the best route with the
+    # south passage closed and the best with the north one closed: two plans per case give the verdict and
+    # the margin at once.
     closed = {p: island_reach(close="south" if p == "north" else "north") for p in PASSAGES}
     out = {}
-    for case, flow in flows(grid, mean_speed).items():
-        route = _plan(grid, flow)
-        out[case] = {"route": route, "passage": passage_of(route.path)}
-        for passage, only in closed.items():
-            out[case][passage] = _plan(only, flow).cost  # same current field: it is sampled by position
+    for case, flow in flows(island_reach(), mean_speed).items():
+        routes = {passage: _plan(only, flow) for passage, only in closed.items()}  # the flow is sampled by position
+        best = min(PASSAGES, key=lambda p: routes[p].cost)
+        out[case] = {"route": routes[best], "passage": best, **{p: routes[p].cost for p in PASSAGES}}
     return out
 
 
@@ -100,7 +105,7 @@ def check(prediction: dict, energy_ratio: float | None = None, mean_speed: float
     if all(answers.get(case, "?") in ("?", "", "...") for case in CASES):
         fb.attempted, fb.todo = False, "every prediction is still '?'"
         return fb
-    results = solve(float(mean_speed))
+    results = solve(mean_speed)
     for case in CASES:
         said, res = answers.get(case), results[case]
         if said not in PASSAGES:
