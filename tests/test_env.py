@@ -326,3 +326,18 @@ def test_render_draws_an_image():
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     assert frame.std() > 10  # not a blank canvas
+
+
+def test_episode_truncates_after_the_time_limit():
+    env = RiverEnv(STILL)
+    env.reset(seed=0, options={"path": LEG})
+    limit = math.ceil(env.config.time_limit_factor * 200.0 / (env.speed * env.config.dt)) + 20
+    assert env.step_limit == limit
+    truncated_at = None
+    for step in range(1, limit + 1):  # +30 deg a step: a ~60 m circle that never reaches the goal
+        _, _, term, trunc, info = env.step(4)
+        assert not term
+        if trunc:
+            truncated_at = step
+            break
+    assert truncated_at == limit and not info["is_success"] and info["collision"] is None
