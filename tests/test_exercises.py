@@ -124,8 +124,7 @@ def test_ex2_a_wild_energy_ratio_fails_and_placeholders_are_not_attempted():
 
 def test_ex2_the_open_river_plan_agrees_with_the_closed_passage_plans():
     """Planning on the open river takes the passage the check declares optimal, at (nearly) its cost."""
-    from rivernav.planning import PlanningProblem
-    from rivernav.planning.astar import AStar
+    from rivernav.planning import AStar, PlanningProblem
 
     case = "with the stream"
     result = ex2.solve(ex2.MEAN_CURRENT)[case]

@@ -73,8 +73,7 @@ def passage_of(path: np.ndarray) -> str:
 
 
 def _plan(grid: GridMap, flow: FlowField):
-    from rivernav.planning import PlanningProblem
-    from rivernav.planning.astar import AStar
+    from rivernav.planning import AStar, PlanningProblem
 
     return AStar().plan(PlanningProblem(grid, START, GOAL, EnergyCost(flow), clearance=CLEARANCE), budget=30.0)
 
