@@ -8,8 +8,8 @@ student writes three small functions:
 - `floor_episode(steps_per_episode, epsilon_start, epsilon_decay, epsilon_min)`: with the per-step
   schedule, the (1-based) episode during which epsilon reaches its floor.
 
-The check does not use a formula of its own: it runs the kit's real `DQNAgent` (`end_episode()` per
-episode, `observe()` per step, `DQNConfig.epsilon_schedule` "episode" or "step") and counts.
+The check does not use a formula of its own: it runs the kit's own `DQNAgent.end_episode` (per episode)
+and `DQNAgent.observe` (per step) under `DQNConfig.epsilon_schedule` "episode" or "step", and counts.
 """
 
 from __future__ import annotations
