@@ -1,4 +1,10 @@
-"""Global planners behind one protocol: `planner.plan(problem, budget) -> PlanResult`."""
+"""Global planners behind one protocol: `planner.plan(problem, budget) -> PlanResult`.
+
+- `base`: `PlanningProblem`, `PlanResult`, `Budget`, `Status`, the `SegmentCost` protocol
+- `bitstar`, `bitstar_batch`: BIT* (Gammell et al.), `meo_bitstar`: MEO-BIT*, the paper's planner
+- `astar`, `rrtstar`: the baselines (grid A*, RRT*, Informed RRT*); `reference`: the length optimum
+- `sampling`: the informed set over water cells; `smoothing`: line-of-sight shortcuts
+"""
 
 from rivernav.planning.astar import AStar
 from rivernav.planning.base import Budget, Planner, PlanningProblem, PlanResult, SegmentCost, Status
@@ -9,18 +15,7 @@ from rivernav.planning.rrtstar import InformedRRTStar, RRTStar, RRTStarConfig
 from rivernav.planning.sampling import InformedSampler
 
 __all__ = [
-    "BITStar",
-    "BITStarConfig",
-    "BatchSnapshot",
-    "Budget",
-    "InformedSampler",
-    "MEOBITStar",
-    "PlanResult",
-    "Planner",
-    "PlanningProblem",
-    "SegmentCost",
-    "Status",
+    "AStar", "BITStar", "BITStarConfig", "BatchSnapshot", "Budget", "InformedRRTStar", "InformedSampler",
+    "MEOBITStar", "PlanResult", "Planner", "PlanningProblem", "RRTStar", "RRTStarConfig", "SegmentCost",
+    "Status", "reference_optimum",
 ]
-__all__ += ["reference_optimum"]
-__all__ += ["AStar"]
-__all__ += ["InformedRRTStar", "RRTStar", "RRTStarConfig"]
