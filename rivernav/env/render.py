@@ -75,3 +75,15 @@ def render_rgb(env, size_px: int = 480) -> np.ndarray:
     ax.set_axis_off()
     canvas.draw()
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def frame_route(ax, env, *extra_points, margin: float = 600.0) -> None:
+    """Square view around the episode's path (and any extra (N, 2) points, e.g. a track), inside the map."""
+    env = env.unwrapped
+    pts = np.vstack([env.guide.points, *[np.asarray(p).reshape(-1, 2) for p in extra_points]])
+    (x0, y0), (x1, y1) = pts.min(axis=0) - margin, pts.max(axis=0) + margin
+    half = min(max(x1 - x0, y1 - y0) / 2, env.grid.width / 2, env.grid.height / 2)
+    cx = min(max((x0 + x1) / 2, half), env.grid.width - half)
+    cy = min(max((y0 + y1) / 2, half), env.grid.height - half)
+    ax.set_xlim(cx - half, cx + half)
+    ax.set_ylim(cy - half, cy + half)
