@@ -30,6 +30,7 @@ from scipy.spatial import cKDTree
 from rivernav.energy import LengthCost
 from rivernav.errors import RivernavError
 from rivernav.planning.base import Budget, PlanningProblem, PlanResult, Status
+from rivernav.planning.sampling import InformedSampler
 
 
 @dataclass
@@ -136,6 +137,7 @@ class _Search:
     edges_checked: int = 0
     pending: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     pending_goal: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=bool))
+    sampler: InformedSampler | None = None  # Informed RRT* only
 
 
 class RRTStar:
@@ -303,18 +305,10 @@ class InformedRRTStar(RRTStar):
     informed = True
 
     def _sample_batch(self, s: _Search) -> np.ndarray:
-        p = s.problem
         if not np.isfinite(s.best_cost):
             return super()._sample_batch(s)
-        start = np.asarray(p.start, float)[None]
-        goal = np.asarray(p.goal, float)[None]
-        kept = []
-        for _ in range(64):  # bounded: the informed set always holds the current path, rarely tiny
-            pts = p.grid.sample_free(4 * self.config.sample_batch, s.rng, p.clearance)
-            n = len(pts)
-            f = p.cost.lower_bound(np.repeat(start, n, 0), pts) + p.cost.lower_bound(pts, np.repeat(goal, n, 0))
-            kept.append(pts[f < s.best_cost])
-            if sum(map(len, kept)) >= self.config.sample_batch:
-                break
-        pts = np.concatenate(kept)[: self.config.sample_batch]
+        if s.sampler is None:  # BIT*'s informed set over water cells, built once the first path exists
+            p = s.problem
+            s.sampler = InformedSampler(p.grid, p.clearance, p.cost, p.start, p.goal, s.rng)
+        pts = s.sampler.sample(self.config.sample_batch, s.rng, s.best_cost)
         return pts if len(pts) else super()._sample_batch(s)
