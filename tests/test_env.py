@@ -55,7 +55,7 @@ def test_registered_with_time_limit():
     assert set(info) >= {"is_success", "collision", "energy_used", "distance_to_goal", "path_deviation"}
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=15, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**16), actions=st.lists(st.integers(0, 4), min_size=1, max_size=80))
 def test_observations_float32_in_bounds(seed, actions):
     for obs, reward, _, _ in rollout(ENV, seed, actions):
@@ -246,16 +246,19 @@ def test_traffic_stays_on_water_and_moves():
 
 def test_traffic_redraws_directions_on_schedule():
     grid = load_map("river_bend")
-    traffic = Traffic(grid, n=5, speed=0.9, noise_std=0.0, redraw_s=30.0)
+    traffic = Traffic(grid, n=20, speed=0.9, noise_std=0.0, redraw_s=30.0)
     rng = np.random.default_rng(2)
     traffic.spawn(rng, lambda p: np.zeros(len(p)), 800.0, np.array([50.0, 1200.0]), 0.0)
-    changes = []
-    for _ in range(12):
-        before = traffic.velocities.copy()
+    for step in range(1, 13):
+        pos, vel = traffic.positions.copy(), traffic.velocities.copy()
         traffic.step(5.0, rng)
-        changes.append(not np.allclose(before, traffic.velocities))
-    # Without noise and away from banks, directions change only every 30 s (every 6th 5 s step).
-    assert changes[5] and changes[11] and sum(changes) <= 2 + sum(~grid.is_free(traffic.positions))
+        turned = np.any(vel != traffic.velocities, axis=1)
+        if step % 6 == 0:  # every 30 s all directions are re-drawn
+            assert turned.all()
+        else:  # between re-draws only an obstacle whose move was refused (it stayed put) turns
+            stayed = np.all(pos == traffic.positions, axis=1)
+            assert not (turned & ~stayed).any()
+            np.testing.assert_allclose(traffic.positions[~stayed], pos[~stayed] + 5.0 * vel[~stayed])
 
 
 def test_safe_navigation_bonus_decays_by_gamma_after_an_encounter():
