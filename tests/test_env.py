@@ -7,6 +7,7 @@ Everything runs on the small `river_bend` map (2 km square, 10 m cells): a quart
 from __future__ import annotations
 
 import math
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -45,6 +46,10 @@ def rollout(env, seed, actions, options=None):
 
 def test_check_env_passes():
     check_env(RiverEnv(SMALL), skip_render_check=True)
+    # Through the registry (a spec), so the checker also exercises render_mode="rgb_array".
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make(ENV_ID, config=SMALL, render_mode="rgb_array").unwrapped)
 
 
 def test_registered_with_time_limit():
