@@ -27,8 +27,10 @@ import numpy as np
 
 from rivernav.errors import RivernavError
 from rivernav.maps import as_points
+from rivernav.track_time import TrackTimer
 
 GRAVITY = 9.80665  # m/s^2, standard gravity (CGPM 1901)
+SAMPLES_PER_CHUNK = 1 << 18  # current samples evaluated at once in EnergyCost.segment_time (~50 MB of temporaries)
 
 
 class LengthCost:
@@ -175,6 +177,8 @@ class EnergyCost:
             raise RivernavError(f"sample_spacing must be a positive distance in metres, got {sample_spacing}")
         self.power = float(self.vessel.power(self.speed))  # W, constant: the speed through the water is fixed
         self.max_current = 0.0 if flow is None else float(flow.max_speed)
+        # The along-track integral of the current, vectorised over all segments (the planners' hot path).
+        self._timer = TrackTimer(flow, self.speed, self.sample_spacing) if self.max_current > 0 else None
 
     def __repr__(self) -> str:
         return f"EnergyCost(speed={self.speed:g} m/s, power={self.power / 1000:.2f} kW, flow={self.flow!r})"
@@ -205,27 +209,10 @@ class EnergyCost:
     def segment_time(self, a, b) -> np.ndarray:
         """Seconds to run each segment holding the track (inf where the current forbids it)."""
         a, b = _pair(a, b)
-        delta = b - a
-        length = np.hypot(*delta.T)
-        if self.flow is None or self.max_current == 0:
+        length = np.hypot(*(b - a).T)
+        if self._timer is None:
             return length / self.speed
-        # Midpoint rule on n_i equal pieces per segment, all segments' samples in one flat array.
-        pieces = np.maximum(np.ceil(length / self.sample_spacing), 1).astype(np.int64)
-        owner = np.repeat(np.arange(len(a)), pieces)
-        first = np.cumsum(pieces) - pieces
-        frac = (np.arange(owner.size) - first[owner] + 0.5) / pieces[owner]
-        points = a[owner] + frac[:, None] * delta[owner]
-        tangent = delta / np.where(length > 0, length, 1.0)[:, None]
-        current = self.flow.velocity(points)
-        t = tangent[owner]
-        along = np.einsum("ij,ij->i", current, t)
-        across = current[:, 0] * t[:, 1] - current[:, 1] * t[:, 0]
-        g = ground_speed(self.speed, along, across)
-        stuck = np.bincount(owner, weights=(g <= 0), minlength=len(a)) > 0
-        step = length[owner] / pieces[owner]
-        time = np.bincount(owner, weights=step / np.where(g > 0, g, 1.0), minlength=len(a))
-        time[stuck & (length > 0)] = np.inf
-        return time
+        return self._timer.times(a, b)  # midpoint rule, samples at most `sample_spacing` apart
 
     def turn_energy(self, prev, a, b) -> np.ndarray:
         """Energy of the heading change at a[i] between prev[i] -> a[i] and a[i] -> b[i] (0 for NaN prev)."""
