@@ -23,7 +23,7 @@ from rivernav.env.physics import PointCurrent, flow_for
 from rivernav.env.policies import WaypointFollower, run_episode
 from rivernav.env.traffic import Traffic
 from rivernav.errors import RivernavError
-from rivernav.maps import load_map
+from rivernav.maps import GridMap, load_map
 
 SMALL = EnvConfig(map_name="river_bend")
 STILL = EnvConfig(map_name="river_bend", mean_current=0.0, n_obstacles=0)
@@ -349,3 +349,22 @@ def test_episode_truncates_after_the_time_limit():
             truncated_at = step
             break
     assert truncated_at == limit and not info["is_success"] and info["collision"] is None
+
+
+def test_reset_option_map_switches_the_world():
+    lake = np.ones((80, 80), dtype=bool)
+    lake[5:75, 5:75] = False  # 700 m of open water inside a ring of land, 10 m cells
+    env = RiverEnv(SMALL)
+    obs, info = env.reset(seed=0, options={"map": GridMap.from_array(lake, 10.0, name="lake"),
+                                           "start": (150.0, 400.0), "goal": (650.0, 400.0)})
+    assert env.grid.name == "lake" and env.flow.max_speed == 0.0  # no upstream/downstream: still water
+    assert info["distance_to_goal"] == pytest.approx(500.0)
+    assert env.grid.is_free(env.traffic.positions).all()
+    follower = WaypointFollower(env.config.heading_step)
+    env.traffic.positions[:] = (100.0, 100.0)  # out of the way
+    env.traffic.velocities[:] = 0.0
+    for _ in range(60):
+        obs, _, term, trunc, info = env.step(follower(obs))
+        if term or trunc:
+            break
+    assert info["is_success"]

@@ -48,7 +48,7 @@ class RewardConfig:
 class EnvConfig:
     """World, vessel, sensor and traffic settings of `RiverEnv`; metres, seconds, radians."""
 
-    map_name: str = "achao"  # paper: the Achao waterway; falls back to "meander" until data/maps/achao.npz exists
+    map_name: str = "achao"  # paper: the Achao waterway (data/maps/achao.npz); any load_map name or path
     dt: float = 5.0  # s per step; our choice: 15 m per step at 3 m/s, so a 2-4 km route is ~150-400 steps
     speed: float | None = None  # m/s through water; None = the VesselModel's service speed (~3 m/s)
     heading_step: float = np.deg2rad(15.0)  # rad, d of Eq. 5 (actions -2d..+2d); our choice: 3 deg/s turn rate

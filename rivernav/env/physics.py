@@ -19,8 +19,13 @@ from rivernav.maps import GridMap
 
 @lru_cache(maxsize=4)
 def flow_for(grid: GridMap, mean_speed: float) -> FlowField:
-    """The river current on `grid` (cached: one map serves many episodes)."""
-    return FlowField.zero(grid) if mean_speed == 0 else FlowField.from_map(grid, mean_speed=mean_speed)
+    """The river current on `grid` (cached: one map serves many episodes).
+
+    A map without `default_start`/`default_goal` has no upstream and downstream, so no current: still water.
+    """
+    if mean_speed == 0 or grid.default_start is None or grid.default_goal is None:
+        return FlowField.zero(grid)
+    return FlowField.from_map(grid, mean_speed=mean_speed)
 
 
 def default_vessel() -> VesselModel:

@@ -41,21 +41,12 @@ from rivernav.env.observation import OBS_DIM, nearest_obstacles, observe
 from rivernav.env.physics import PointCurrent, default_vessel, flow_for, route_planner
 from rivernav.env.traffic import Traffic
 from rivernav.errors import RivernavError
-from rivernav.maps import GridMap, as_points, bundled_map_names, load_map
+from rivernav.maps import as_points, load_map
 
 N_ACTIONS = 5
 ROUTE_ATTEMPTS = 50  # start-goal draws before giving up (each is a vectorised batch of candidates)
 ROUTE_CANDIDATES = 256  # candidate goals per draw
 PLAN_BUDGET = 10.0  # CPU seconds for one A* route; Dijkstra on an 800 x 800 map takes well under one
-
-
-def resolve_map(name_or_grid) -> GridMap:
-    """A GridMap from a name or a GridMap; "achao" falls back to "meander" until the real map is bundled."""
-    if isinstance(name_or_grid, GridMap):
-        return name_or_grid
-    if name_or_grid == "achao" and "achao" not in bundled_map_names():
-        return load_map("meander")
-    return load_map(name_or_grid)
 
 
 def _action_turn(action) -> int:
@@ -110,7 +101,7 @@ class RiverEnv(gym.Env):
 
     # ----- world -----------------------------------------------------------------------------
     def _set_map(self, name_or_grid) -> None:
-        grid = resolve_map(name_or_grid)
+        grid = load_map(name_or_grid)  # a name, a path or a GridMap
         if getattr(self, "grid", None) is grid:
             return
         self.grid = grid
