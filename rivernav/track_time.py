@@ -1,0 +1,111 @@
+"""Time to run straight tracks through a gridded current: the vectorised integral behind `EnergyCost`.
+
+A vessel holding a track with unit tangent t at speed V through the water, in a current c, makes good
+g = c.t + sqrt(V^2 - |c x t|^2) over the ground (see `rivernav.energy.ground_speed`). The time of a
+segment is the integral of ds / g along it, taken by the midpoint rule on n equal pieces (n = ceil(length
+/ spacing), at least 1), with the current interpolated bilinearly between cell centres exactly as
+`FlowField.velocity` does (still water on land, outside the map and in a ring around it). A piece where
+g <= 0 makes the whole segment impossible: infinite time.
+
+This is the planners' hot path (a BIT* batch on an 800 x 800 map asks for ~10^4 segments and ~10^6
+current samples), so the samples of many segments are laid out in one flat array and processed in
+passes of ~`SAMPLES_PER_PASS`, with one gather per bilinear corner from flat padded arrays and one
+`np.add.reduceat` per pass. Per sample this is ~40 plain NumPy ufunc steps, against ~100 (with 2-D
+fancy indexing and bounds masks) for `FlowField.velocity` plus the projection. Each segment's arithmetic
+depends only on its own end points and its local sample index, so a segment's time is bit-for-bit the
+same however the segments are split into passes or across threads (what makes MEO-BIT* with 1 and 2
+workers give the same result).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rivernav.errors import RivernavError
+
+# Samples per vectorised pass: big enough that NumPy's per-call overhead (and the GIL it holds) is a few
+# per cent of the kernel time, small enough that the ~20 temporaries stay in the L2 cache. Our choice,
+# measured on the Achao map: 2^15 to 2^17 run alike, 2^20 (no passes) ~1.3x slower.
+SAMPLES_PER_PASS = 1 << 16
+PAD = 2  # rings of still water (counted as land) around the grids, so clipped samples index without checks
+
+
+class TrackTimer:
+    """Seconds to run segments a[i] -> b[i] at `speed` m/s through the water in `flow`, sampled every `spacing` m."""
+
+    def __init__(self, flow, speed: float, spacing: float):
+        grid = flow.grid
+        self.h, self.w = grid.shape
+        self.resolution = float(grid.resolution)
+        self.speed = float(speed)
+        self.spacing = float(spacing)
+        self.stride = self.w + 2 * PAD
+        # South-up (row 0 at the south edge) so that cell units grow with x and y; flattened for 1-D gathers.
+        self.u = np.pad(np.asarray(flow.u, dtype=float)[::-1], PAD).ravel()
+        self.v = np.pad(np.asarray(flow.v, dtype=float)[::-1], PAD).ravel()
+        self.land = np.pad(grid.occupancy[::-1], PAD, constant_values=True).ravel()
+
+    def times(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(N,) seconds for (N, 2) start and end points in metres (inf where the current forbids the track)."""
+        if not (np.isfinite(a).all() and np.isfinite(b).all()):
+            raise RivernavError("segment end points must be finite (x, y) in metres; drop NaN or inf rows first")
+        delta = b - a
+        length = np.hypot(delta[:, 0], delta[:, 1])
+        pieces = np.maximum(np.ceil(length / self.spacing), 1).astype(np.int64)
+        ends = np.cumsum(pieces)
+        total = np.empty(len(a))
+        if len(a) == 0:
+            return total
+        cuts = np.searchsorted(ends, np.arange(SAMPLES_PER_PASS, ends[-1], SAMPLES_PER_PASS), side="right")
+        bounds = np.unique(np.concatenate(([0], cuts, [len(a)])))
+        for lo, hi in zip(bounds[:-1], bounds[1:]):
+            total[lo:hi] = self._inverse_speed_sums(a[lo:hi], delta[lo:hi], length[lo:hi], pieces[lo:hi])
+        with np.errstate(invalid="ignore"):
+            time = total * (length / pieces)
+        time[length == 0] = 0.0  # no distance takes no time, even in a current the vessel cannot stem
+        return time
+
+    def _inverse_speed_sums(self, a, delta, length, pieces) -> np.ndarray:
+        """Sum over each segment's midpoint samples of 1 / ground speed (inf where a sample cannot be made)."""
+        first = np.cumsum(pieces) - pieces
+        m = int(pieces.sum())
+        # Local sample index k = 0..n-1 of each sample within its own segment (integers: exact).
+        k = np.arange(m) - np.repeat(first, pieces)
+        frac = (k + 0.5) / np.repeat(pieces, pieces)
+        scale = 1.0 / self.resolution
+        sx = np.repeat(a[:, 0] * scale, pieces) + frac * np.repeat(delta[:, 0] * scale, pieces)
+        sy = np.repeat(a[:, 1] * scale, pieces) + frac * np.repeat(delta[:, 1] * scale, pieces)
+        # Anything off the map reads the padding (land, still water); inside the map nothing is clipped,
+        # so every index below is in range and `take(mode="clip")` skips NumPy's bounds checks.
+        np.clip(sx, -1.0, self.w + 1.0, out=sx)
+        np.clip(sy, -1.0, self.h + 1.0, out=sy)
+        land = np.take(self.land, self._flat(np.floor(sy), np.floor(sx)), mode="clip")
+        cx, cy = sx - 0.5, sy - 0.5  # cell centres at integers
+        jx, jy = np.floor(cx), np.floor(cy)
+        fx, fy = cx - jx, cy - jy
+        i00 = self._flat(jy, jx)
+        corners = (i00, i00 + 1, i00 + self.stride, i00 + (self.stride + 1))  # south-west, -east, north-west, -east
+        u = _bilinear(self.u, corners, fx, fy)
+        v = _bilinear(self.v, corners, fx, fy)
+        u[land] = 0.0  # still water on land (the bilinear blend reaches a little way into land cells)
+        v[land] = 0.0
+        safe = np.where(length > 0, length, 1.0)
+        tx, ty = np.repeat(delta[:, 0] / safe, pieces), np.repeat(delta[:, 1] / safe, pieces)
+        along = u * tx + v * ty
+        across = u * ty - v * tx
+        slack = self.speed * self.speed - across * across
+        g = along + np.sqrt(np.maximum(slack, 0.0))
+        with np.errstate(divide="ignore"):
+            inverse = 1.0 / g
+        inverse[(slack < 0) | (g <= 0)] = np.inf
+        return np.add.reduceat(inverse, first)
+
+    def _flat(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        return (rows.astype(np.intp) + PAD) * self.stride + (cols.astype(np.intp) + PAD)
+
+
+def _bilinear(values: np.ndarray, corners, fx: np.ndarray, fy: np.ndarray) -> np.ndarray:
+    p00, p01, p10, p11 = (np.take(values, i, mode="clip") for i in corners)
+    south = p00 + fx * (p01 - p00)
+    north = p10 + fx * (p11 - p10)
+    return south + fy * (north - south)
