@@ -6,6 +6,8 @@ Prints two ratios (absolute times drift on this shared box, ratios measured side
    alternating timed chunks after a warm-up that fills both buffers past learning_starts, median of
    the per-pair ratios. SB3 keeps its Huber loss and gradient clipping (it has no switch for MSE).
 2. one env step / one gradient step (target <= 0.25), interleaved the same way.
+Both in CPU time (steady under load from other jobs: the two run one after the other in one process)
+and in wall time.
 
     .venv/bin/pip install stable-baselines3==2.9.2   # optional extra (make bench installs it)
     .venv/bin/python benchmarks/dqn.py [--rounds 8] [--chunk 400]
@@ -28,6 +30,16 @@ torch.set_num_threads(1)
 CONFIG = DQNConfig(learning_starts=0)
 
 
+def _clocks() -> tuple[float, float]:
+    return time.perf_counter(), time.process_time()
+
+
+def _since(start) -> tuple[float, float]:
+    """(wall, CPU) seconds since `start`. CPU time is the steadier of the two when other jobs share the cores."""
+    wall, cpu = _clocks()
+    return wall - start[0], cpu - start[1]
+
+
 class OursChunk:
     """rivernav's training loop, advanced `n` steps at a time."""
 
@@ -37,11 +49,11 @@ class OursChunk:
         self.loop, self.seed = _Loop(), seed
         self.obs = _start_episode(self.env, seed, self.loop, None)
 
-    def run(self, n: int) -> float:
-        start = time.perf_counter()
+    def run(self, n: int) -> tuple[float, float]:
+        start = _clocks()
         for _ in range(n):
             self.obs = _one_step(self.env, self.agent, CONFIG, self.loop, self.obs, self.seed, None)
-        return time.perf_counter() - start
+        return _since(start)
 
 
 class SB3Chunk:
@@ -59,15 +71,15 @@ class SB3Chunk:
         )
         self.first = True
 
-    def run(self, n: int) -> float:
-        start = time.perf_counter()
+    def run(self, n: int) -> tuple[float, float]:
+        start = _clocks()
         self.model.learn(total_timesteps=n, reset_num_timesteps=self.first, progress_bar=False)
         self.first = False
-        return time.perf_counter() - start
+        return _since(start)
 
 
 def step_vs_gradient(rounds: int, n: int = 200) -> list[float]:
-    """Per round: mean env.step time (resets excluded, timed apart) / mean agent.learn() time."""
+    """Per round: CPU time of n env.step calls (resets excluded) / CPU time of n agent.learn() calls."""
     env, agent, rng = RiverEnv(), DQNAgent(36, 5, CONFIG, 0), np.random.default_rng(0)
     obs, _ = env.reset(seed=0)
     for _ in range(CONFIG.batch_size * 10):
@@ -76,16 +88,16 @@ def step_vs_gradient(rounds: int, n: int = 200) -> list[float]:
     for _ in range(rounds):
         env_time = 0.0
         for _ in range(n):
-            start = time.perf_counter()
+            start = time.process_time()
             obs, _, terminated, truncated, _ = env.step(int(rng.integers(5)))
-            env_time += time.perf_counter() - start
+            env_time += time.process_time() - start
             if terminated or truncated:
                 episode += 1
                 env.reset(seed=episode)
-        start = time.perf_counter()
+        start = time.process_time()
         for _ in range(n):
             agent.learn()
-        ratios.append(env_time / (time.perf_counter() - start))
+        ratios.append(env_time / (time.process_time() - start))
     return ratios
 
 
@@ -98,16 +110,20 @@ def main() -> None:
 
     ours, sb3 = OursChunk(), SB3Chunk()
     ours.run(args.warmup), sb3.run(args.warmup)
-    pairs = []
+    ratios = {"wall": [], "cpu": []}
+    rates = {"wall": [], "cpu": []}
     for r in range(args.rounds):
-        first, second = (ours, sb3) if r % 2 == 0 else (sb3, ours)  # alternate who goes first
-        times = {id(first): first.run(args.chunk), id(second): second.run(args.chunk)}
-        pairs.append((args.chunk / times[id(ours)], args.chunk / times[id(sb3)]))
-    speed = [o / s for o, s in pairs]
-    print(f"training env-steps/s: rivernav {statistics.median(o for o, _ in pairs):.0f}, "
-          f"SB3 {statistics.median(s for _, s in pairs):.0f}; "
-          f"ratio rivernav/SB3 median {statistics.median(speed):.2f} (pairs {min(speed):.2f}-{max(speed):.2f}; "
-          f"target >= 1.2)")
+        order = (ours, sb3) if r % 2 == 0 else (sb3, ours)  # alternate who goes first
+        times = {id(runner): runner.run(args.chunk) for runner in order}
+        for k, clock in enumerate(("wall", "cpu")):
+            t_ours, t_sb3 = times[id(ours)][k], times[id(sb3)][k]
+            ratios[clock].append(t_sb3 / t_ours)  # = (steps/s ours) / (steps/s SB3)
+            rates[clock].append((args.chunk / t_ours, args.chunk / t_sb3))
+    for clock in ("cpu", "wall"):
+        r, med = ratios[clock], statistics.median
+        print(f"training env-steps/s ({clock} time): rivernav {med(o for o, _ in rates[clock]):.0f}, "
+              f"SB3 {med(s for _, s in rates[clock]):.0f}; ratio rivernav/SB3 median {med(r):.2f} "
+              f"(pairs {min(r):.2f}-{max(r):.2f}; target >= 1.2)")
     cost = step_vs_gradient(args.rounds)
     print(f"one env step / one gradient step: median {statistics.median(cost):.2f} "
           f"(rounds {min(cost):.2f}-{max(cost):.2f}; target <= 0.25)")

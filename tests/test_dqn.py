@@ -283,3 +283,29 @@ def test_corrupt_or_mismatched_checkpoints_give_clear_errors(tmp_path):
     with pytest.raises(RivernavError, match="obs_dim"):
         train(lambda: bigger, TINY.replace(eval_interval=0), seed=0, checkpoint_path=ckpt, resume=True,
               progress=False)
+
+
+# --- RiverEnv and the command line ---
+
+def test_agent_trains_and_acts_on_river_env(tmp_path):
+    from rivernav.env import EnvConfig, RiverEnv
+
+    make_env = lambda: RiverEnv(EnvConfig(map_name="river_bend", n_obstacles=2))  # noqa: E731
+    config = DQNConfig(total_steps=60, learning_starts=20, eval_interval=0)
+    result = train(make_env, config, seed=0, checkpoint_path=tmp_path / "run.pt", progress=False)
+    assert (result.agent.obs_dim, result.agent.n_actions) == (36, 5)
+    assert result.agent.gradient_steps == 60 - 32 + 1  # one per step from the first full batch (step 32) on
+    agent = DQNAgent.load(result.agent.save(tmp_path / "agent.pt"))
+    obs, _ = make_env().reset(seed=1)
+    assert agent.act(obs, greedy=True) == result.agent.act(obs, greedy=True)
+
+
+def test_cli_refuses_to_overwrite_shipped_files(tmp_path, capsys):
+    from rivernav.__main__ import main
+
+    out = tmp_path / "agent.pt"
+    out.write_bytes(b"precious")
+    assert main(["train", "--profile", "quick", "--out", str(out), "--no-progress"]) == 2
+    assert "--overwrite" in capsys.readouterr().err and out.read_bytes() == b"precious"
+    with pytest.raises(SystemExit):
+        main(["train", "--profile", "nonsense"])
