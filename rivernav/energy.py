@@ -30,7 +30,9 @@ from rivernav.maps import as_points
 from rivernav.track_time import TrackTimer
 
 GRAVITY = 9.80665  # m/s^2, standard gravity (CGPM 1901)
-SAMPLES_PER_CHUNK = 1 << 18  # current samples evaluated at once in EnergyCost.segment_time (~50 MB of temporaries)
+# Current samples evaluated at once in EnergyCost.segment_time: bounds memory (~20 temporaries of this
+# many floats) and keeps them in cache; our choice, measured on Achao: 2^15-2^17 alike, 2^20 ~1.3x slower.
+SAMPLES_PER_CHUNK = 1 << 16
 
 
 class LengthCost:
@@ -212,7 +214,7 @@ class EnergyCost:
         length = np.hypot(*(b - a).T)
         if self._timer is None:
             return length / self.speed
-        return self._timer.times(a, b)  # midpoint rule, samples at most `sample_spacing` apart
+        return self._timer.times(a, b, SAMPLES_PER_CHUNK)  # midpoint rule, samples <= `sample_spacing` apart
 
     def turn_energy(self, prev, a, b) -> np.ndarray:
         """Energy of the heading change at a[i] between prev[i] -> a[i] and a[i] -> b[i] (0 for NaN prev)."""

@@ -23,9 +23,9 @@ import numpy as np
 
 from rivernav.errors import RivernavError
 
-# Samples per vectorised pass: big enough that NumPy's per-call overhead (and the GIL it holds) is a few
-# per cent of the kernel time, small enough that the ~20 temporaries stay in the L2 cache. Our choice,
-# measured on the Achao map: 2^15 to 2^17 run alike, 2^20 (no passes) ~1.3x slower.
+# Default samples per vectorised pass: big enough that NumPy's per-call overhead (and the GIL it holds) is a
+# few per cent of the kernel time, small enough that the ~20 temporaries stay in cache. Our choice, measured
+# on the Achao map: 2^15 to 2^17 run alike, 2^20 ~1.3x slower. (`EnergyCost` passes its SAMPLES_PER_CHUNK.)
 SAMPLES_PER_PASS = 1 << 16
 PAD = 2  # rings of still water (counted as land) around the grids, so clipped samples index without checks
 
@@ -45,8 +45,12 @@ class TrackTimer:
         self.v = np.pad(np.asarray(flow.v, dtype=float)[::-1], PAD).ravel()
         self.land = np.pad(grid.occupancy[::-1], PAD, constant_values=True).ravel()
 
-    def times(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """(N,) seconds for (N, 2) start and end points in metres (inf where the current forbids the track)."""
+    def times(self, a: np.ndarray, b: np.ndarray, samples_per_pass: int = SAMPLES_PER_PASS) -> np.ndarray:
+        """(N,) seconds for (N, 2) start and end points in metres (inf where the current forbids the track).
+
+        Segments are processed in passes of about `samples_per_pass` samples (a longer segment is a pass
+        of its own); the result does not depend on it.
+        """
         if not (np.isfinite(a).all() and np.isfinite(b).all()):
             raise RivernavError("segment end points must be finite (x, y) in metres; drop NaN or inf rows first")
         delta = b - a
@@ -56,7 +60,7 @@ class TrackTimer:
         total = np.empty(len(a))
         if len(a) == 0:
             return total
-        cuts = np.searchsorted(ends, np.arange(SAMPLES_PER_PASS, ends[-1], SAMPLES_PER_PASS), side="right")
+        cuts = np.searchsorted(ends, np.arange(samples_per_pass, ends[-1], samples_per_pass), side="right")
         bounds = np.unique(np.concatenate(([0], cuts, [len(a)])))
         for lo, hi in zip(bounds[:-1], bounds[1:]):
             total[lo:hi] = self._inverse_speed_sums(a[lo:hi], delta[lo:hi], length[lo:hi], pieces[lo:hi])

@@ -1,0 +1,68 @@
+"""TrackTimer (EnergyCost's along-track integral) against a plain midpoint rule over FlowField.velocity."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rivernav import RivernavError, load_map
+from rivernav.energy import ground_speed
+from rivernav.flow import FlowField
+from rivernav.track_time import TrackTimer
+
+SPEED = 1.2  # m/s through the water; below the peak current, so some tracks cannot be held
+
+
+@pytest.fixture(scope="module")
+def bend():
+    grid = load_map("river_bend")
+    flow = FlowField.from_map(grid, mean_speed=1.0)
+    return grid, flow, TrackTimer(flow, SPEED, 0.5 * grid.resolution)
+
+
+def reference_times(flow, a, b, spacing):
+    """Midpoint rule, one segment at a time, through the public FlowField.velocity (no shared code)."""
+    out = []
+    for p, q in zip(a, b):
+        length = float(np.hypot(*(q - p)))
+        n = max(int(np.ceil(length / spacing)), 1)
+        pts = p + ((np.arange(n) + 0.5) / n)[:, None] * (q - p)
+        t = (q - p) / (length if length > 0 else 1.0)
+        c = flow.velocity(pts)
+        g = ground_speed(SPEED, c @ t, c[:, 0] * t[1] - c[:, 1] * t[0])
+        out.append(0.0 if length == 0 else (np.inf if (g <= 0).any() else float(np.sum(length / n / g))))
+    return np.array(out)
+
+
+def random_segments(grid, rng, n):
+    """Segments anywhere, some partly off the map or over land, plus a few of zero length."""
+    a = rng.uniform(-60, grid.width + 60, (n, 2))
+    b = a + rng.normal(0, 300, (n, 2))
+    b[: n // 10] = a[: n // 10]
+    return a, b
+
+
+def test_matches_a_plain_midpoint_rule_over_flow_velocity(bend):
+    grid, flow, timer = bend
+    a, b = random_segments(grid, np.random.default_rng(1), 300)
+    expected = reference_times(flow, a, b, timer.spacing)
+    got = timer.times(a, b)
+    assert np.array_equal(np.isinf(got), np.isinf(expected))
+    assert np.isinf(got).any() and np.isfinite(got).sum() > 200  # both cases are exercised
+    np.testing.assert_allclose(got[np.isfinite(got)], expected[np.isfinite(expected)], rtol=1e-11, atol=1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), cut=st.integers(0, 80), per_pass=st.sampled_from([1, 7, 100, 1 << 16]))
+def test_times_do_not_depend_on_how_segments_are_split(bend, seed, cut, per_pass):
+    grid, _, timer = bend
+    a, b = random_segments(grid, np.random.default_rng(seed), 80)
+    whole = timer.times(a, b)
+    parts = np.concatenate((timer.times(a[:cut], b[:cut], per_pass), timer.times(a[cut:], b[cut:], per_pass)))
+    np.testing.assert_array_equal(parts, whole)  # bit for bit: 1 and 2 planner threads must agree
+
+
+def test_non_finite_end_points_are_refused(bend):
+    _, _, timer = bend
+    with pytest.raises(RivernavError, match="finite"):
+        timer.times(np.array([[0.0, np.nan]]), np.array([[1.0, 1.0]]))
