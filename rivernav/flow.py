@@ -57,8 +57,8 @@ class FlowConfig:
     boundary_radius: float = 1.0
 
 
-# Potential solves are cached per (grid, upstream, downstream, config): notebooks and planners ask for
-# the same field again and again, and an 800 x 800 map takes a second or two.
+# Potential solves are cached per (grid, upstream, downstream, config): notebooks, planners and the env
+# ask for the same field again and again (any mean speed), and Achao's ~330k water cells take 3-6 s.
 _CACHE: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 _CACHE_SIZE = 16
 
@@ -102,10 +102,12 @@ class FlowField:
         downstream=None,
         config: FlowConfig | None = None,
     ) -> FlowField:
-        """A river current from `upstream` to `downstream` (x, y metres) with `mean_speed` m/s on average.
+        """A river current from `upstream` to `downstream` (x, y metres), `mean_speed` m/s on average.
 
-        upstream and downstream default to the map's `default_start` and `default_goal`, so planning
-        from the default start to the default goal runs with the stream.
+        The average is discharge-weighted (sum |u|^2 / sum |u| over the water body), so still bays do not
+        count; mean_speed = 0 gives still water. upstream and downstream default to the map's
+        `default_start` and `default_goal`, so planning from the default start to the default goal runs
+        with the stream.
         """
         config = config or FlowConfig()
         _check_config(config)
@@ -113,7 +115,7 @@ class FlowField:
             raise RivernavError(f"mean_speed must be a finite speed >= 0 m/s, got {mean_speed}")
         upstream = _endpoint(grid, upstream, grid.default_start, "upstream", "default_start")
         downstream = _endpoint(grid, downstream, grid.default_goal, "downstream", "default_goal")
-        desc = f"river current {mean_speed:g} m/s mean, from {_fmt(upstream)} to {_fmt(downstream)} m"
+        desc = f"current {mean_speed:g} m/s (discharge-weighted mean) from {_fmt(upstream)} to {_fmt(downstream)} m"
         if mean_speed == 0:
             return cls(grid, np.zeros(grid.shape), np.zeros(grid.shape), desc)
         u_unit, v_unit = _unit_field(grid, upstream, downstream, config)
