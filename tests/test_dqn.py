@@ -74,8 +74,8 @@ def test_config_defaults_are_the_papers_table_1():
              "buffer_size": 20_000, "batch_size": 32, "target_sync_interval": 200, "hidden_sizes": (256, 256),
              "init": "normal", "init_std": 0.01}
     assert {k: getattr(c, k) for k in paper} == paper
-    # per step the schedule floors in ~438 decays: the reason the default decays per episode
-    assert c.epsilon_floor_after == 439 and c.epsilon_schedule == "episode"
+    assert c.epsilon_floor_after == 439  # 0.9 * 0.995**439 < 0.1 <= 0.9 * 0.995**438
+    assert 0.9 * 0.995**438 >= 0.1 > 0.9 * 0.995**439
 
 
 def test_config_rejects_bad_values():
@@ -173,19 +173,22 @@ def test_replay_buffer_keeps_the_last_transitions_with_their_flags(capacity, fla
         assert np.array_equal(batch.next_obs[:, 0], batch.obs[:, 0] + 1)
 
 
-def test_epsilon_decays_per_episode_by_default_and_per_step_on_request():
-    agent = DQNAgent(4, 5, DQNConfig(hidden_sizes=(8,)), seed=0)
-    for _ in range(10):
-        agent.observe(np.zeros(4), 0, 0.0, np.zeros(4), False, False)
-    assert agent.epsilon == 0.9
-    for _ in range(500):
-        agent.end_episode()
-    assert agent.epsilon == pytest.approx(0.1)
-    stepwise = DQNAgent(4, 5, DQNConfig(hidden_sizes=(8,), epsilon_schedule="step"), seed=0)
+def test_epsilon_decays_per_step_by_default_and_per_episode_on_request():
+    stepwise = DQNAgent(4, 5, DQNConfig(hidden_sizes=(8,)), seed=0)
     for _ in range(3):
         stepwise.observe(np.zeros(4), 0, 0.0, np.zeros(4), False, False)
     stepwise.end_episode()
     assert stepwise.epsilon == pytest.approx(0.9 * 0.995**3)
+    for _ in range(500):
+        stepwise.observe(np.zeros(4), 0, 0.0, np.zeros(4), False, False)
+    assert stepwise.epsilon == pytest.approx(0.1)
+    episodic = DQNAgent(4, 5, DQNConfig(hidden_sizes=(8,), epsilon_schedule="episode"), seed=0)
+    for _ in range(10):
+        episodic.observe(np.zeros(4), 0, 0.0, np.zeros(4), False, False)
+    assert episodic.epsilon == 0.9
+    for _ in range(2):
+        episodic.end_episode()
+    assert episodic.epsilon == pytest.approx(0.9 * 0.995**2)
 
 
 # --- learning ---

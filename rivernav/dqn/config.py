@@ -1,11 +1,14 @@
 """The DQN's hyperparameters: the paper's Table 1 as defaults, and the knobs the paper leaves open.
 
-Epsilon decays **per episode** by default. The paper gives 0.9 -> x0.995 -> 0.1 without saying per what.
-Per step, 0.9 * 0.995**n reaches 0.1 after n = ln(1/9) / ln(0.995) ~ 438 steps: less than two episodes
-of exploration on a river several kilometres long, before the replay buffer is even a tenth full.
-Per episode, the same schedule explores for ~438 episodes and then keeps 10 %, which is how such
-multiplicative schedules are read in most DQN tutorials the paper's wording follows. `"step"` is kept
-for comparison.
+Epsilon decays **per step** by default. The paper gives 0.9 -> x0.995 -> 0.1 without saying per what.
+Per step, 0.9 * 0.995**n reaches the 0.1 floor after n = 439 steps, about two episodes; per episode,
+after 439 episodes (~150,000 steps on the Achao river), the more common reading of such
+multiplicative schedules. We measured both on RiverEnv (Achao, 10 obstacles, seed 0, train_freq 4,
+greedy validation on 20 held-out episodes every 10,000 steps, 120,000 steps): per step averaged 0.49
+validation success (0.40-0.65), per episode 0.30 (0.05-0.55), below per step at 11 of 12 points. The
+env's dense progress reward along the global path already tells the agent where to go, so 10 %
+random actions explore enough, while the per-episode schedule spends most of a 20-minute budget
+acting near-randomly. `"episode"` is kept for comparison (notebook 07).
 """
 
 from __future__ import annotations
@@ -37,8 +40,8 @@ class DQNConfig:
     init_std: float = 0.01  # paper Sec. 2.3.1, read as the standard deviation; biases zero (our reading: the
     #                         paper says nothing of biases, and zero is what "break symmetry by the weights" needs)
     # --- our choices, where the paper is silent ---
-    epsilon_schedule: str = "episode"  # our choice, because per step the paper's schedule floors in ~438 steps
-    train_freq: int = 1  # our choice, because the paper's loop (Fig. 5) learns after every action
+    epsilon_schedule: str = "step"  # our choice, measured: per step beat per episode on RiverEnv (module doc)
+    train_freq: int = 1  # our choice, because the paper's loop (Fig. 5) learns after every action (profiles: 4)
     learning_starts: int = 1_000  # our choice, because 1,000 transitions (~30 batches) avoid fitting the first few
     total_steps: int = 100_000  # our choice, because it fits the 20-minute training budget on 2 shared cores
     eval_interval: int = 10_000  # our choice: greedy evaluation 10 times per run is cheap and shows progress

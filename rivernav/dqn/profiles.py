@@ -39,12 +39,15 @@ class TrainProfile:
 
 
 PROFILES = {
+    # Table 1 throughout; ours: one gradient step per 4 env steps (SB3's default train_freq), so 200,000 steps
+    # (~570 episodes) fit the 20-minute budget, and greedy validation on 20 held-out episodes every 10,000 steps.
     "paper": TrainProfile(
-        DQNConfig(total_steps=150_000, eval_interval=10_000, eval_episodes=20, checkpoint_interval=10_000),
+        DQNConfig(total_steps=200_000, train_freq=4, eval_interval=10_000, eval_episodes=20,
+                  checkpoint_interval=10_000),
         out="data/checkpoints/dqn_achao.pt",
     ),
     "quick": TrainProfile(
-        DQNConfig(total_steps=3_000, learning_starts=500, eval_interval=1_000, eval_episodes=3),
+        DQNConfig(total_steps=3_000, train_freq=4, learning_starts=500, eval_interval=1_000, eval_episodes=3),
         out="build/checkpoints/dqn_quick.pt",
         test_episodes=10,
     ),
@@ -81,11 +84,12 @@ def run_profile(name: str, out: str | None = None, resume: bool = False, overwri
     if existing and not overwrite:
         raise RivernavError(f"{', '.join(existing)} exist; pass --overwrite to replace them")
     make_env = make_env_factory(profile.env)
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     result = train(make_env, profile.config, seed=profile.seed, checkpoint_path=files["full"], resume=resume,
                    overwrite=overwrite and not resume, metrics_path=files["metrics"], progress=progress)
-    minutes = (time.perf_counter() - started) / 60
-    log(f"trained {result.steps} steps in {minutes:.1f} min; best validation at step {result.best_step}")
+    minutes, cpu_minutes = (time.perf_counter() - started) / 60, (time.process_time() - cpu_started) / 60
+    log(f"trained {result.steps} steps in {minutes:.1f} min ({cpu_minutes:.1f} CPU min); "
+        f"best validation at step {result.best_step}")
     agent = result.agent
     if result.best_online is not None:
         agent.online.load_state_dict(result.best_online)
@@ -93,7 +97,8 @@ def run_profile(name: str, out: str | None = None, resume: bool = False, overwri
                best_step=result.best_step, env=profile.env, commit=_git_commit())
     summary = evaluation_report(DQNAgent.load(files["agent"]), make_env(), profile.test_episodes,
                                 files["eval_csv"])
-    summary.update(profile=name, steps=result.steps, best_step=result.best_step, train_minutes=round(minutes, 2))
+    summary.update(profile=name, steps=result.steps, best_step=result.best_step, train_minutes=round(minutes, 2),
+                   train_cpu_minutes=round(cpu_minutes, 2))
     files["eval_json"].write_text(json.dumps(summary, indent=2) + "\n")
     log(json.dumps(summary["policies"], indent=2))
     return summary
