@@ -27,6 +27,12 @@ from rivernav.errors import RivernavError
 # few per cent of the kernel time, small enough that the ~20 temporaries stay in cache. Our choice, measured
 # on the Achao map: 2^15 to 2^17 run alike, 2^20 ~1.3x slower. (`EnergyCost` passes its SAMPLES_PER_CHUNK.)
 SAMPLES_PER_PASS = 1 << 16
+# Calls with at most this many segments go through a memo of segment times: the search asks again and again
+# for the same few segments (the best path's cost after every improvement, a rewired vertex's children),
+# where NumPy's per-call overhead, not the samples, is the cost. Our choice: 256 rows keeps key-building
+# cheaper than the kernel; the memo is cleared at MEMO_SIZE entries to bound memory (~10 MB).
+MEMO_ROWS = 256
+MEMO_SIZE = 1 << 16
 PAD = 2  # rings of still water (counted as land) around the grids, so clipped samples index without checks
 
 
@@ -44,6 +50,7 @@ class TrackTimer:
         self.u = np.pad(np.asarray(flow.u, dtype=float)[::-1], PAD).ravel()
         self.v = np.pad(np.asarray(flow.v, dtype=float)[::-1], PAD).ravel()
         self.land = np.pad(grid.occupancy[::-1], PAD, constant_values=True).ravel()
+        self._memo: dict[bytes, float] = {}
 
     def times(self, a: np.ndarray, b: np.ndarray, samples_per_pass: int = SAMPLES_PER_PASS) -> np.ndarray:
         """(N,) seconds for (N, 2) start and end points in metres (inf where the current forbids the track).
@@ -53,6 +60,25 @@ class TrackTimer:
         """
         if not (np.isfinite(a).all() and np.isfinite(b).all()):
             raise RivernavError("segment end points must be finite (x, y) in metres; drop NaN or inf rows first")
+        if len(a) <= MEMO_ROWS:
+            return self._memoised(a, b, samples_per_pass)
+        return self._compute(a, b, samples_per_pass)
+
+    def _memoised(self, a: np.ndarray, b: np.ndarray, samples_per_pass: int) -> np.ndarray:
+        """`_compute` through the memo; exact, since a segment's time never depends on its company."""
+        rows = np.ascontiguousarray(np.column_stack((a, b)), dtype=float)
+        keys = rows.view(np.dtype((np.void, rows.itemsize * 4))).ravel().tolist()
+        memo = self._memo
+        out = np.array([memo.get(k, np.nan) for k in keys])
+        todo = np.flatnonzero(np.isnan(out))
+        if len(todo):
+            out[todo] = fresh = self._compute(a[todo], b[todo], samples_per_pass)
+            if len(memo) + len(todo) > MEMO_SIZE:
+                memo.clear()
+            memo.update(zip((keys[i] for i in todo), fresh.tolist()))
+        return out
+
+    def _compute(self, a: np.ndarray, b: np.ndarray, samples_per_pass: int) -> np.ndarray:
         delta = b - a
         length = np.hypot(delta[:, 0], delta[:, 1])
         pieces = np.maximum(np.ceil(length / self.spacing), 1).astype(np.int64)

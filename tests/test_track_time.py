@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rivernav import RivernavError, load_map
+from rivernav import RivernavError, load_map, track_time
 from rivernav.energy import ground_speed
 from rivernav.flow import FlowField
 from rivernav.track_time import TrackTimer
@@ -55,11 +55,25 @@ def test_matches_a_plain_midpoint_rule_over_flow_velocity(bend):
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), cut=st.integers(0, 80), per_pass=st.sampled_from([1, 7, 100, 1 << 16]))
 def test_times_do_not_depend_on_how_segments_are_split(bend, seed, cut, per_pass):
-    grid, _, timer = bend
+    grid, flow, _ = bend
     a, b = random_segments(grid, np.random.default_rng(seed), 80)
-    whole = timer.times(a, b)
-    parts = np.concatenate((timer.times(a[:cut], b[:cut], per_pass), timer.times(a[cut:], b[cut:], per_pass)))
+    whole = TrackTimer(flow, SPEED, 5.0).times(a, b)
+    fresh = TrackTimer(flow, SPEED, 5.0)  # its own (empty) memo, so nothing is reused from `whole`
+    parts = np.concatenate((fresh.times(a[:cut], b[:cut], per_pass), fresh.times(a[cut:], b[cut:], per_pass)))
     np.testing.assert_array_equal(parts, whole)  # bit for bit: 1 and 2 planner threads must agree
+
+
+def test_memoised_small_calls_equal_one_bulk_call(bend, monkeypatch):
+    grid, flow, _ = bend
+    a, b = random_segments(grid, np.random.default_rng(3), 2 * track_time.MEMO_ROWS + 10)
+    bulk = TrackTimer(flow, SPEED, 5.0).times(a, b)  # more rows than MEMO_ROWS: computed directly
+    timer = TrackTimer(flow, SPEED, 5.0)
+    monkeypatch.setattr(track_time, "MEMO_SIZE", 100)  # force the memo to be cleared on the way
+    pieces = [timer.times(a[i : i + 50], b[i : i + 50]) for i in range(0, len(a), 50)]
+    again = [timer.times(a[i : i + 50], b[i : i + 50]) for i in range(0, len(a), 50)]
+    np.testing.assert_array_equal(np.concatenate(pieces), bulk)
+    np.testing.assert_array_equal(np.concatenate(again), bulk)
+    assert 0 < len(timer._memo) <= 100 + 50
 
 
 def test_non_finite_end_points_are_refused(bend):

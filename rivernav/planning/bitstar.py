@@ -103,6 +103,7 @@ class _Search:
     cost_cache: EdgeCache = field(default_factory=lambda: EdgeCache(float, directed=True))  # turn-free costs
     best_cost: float = np.inf
     best_path: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
+    best_settled: bool = True  # best_cost is cost.path_cost(best_path), not yet only the tree's g(goal)
     pruned_for: float = np.inf
     elapsed: float = 0.0
     time_to_first: float = np.inf
@@ -191,6 +192,7 @@ class BITStar:
         while not clock.exhausted() and (limit is None or search.batches < limit):
             batch = self._start_batch(search)
             finished = self._search_batch(search, batch, clock)
+            self._settle(search)
             search.expanded_before |= batch.expanded & np.isfinite(search.g)
             if self.observer is not None:
                 self.observer(self._snapshot(search, batch))
@@ -287,13 +289,24 @@ class BITStar:
             self._improve(search, clock)
 
     def _improve(self, search: _Search, clock: Budget) -> None:
-        path = _extract(search.X, search.parent, 1)
-        cost = float(search.problem.cost.path_cost(path))
-        if cost < search.best_cost:
-            search.best_cost, search.best_path = cost, path
-            now = search.elapsed + clock.elapsed()
-            search.time_to_first = min(search.time_to_first, now)
-            search.history.append((now, cost))
+        """The tree reached the goal more cheaply: keep that path, costed for now by g(goal).
+
+        g(goal) is the sum of the tree's exact edge costs (turns included, kept exact by `propagate`), so
+        it equals `cost.path_cost(path)` up to rounding; the protocol call itself (~0.2 ms for an energy
+        cost) is made once per batch in `_settle`, not at each of the hundreds of improvements a batch makes.
+        """
+        search.best_cost, search.best_path = float(search.g[1]), _extract(search.X, search.parent, 1)
+        search.best_settled = False
+        now = search.elapsed + clock.elapsed()
+        search.time_to_first = min(search.time_to_first, now)
+        search.history.append((now, search.best_cost))
+
+    def _settle(self, search: _Search) -> None:
+        """Report the best path's cost as `cost.path_cost` gives it (the value every planner reports)."""
+        if not search.best_settled:
+            search.best_cost = float(search.problem.cost.path_cost(search.best_path))
+            search.history[-1] = (search.history[-1][0], search.best_cost)
+            search.best_settled = True
 
     # ----- reporting -----------------------------------------------------------------------------
     def _result(self, search: _Search) -> PlanResult:
