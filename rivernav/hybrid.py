@@ -147,7 +147,7 @@ class HybridNavigator:
             if not done and self.replan and self.use_path and due and self._needs_replan(info):
                 new = self.plan(grid, env.position, goal, cfg.replan_budget, self._traffic_discs(grid))
                 if new is not None:
-                    env.set_path(new)
+                    obs = env.set_path(new)
                     route, replans, last_replan = new, replans + 1, env.steps
         return self._record(seed, info, np.array(track), np.array(headings), route, gaps, replans, latencies, grid)
 

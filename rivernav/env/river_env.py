@@ -77,7 +77,8 @@ def _segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> floa
 class RiverEnv(gym.Env):
     """Gymnasium env `rivernav/RiverNav-v0`: 36-dim float32 state in [-1, 1], `Discrete(5)` heading changes.
 
-    `reset(seed=..., options={"map": name or GridMap, "start": (x, y), "goal": (x, y), "path": (N, 2)})`;
+    `reset(seed=..., options={"map": name or GridMap, "start": (x, y), "goal": (x, y), "path": (N, 2),
+    "traffic": {"positions": (K, 2), "velocities": (K, 2), "redraw": bool}})`;
     any option left out is drawn from the seed (start, goal) or planned (path, with A*). A "heading"
     option (radians, CCW from east) sets the initial heading; by default the bow points along the path.
     """
@@ -187,8 +188,12 @@ class RiverEnv(gym.Env):
         self.heading = float(options.get("heading", math.atan2(lead[1], lead[0])))
         self.ground_velocity = self._ground_velocity()
         self.progress, self.deviation = self.guide.project(self.position, 0.0)
-        self.traffic.spawn(self.np_random, self.guide.distance_to, cfg.traffic_corridor, self.position,
-                           cfg.traffic_min_distance)
+        if options.get("traffic") is not None:
+            placed = options["traffic"]
+            self.traffic.place(placed["positions"], placed["velocities"], placed.get("redraw", True))
+        else:
+            self.traffic.spawn(self.np_random, self.guide.distance_to, cfg.traffic_corridor, self.position,
+                               cfg.traffic_min_distance)
         self.steps, self.energy_used = 0, 0.0
         self.steps_since_clear: int | None = None  # None until the first traffic encounter ends
         self.in_encounter = False
@@ -238,6 +243,19 @@ class RiverEnv(gym.Env):
         self.outcome = collision or ("goal" if at_goal else "time" if truncated else None)
         obs, self.last_parts = self._observe()
         return obs, float(sum(terms.values())), terminated, truncated, self._info(collision, terms)
+
+    def set_path(self, path) -> np.ndarray:
+        """Replace the global route mid-episode (a replan from the current pose); returns the new observation.
+
+        Progress restarts on the new route, so the progress reward keeps paying per metre gained.
+        """
+        if self.guide is None:
+            raise RivernavError("call reset() before set_path()")
+        path = np.vstack((self.position[None], as_points(path, "path")))
+        self.guide = PathGuide(path, self.config.waypoint_spacing, self.guide.window)
+        self.progress, self.deviation = self.guide.project(self.position, 0.0)
+        obs, self.last_parts = self._observe()
+        return obs
 
     def _safe_term(self, nearest_gap: float) -> float:
         """The paper's safe-navigation reward, safe_bonus * gamma**n, n = steps since getting clear of traffic."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from rivernav.env.collision import tracks_clear
+from rivernav.errors import RivernavError
 from rivernav.maps import GridMap
 
 # Candidate spawn points drawn per obstacle per round; water near the path is a small part of the map.
@@ -23,6 +24,7 @@ class Traffic:
 
     def __init__(self, grid: GridMap, n: int, speed: float, noise_std: float, redraw_s: float):
         self.grid, self.n = grid, int(n)
+        self.n_random = self.n  # how many `spawn` places; `place` may set any other traffic
         self.speed, self.noise_std, self.redraw_s = float(speed), float(noise_std), float(redraw_s)
         self.positions = np.zeros((self.n, 2))
         self.velocities = np.zeros((self.n, 2))
@@ -32,6 +34,7 @@ class Traffic:
     def spawn(self, rng: np.random.Generator, near, corridor: float, avoid: np.ndarray, min_distance: float):
         """Place obstacles on water within `corridor` m of the path (`near(points)` gives distances to it),
         none within `min_distance` of `avoid`."""
+        self.n = self.n_random
         chosen = np.empty((0, 2))
         for round_ in range(SPAWN_ROUNDS + 1):
             cand = self.grid.sample_free(SPAWN_CANDIDATES_PER_OBSTACLE * max(self.n, 1), rng)
@@ -46,6 +49,18 @@ class Traffic:
         self.positions = chosen
         self.clock, self.next_redraw = 0.0, self.redraw_s
         self.velocities = self._random_velocities(rng, self.n)
+
+    def place(self, positions, velocities, redraw: bool = True) -> None:
+        """Set the traffic explicitly (a scripted encounter); `redraw=False` holds every course."""
+        positions = np.asarray(positions, dtype=float).reshape(-1, 2)
+        velocities = np.asarray(velocities, dtype=float).reshape(-1, 2)
+        if positions.shape != velocities.shape:
+            raise RivernavError(f"traffic positions {positions.shape} and velocities {velocities.shape} differ")
+        if not self.grid.is_free(positions).all():
+            raise RivernavError("traffic positions must lie on water; move the obstacles off land")
+        self.n, self.positions, self.velocities = len(positions), positions.copy(), velocities.copy()
+        self.clock = 0.0
+        self.next_redraw = self.redraw_s if redraw else np.inf
 
     def _random_velocities(self, rng: np.random.Generator, n: int) -> np.ndarray:
         heading = rng.uniform(-np.pi, np.pi, n)

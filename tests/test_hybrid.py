@@ -1,0 +1,114 @@
+"""HybridNavigator, the Table-2 encounter scenarios, and the env hooks they use (placed traffic, set_path)."""
+
+import numpy as np
+import pytest
+
+from rivernav import RivernavError, load_map
+from rivernav.env import EnvConfig, RiverEnv
+from rivernav.env.policies import WaypointFollower
+from rivernav.hybrid import HybridNavigator, NavigatorConfig
+from rivernav.planning import AStar
+from rivernav.scenarios import encounter_traffic
+
+CONFIG = EnvConfig(map_name="river_bend", route_distance=(900.0, 1400.0), n_obstacles=0, clearance=20.0)
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return load_map("river_bend")
+
+
+@pytest.fixture
+def env():
+    return RiverEnv(CONFIG)
+
+
+def follower(env):
+    return WaypointFollower(env.config.heading_step)
+
+
+def navigator(env, policy=None, **kw):
+    return HybridNavigator(policy or follower(env), planner_factory=AStar, env=env,
+                           config=NavigatorConfig(energy_cost=False, **kw))
+
+
+def tangent_at_start(route):
+    d = route[1] - route[0]
+    return d / np.linalg.norm(d)
+
+
+def test_encounters_are_placed_on_water_and_aimed_as_named(grid, env):
+    route = navigator(env).plan(grid, grid.default_start, grid.default_goal, budget=5.0)
+    speed, other = 3.0, 0.9
+    head_on = encounter_traffic("head_on", route, grid, speed, other)
+    overtake = encounter_traffic("overtaking", route, grid, speed, other)
+    crossing = encounter_traffic("crossing", route, grid, speed, other)
+    assert encounter_traffic("dense", route, grid, speed, other) is None
+    for t in (head_on, overtake, crossing):
+        assert grid.is_free(t["positions"]).all() and not t["redraw"]
+        np.testing.assert_allclose(np.hypot(*t["velocities"].T), other)
+    # Overtaken: ahead of us on the route, sailing our way; head-on: sailing against the route.
+    assert np.dot(overtake["velocities"][0], tangent_at_start(route)) > 0.8 * other
+    to_start = grid.default_start - head_on["positions"][0]
+    assert np.dot(head_on["velocities"][0], to_start) > 0
+    with pytest.raises(RivernavError, match="unknown scenario"):
+        encounter_traffic("ramming", route, grid, speed, other)
+
+
+def test_placed_traffic_holds_its_course_and_is_observed(grid, env):
+    vel = np.array([[0.0, 0.9]])
+    start, goal = np.array(grid.default_start), np.array(grid.default_goal)
+    ahead = start + [200.0, 0.0]
+    assert grid.is_free([ahead])[0]
+    obs, _ = env.reset(seed=1, options={"start": start, "goal": goal,
+                                        "traffic": {"positions": [ahead], "velocities": vel, "redraw": False}})
+    assert obs[16:20].any() and not obs[20:28].any()  # one obstacle observed, two slots zero
+    for _ in range(10):
+        env.step(2)
+    np.testing.assert_array_equal(env.traffic.velocities, vel)
+    with pytest.raises(RivernavError, match="on water"):
+        env.reset(seed=1, options={"traffic": {"positions": [(1990.0, 1990.0)], "velocities": [(0.0, 0.0)]}})
+
+
+def test_set_path_restarts_progress_on_the_new_route(env):
+    env.reset(seed=2)
+    for _ in range(5):
+        before, *_ = env.step(2)
+    detour = env.position + np.array([[0.0, 200.0], [300.0, 200.0]])
+    obs = env.set_path(detour)
+    assert env.progress == pytest.approx(0.0, abs=1e-6) and env.deviation == pytest.approx(0.0, abs=1e-6)
+    assert not np.allclose(obs[6:16], before[6:16])  # the five waypoints now lie on the detour
+    np.testing.assert_array_equal(obs[16:], before[16:])  # traffic and tentacles are unchanged
+    np.testing.assert_allclose(env.guide.points[-1], detour[-1])
+
+
+def test_navigating_without_traffic_reaches_the_goal_on_water(grid, env):
+    record = navigator(env).navigate(grid, grid.default_start, grid.default_goal, seed=3)
+    assert record.success and record.outcome == "goal" and record.collisions == {"land": 0, "vessel": 0}
+    track = record.trajectory
+    assert grid.segments_free(track[:-1], track[1:]).all()
+    assert record.path_length >= np.hypot(*np.subtract(grid.default_goal, grid.default_start)) - env.config.goal_radius
+    assert record.energy == pytest.approx(record.steps * env.energy_per_step)
+    assert record.min_clearance_land > 0 and record.decision_latency > 0 and record.replans == 0
+
+
+def test_straying_from_the_route_triggers_a_replan(grid, env):
+    follow = follower(env)
+    steps = {"n": 0}
+
+    def wanders_then_follows(obs):  # hard to port for a while, then back to following
+        steps["n"] += 1
+        return 4 if steps["n"] <= 4 else follow(obs)
+
+    record = navigator(env, wanders_then_follows, replan_deviation=30.0).navigate(
+        grid, grid.default_start, grid.default_goal, seed=4)
+    assert record.replans >= 1
+    assert record.success
+
+
+def test_dqn_only_sees_no_route(grid, env):
+    nav = HybridNavigator(follower(env), planner_factory=AStar, env=env, config=NavigatorConfig(energy_cost=False),
+                          use_path=False)
+    record = nav.navigate(grid, grid.default_start, grid.default_goal, seed=5)
+    assert len(env.guide.points) == 2  # the straight line start -> goal, all that DQN-only is shown
+    assert record.replans == 0
