@@ -65,10 +65,11 @@ class EpisodeRecord:
     steps: int
     decision_latency: float  # median observation-to-action time
     latencies: np.ndarray = field(repr=False, default_factory=lambda: np.empty(0))
+    traffic: list = field(repr=False, default_factory=list)  # obstacle positions (K, 2) at every step
 
     def summary(self) -> dict:
         """Scalar fields, for a table row."""
-        skip = {"trajectory", "planned_path", "collisions", "latencies"}
+        skip = {"trajectory", "planned_path", "collisions", "latencies", "traffic"}
         row = {k: v for k, v in self.__dict__.items() if k not in skip}
         row.update({f"collision_{k}": v for k, v in self.collisions.items()})
         return row
@@ -132,6 +133,7 @@ class HybridNavigator:
             options["traffic"] = traffic
         obs, info = env.reset(seed=seed, options=options)
         track, headings, latencies = [env.position.copy()], [env.heading], []
+        traffic_seen = [env.traffic.positions.copy()]
         gaps, replans, last_replan, done = [], 0, -cfg.min_replan_interval, False
         while not done:
             t0 = time.perf_counter()
@@ -141,6 +143,7 @@ class HybridNavigator:
             done = terminated or truncated
             track.append(env.position.copy())
             headings.append(env.heading)
+            traffic_seen.append(env.traffic.positions.copy())
             if len(env.traffic.positions):
                 gaps.append(float(np.hypot(*(env.traffic.positions - env.position).T).min()))
             due = env.steps - last_replan >= cfg.min_replan_interval and replans < cfg.max_replans
@@ -149,7 +152,9 @@ class HybridNavigator:
                 if new is not None:
                     obs = env.set_path(new)
                     route, replans, last_replan = new, replans + 1, env.steps
-        return self._record(seed, info, np.array(track), np.array(headings), route, gaps, replans, latencies, grid)
+        record = self._record(seed, info, np.array(track), np.array(headings), route, gaps, replans, latencies, grid)
+        record.traffic = traffic_seen
+        return record
 
     def _needs_replan(self, info) -> bool:
         return info["path_deviation"] > self.config.replan_deviation or self._route_blocked()

@@ -62,3 +62,28 @@ def new_figure(ncols: int = 1, size: float = 5.0, **kw):
     """A row of square axes, a consistent size across notebooks."""
     fig, axes = plt.subplots(1, ncols, figsize=(size * ncols, size), **kw)
     return fig, axes
+
+
+def animate_episode(grid: GridMap, record, margin: float = 600.0, every: int = 1, interval: int = 80):
+    """A matplotlib animation of an episode: the vessel's track growing, traffic moving, the route."""
+    from matplotlib.animation import FuncAnimation
+
+    fig, ax = plt.subplots(figsize=(6, 6))
+    draw_map(ax, grid, endpoints=False)
+    draw_path(ax, record.planned_path, color=ROUTE_COLOURS["energy"], ls="--", lw=1.2, label="route")
+    zoom_to(ax, np.vstack((record.trajectory, record.planned_path)), margin)
+    (track,) = ax.plot([], [], color=ROUTE_COLOURS["trajectory"], lw=2, label="vessel")
+    (boats,) = ax.plot([], [], "o", color="#ff7f0e", ms=6, label="traffic")
+    ax.legend(loc="lower left")
+    frames = range(0, len(record.trajectory), max(1, every))
+
+    def update(i):
+        t = record.trajectory[: i + 1] / 1000
+        track.set_data(t[:, 0], t[:, 1])
+        if record.traffic:
+            b = record.traffic[min(i, len(record.traffic) - 1)] / 1000
+            boats.set_data(b[:, 0], b[:, 1])
+        ax.set_title(f"step {i}: {record.outcome if i == len(record.trajectory) - 1 else 'sailing'}")
+        return track, boats
+
+    return fig, FuncAnimation(fig, update, frames=frames, interval=interval, blit=False)
