@@ -66,7 +66,7 @@ def _corner_edges(grid: GridMap, pts: np.ndarray, side: np.ndarray, clearance: f
     """Visible, doubly tangent corner pairs (i < j) and their lengths."""
     k = len(pts)
     rows, cols = np.triu_indices(k, 1)
-    keep_i, keep_j = [], []
+    keep_i, keep_j = [np.empty(0, dtype=np.int64)], [np.empty(0, dtype=np.int64)]  # k < 2: no pairs at all
     for lo in range(0, len(rows), PAIR_BATCH):
         i, j = rows[lo : lo + PAIR_BATCH], cols[lo : lo + PAIR_BATCH]
         d = pts[j] - pts[i]
