@@ -195,6 +195,20 @@ class EnergyCost:
             energy = energy + self.turn_energy(prev, a, b)
         return energy
 
+    def segment_costs_both(self, a, b) -> tuple[np.ndarray, np.ndarray]:
+        """(segment_costs(a, b), segment_costs(b, a)) without turning, from one pass of current samples.
+
+        An optional fast path beside the protocol (planners that cost both directions of many segments use
+        it when a cost offers it); equal to the two calls up to rounding.
+        """
+        a, b = _pair(a, b)
+        if self._timer is None:
+            energy = self.power * self.segment_time(a, b)
+            return energy, energy.copy()
+        with np.errstate(invalid="ignore"):
+            forward, backward = self._timer.times_both(a, b, SAMPLES_PER_CHUNK)
+        return self.power * forward, self.power * backward
+
     def lower_bound(self, a, b) -> np.ndarray:
         """P(V) |b - a| / (V + max current): no path is faster over the ground, so none costs less."""
         a, b = _pair(a, b)

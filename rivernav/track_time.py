@@ -78,25 +78,35 @@ class TrackTimer:
             memo.update(zip((keys[i] for i in todo), fresh.tolist()))
         return out
 
-    def _compute(self, a: np.ndarray, b: np.ndarray, samples_per_pass: int) -> np.ndarray:
+    def times_both(self, a: np.ndarray, b: np.ndarray, samples_per_pass: int = SAMPLES_PER_PASS):
+        """(times a -> b, times b -> a) from one set of samples: both runs see the same current at the same
+        points, with the along- and across-track components negated, so the gathers and the interpolation
+        (most of the work) are shared. Equal to `times(b, a)` up to rounding (the sum runs the other way).
+        """
+        if not (np.isfinite(a).all() and np.isfinite(b).all()):
+            raise RivernavError("segment end points must be finite (x, y) in metres; drop NaN or inf rows first")
+        return self._compute(a, b, samples_per_pass, both=True)
+
+    def _compute(self, a: np.ndarray, b: np.ndarray, samples_per_pass: int, both: bool = False):
         delta = b - a
         length = np.hypot(delta[:, 0], delta[:, 1])
         pieces = np.maximum(np.ceil(length / self.spacing), 1).astype(np.int64)
         ends = np.cumsum(pieces)
-        total = np.empty(len(a))
-        if len(a) == 0:
-            return total
-        cuts = np.searchsorted(ends, np.arange(samples_per_pass, ends[-1], samples_per_pass), side="right")
-        bounds = np.unique(np.concatenate(([0], cuts, [len(a)])))
-        for lo, hi in zip(bounds[:-1], bounds[1:]):
-            total[lo:hi] = self._inverse_speed_sums(a[lo:hi], delta[lo:hi], length[lo:hi], pieces[lo:hi])
+        totals = np.empty((2 if both else 1, len(a)))
+        if len(a):
+            cuts = np.searchsorted(ends, np.arange(samples_per_pass, ends[-1], samples_per_pass), side="right")
+            bounds = np.unique(np.concatenate(([0], cuts, [len(a)])))
+            for lo, hi in zip(bounds[:-1], bounds[1:]):
+                part = slice(lo, hi)
+                totals[:, part] = self._inverse_speed_sums(a[part], delta[part], length[part], pieces[part], both)
         with np.errstate(invalid="ignore"):
-            time = total * (length / pieces)
-        time[length == 0] = 0.0  # no distance takes no time, even in a current the vessel cannot stem
-        return time
+            times = totals * (length / pieces)
+        times[:, length == 0] = 0.0  # no distance takes no time, even in a current the vessel cannot stem
+        return (times[0], times[1]) if both else times[0]
 
-    def _inverse_speed_sums(self, a, delta, length, pieces) -> np.ndarray:
-        """Sum over each segment's midpoint samples of 1 / ground speed (inf where a sample cannot be made)."""
+    def _inverse_speed_sums(self, a, delta, length, pieces, both: bool) -> list[np.ndarray]:
+        """Sum over each segment's midpoint samples of 1 / ground speed (inf where a sample cannot be made);
+        with `both`, also for the segment run backwards."""
         first = np.cumsum(pieces) - pieces
         m = int(pieces.sum())
         # Local sample index k = 0..n-1 of each sample within its own segment (integers: exact).
@@ -123,15 +133,21 @@ class TrackTimer:
         tx, ty = np.repeat(delta[:, 0] / safe, pieces), np.repeat(delta[:, 1] / safe, pieces)
         along = u * tx + v * ty
         across = u * ty - v * tx
-        slack = self.speed * self.speed - across * across
-        g = along + np.sqrt(np.maximum(slack, 0.0))
-        with np.errstate(divide="ignore"):
-            inverse = 1.0 / g
-        inverse[(slack < 0) | (g <= 0)] = np.inf
-        return np.add.reduceat(inverse, first)
+        slack = self.speed * self.speed - across * across  # the same both ways: |c x t| does not change sign
+        cannot = slack < 0
+        crab = np.sqrt(np.maximum(slack, 0.0))
+        return [_inverse_sum(sign * along + crab, cannot, first) for sign in ((1.0, -1.0) if both else (1.0,))]
 
     def _flat(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         return (rows.astype(np.intp) + PAD) * self.stride + (cols.astype(np.intp) + PAD)
+
+
+def _inverse_sum(ground: np.ndarray, cannot: np.ndarray, first: np.ndarray) -> np.ndarray:
+    """Per segment (samples from `first`), the sum of 1 / ground speed, inf if any sample cannot be made good."""
+    with np.errstate(divide="ignore"):
+        inverse = 1.0 / ground
+    inverse[cannot | (ground <= 0)] = np.inf
+    return np.add.reduceat(inverse, first)
 
 
 def _bilinear(values: np.ndarray, corners, fx: np.ndarray, fy: np.ndarray) -> np.ndarray:

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rivernav import RivernavError, load_map, track_time
-from rivernav.energy import ground_speed
+from rivernav.energy import EnergyCost, ground_speed
 from rivernav.flow import FlowField
 from rivernav.track_time import TrackTimer
 
@@ -80,3 +80,20 @@ def test_non_finite_end_points_are_refused(bend):
     _, _, timer = bend
     with pytest.raises(RivernavError, match="finite"):
         timer.times(np.array([[0.0, np.nan]]), np.array([[1.0, 1.0]]))
+
+
+def test_both_directions_from_one_pass_match_two_calls(bend):
+    grid, flow, _ = bend
+    a, b = random_segments(grid, np.random.default_rng(4), 200)
+    timer = TrackTimer(flow, SPEED, 5.0)
+    forward, backward = timer.times_both(a, b)
+    np.testing.assert_array_equal(forward, timer.times(a, b))
+    expected = timer.times(b, a)
+    assert np.array_equal(np.isinf(backward), np.isinf(expected)) and np.isinf(expected).any()
+    finite = np.isfinite(expected)
+    np.testing.assert_allclose(backward[finite], expected[finite], rtol=1e-12)
+    assert not np.allclose(forward[finite], backward[finite])  # the current makes the two directions differ
+    cost = EnergyCost(flow, speed=SPEED)
+    there, back = cost.segment_costs_both(a, b)
+    np.testing.assert_allclose(back[finite], cost.segment_costs(b, a)[finite], rtol=1e-12)
+    np.testing.assert_array_equal(there, cost.segment_costs(a, b))

@@ -285,7 +285,8 @@ class BITStar:
             batch.children[old_parent].discard(v)
             batch.propagate(v)
         batch.push_vertex(v)
-        if np.isfinite(g[1]) and g[1] < search.best_cost:
+        # Relative 1e-12: g(goal) and the settled path_cost of the same path may differ by rounding only.
+        if np.isfinite(g[1]) and g[1] < search.best_cost * (1 - 1e-12):
             self._improve(search, clock)
 
     def _improve(self, search: _Search, clock: Budget) -> None:

@@ -37,9 +37,11 @@ class EdgeCache:
         return known, np.where(known, free, 0).astype(self.free.dtype)
 
     def add(self, keys: np.ndarray, free: np.ndarray) -> None:
-        keys = np.concatenate((self.keys, keys))
+        """Merge new (unseen) keys into the sorted store: sort only the new ones, O(n) insert for the rest."""
         order = np.argsort(keys, kind="stable")
-        self.keys, self.free = keys[order], np.concatenate((self.free, free))[order]
+        keys, free = keys[order], np.asarray(free, dtype=self.free.dtype)[order]
+        at = np.searchsorted(self.keys, keys)
+        self.keys, self.free = np.insert(self.keys, at, keys), np.insert(self.free, at, free)
 
 
 def cost_traits(cost, probe_points: np.ndarray) -> tuple[bool, bool, float | None]:
@@ -168,11 +170,23 @@ class _Batch:
         keys = search.cost_cache.key(search.ids[u], search.ids[v])
         known, value = search.cost_cache.lookup(keys)
         todo = np.flatnonzero(~known)
-        if len(todo):
-            with np.errstate(invalid="ignore"):
-                fresh = self.planner._map(cost.segment_costs, X[u[todo]], X[v[todo]])
-            value[todo] = fresh
-            search.cost_cache.add(keys[todo], fresh)
+        if len(todo) == 0:
+            return value
+        both = getattr(cost, "segment_costs_both", None)
+        # Most edges to cost come with their reverse (k-nearest neighbourhoods overlap); a cost that can
+        # price both directions from one pass over the segment (EnergyCost: ~1.5x cheaper) gets them as pairs.
+        paired = np.isin(search.cost_cache.key(search.ids[v[todo]], search.ids[u[todo]]), keys[todo])
+        pairs = todo[paired & (search.ids[u[todo]] < search.ids[v[todo]])] if both is not None else todo[:0]
+        singles = todo[~paired] if both is not None else todo
+        with np.errstate(invalid="ignore"):
+            fresh_keys, fresh = [keys[singles]], [self.planner._map(cost.segment_costs, X[u[singles]], X[v[singles]])]
+            if len(pairs):
+                forward, backward = self.planner._map(both, X[u[pairs]], X[v[pairs]])
+                fresh_keys += [keys[pairs], search.cost_cache.key(search.ids[v[pairs]], search.ids[u[pairs]])]
+                fresh += [forward, backward]
+        fresh_keys, fresh = np.concatenate(fresh_keys), np.concatenate(fresh)
+        search.cost_cache.add(fresh_keys, fresh)
+        value[todo] = search.cost_cache.lookup(keys[todo])[1]
         return value
 
     def _collision_free(self, X: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
