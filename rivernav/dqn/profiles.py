@@ -83,6 +83,9 @@ def run_profile(name: str, out: str | None = None, resume: bool = False, overwri
     existing = [str(files[k]) for k in mine if files[k].exists()]  # a resumed run owns its metrics file
     if existing and not overwrite:
         raise RivernavError(f"{', '.join(existing)} exist; pass --overwrite to replace them")
+    if files["full"].exists() and not (resume or overwrite):
+        raise RivernavError(f"an earlier run's checkpoint {files['full']} exists; pass --resume to continue it "
+                            "or --overwrite to start again")
     make_env = make_env_factory(profile.env)
     started, cpu_started = time.perf_counter(), time.process_time()
     result = train(make_env, profile.config, seed=profile.seed, checkpoint_path=files["full"], resume=resume,
