@@ -7,7 +7,6 @@ and the notebooks draw.
 
 from __future__ import annotations
 
-import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -25,15 +24,16 @@ from rivernav.maps import GridMap, load_map
 class Profile:
     """How big an experiment is; `quick` runs in CI and class, `paper` is the reproduction."""
 
-    seeds: int
-    planner_budget: float  # CPU s per global plan
-    episodes: int  # navigation episodes per scenario and navigator
+    seeds: int  # planner seeds per problem
+    planner_budget: float  # s per global plan in the planner comparison
+    episodes: int  # navigation episodes in dense traffic (the must-reach figure: 100)
+    encounter_episodes: int  # navigation episodes per scripted encounter (head-on, crossing, overtaking)
     maps: tuple[str, ...]
 
 
 PROFILES = {
-    "quick": Profile(seeds=2, planner_budget=0.5, episodes=4, maps=("achao",)),
-    "paper": Profile(seeds=10, planner_budget=5.0, episodes=100, maps=("achao",)),
+    "quick": Profile(seeds=2, planner_budget=0.5, episodes=4, encounter_episodes=2, maps=("achao",)),
+    "paper": Profile(seeds=10, planner_budget=5.0, episodes=100, encounter_episodes=30, maps=("achao",)),
 }
 
 
@@ -53,6 +53,29 @@ def summarise(table: pd.DataFrame, by: list[str], values: list[str]) -> pd.DataF
     for v in values:
         out[f"{v}_iqr"] = q3[v] - q1[v]
     return out.reset_index()
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a success rate: honest at 0 %, 100 % and small n."""
+    if n == 0:
+        return (np.nan, np.nan)
+    p = successes / n
+    centre = (p + z**2 / (2 * n)) / (1 + z**2 / n)
+    half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / (1 + z**2 / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def success_rates(table: pd.DataFrame, by: list[str]) -> pd.DataFrame:
+    """Success rate with its 95 % interval, and outcomes by kind, per group of episodes."""
+    rows = []
+    for key, group in table.groupby(by, sort=False):
+        n, wins = len(group), int(group.success.sum())
+        lo, hi = wilson_interval(wins, n)
+        outcome = group.outcome.value_counts()
+        rows.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "episodes": n,
+                     "success": wins / n, "success_lo": lo, "success_hi": hi,
+                     **{f"{k}": int(outcome.get(k, 0)) for k in ("land", "vessel", "time")}})
+    return pd.DataFrame(rows)
 
 
 # ----- global planners -------------------------------------------------------------------------
@@ -113,25 +136,26 @@ def run_planner_comparison(profile_name="quick", mean_current: float = 0.5, clea
     return pd.DataFrame(rows)
 
 
-def run_thread_speedup(profile_name="quick", map_name: str = "achao", workers=(1, 2), repeats: int | None = None,
-                       mean_current: float = 0.5) -> pd.DataFrame:
-    """Wall time of MEO-BIT*'s batch work with 1 and 2 worker threads, interleaved repetitions."""
+def run_thread_speedup(profile_name="quick", map_name: str = "achao", batches: int = 3, mean_current: float = 0.5,
+                       executor_factory=None) -> pd.DataFrame:
+    """Wall seconds of MEO-BIT*'s batch stage with 1 and 2 workers: fixed work, interleaved repetitions.
+
+    `executor_factory(workers)` gives the executor (default a plain thread pool; the core-affinity
+    `AffinityExecutor` plugs in the same way). The search itself (queue pops, rewiring) is sequential.
+    """
     from rivernav.planning import MEOBITStar
 
     prof = profile(profile_name)
     grid = load_map(map_name)
     problem = route_problems(grid, FlowField.from_map(grid, mean_speed=mean_current), 50.0)["upstream"]
+    make = executor_factory or (lambda n: ThreadPoolExecutor(n))
     rows = []
-    for rep in range(repeats or prof.seeds):
-        for n in workers:
-            with ThreadPoolExecutor(n) as pool:
-                planner = MEOBITStar(seed=rep, executor=pool)
-                start = time.perf_counter()
-                result = planner.plan(problem, budget=prof.planner_budget)
-                wall = time.perf_counter() - start
-            batch = result.extra.get("batch_wall_s", wall)
-            rows.append({"workers": n, "repeat": rep, "batch_wall_s": batch, "wall_s": wall,
-                         "batches": result.batches, "samples": result.samples})
+    for rep in range(prof.seeds):
+        for n in ((1, 2) if rep % 2 == 0 else (2, 1)):  # alternate the order: the box is shared
+            with make(n) as pool:
+                result = MEOBITStar(seed=0, executor=pool, workers=n, max_batches=batches).plan(problem, budget=600.0)
+            rows.append({"workers": n, "repeat": rep, "batch_s": result.extra["batch_seconds"],
+                         "cost": result.cost})
     return pd.DataFrame(rows)
 
 
@@ -165,24 +189,29 @@ def episode_routes(grid: GridMap, seeds, env=None) -> list[tuple[int, np.ndarray
 
 
 def run_navigation_comparison(agent, profile_name="quick", scenarios=None, map_name: str = "achao",
-                              first_seed: int = 100_000, planner_factory=None, progress: bool = True) -> pd.DataFrame:
+                              names=None, planner_factory=None, progress: bool = True) -> pd.DataFrame:
     """Success, collisions, energy and clearances of hybrid vs planner-only vs DQN-only, per scenario.
 
-    Episode seeds start at `first_seed`, far from the DQN's training and validation seeds.
+    Episodes use the DQN's evaluation seeds (`rivernav.dqn.evaluation_seeds`), disjoint from its
+    training and validation seeds; every navigator sails the same episodes from the same global plan.
+    `names` picks navigators (default: all three).
     """
+    from rivernav.dqn import evaluation_seeds
     from rivernav.env import RiverEnv
     from rivernav.scenarios import SCENARIOS, encounter_traffic
 
     prof = profile(profile_name)
     env = RiverEnv()
     grid = load_map(map_name)
-    routes = episode_routes(grid, range(first_seed, first_seed + prof.episodes), env)
-    navs = navigators(agent, planner_factory, env)
+    routes = episode_routes(grid, evaluation_seeds(max(prof.episodes, prof.encounter_episodes)), env)
+    navs = {k: v for k, v in navigators(agent, planner_factory, env).items() if names is None or k in names}
+    count = {sc: prof.episodes if sc == "dense" else prof.encounter_episodes for sc in SCENARIOS}
     other_speed = env.config.obstacle_speed_ratio * env.speed
-    plans = {seed: navs["hybrid"].plan(grid, start, goal, navs["hybrid"].config.planner_budget)
+    planner = next(iter(navs.values()))
+    plans = {seed: planner.plan(grid, start, goal, planner.config.planner_budget)
              for seed, start, goal in tqdm(routes, desc="global plans", disable=not progress)}
     rows = []
-    jobs = [(sc, name, r) for sc in (scenarios or SCENARIOS) for name in navs for r in routes]
+    jobs = [(sc, name, r) for sc in (scenarios or SCENARIOS) for name in navs for r in routes[: count[sc]]]
     for scenario, name, (seed, start, goal) in tqdm(jobs, desc="navigation", disable=not progress):
         if plans[seed] is None:
             rows.append({"scenario": scenario, "navigator": name, "seed": seed, "success": False, "outcome": "no plan"})
