@@ -9,7 +9,10 @@ MEO-BIT* spreads over its executor. The search itself (queue pops, rewiring) is 
 
 Repetitions alternate which worker count goes first (the box is shared, so absolute times drift); we
 print medians and the median of the paired ratios 1-worker / 2-worker, and check that both runs found
-the same path (chunking is deterministic). Target (issue 3): ratio >= 1.5 on 2 cores.
+the same path (chunking is deterministic). Target (issue 3): ratio >= 1.5 on 2 cores. We also print the
+share of the 1-worker batch stage spent inside the chunked jobs (`extra["mapped_seconds"]`) and the
+speed-up Amdahl's law allows with it: on a box whose cores are busy with other jobs (see the load
+average), the measured ratio falls short of that bound because the second core is not free.
 
 Usage: .venv/bin/python benchmarks/meo_threads.py [--reps 5] [--batches 6] [--map achao] [--direction up]
 """
@@ -45,13 +48,15 @@ def run(problem: PlanningProblem, workers: int, batches: int) -> dict:
     result = planner.plan(problem, budget=600.0)
     wall = time.perf_counter() - tic
     planner.executor.shutdown()
-    return {"batch": result.extra["batch_seconds"], "wall": wall, "cost": result.cost, "path": result.path}
+    return {"batch": result.extra["batch_seconds"], "mapped": result.extra["mapped_seconds"], "wall": wall,
+            "cost": result.cost, "path": result.path}
 
 
 def compare(name: str, problem: PlanningProblem, reps: int, batches: int) -> float:
     run(problem, 2, 1), run(problem, 1, 1)  # warm up: caches, thread start-up, page faults
     times = {1: [], 2: []}
     walls = {1: [], 2: []}
+    parallel_share = []  # of the 1-worker batch stage, the part inside chunked jobs
     same = True
     for rep in range(reps):
         order = (1, 2) if rep % 2 == 0 else (2, 1)
@@ -59,6 +64,7 @@ def compare(name: str, problem: PlanningProblem, reps: int, batches: int) -> flo
         for w in order:
             times[w].append(out[w]["batch"])
             walls[w].append(out[w]["wall"])
+        parallel_share.append(out[1]["mapped"] / out[1]["batch"])
         same &= out[1]["cost"] == out[2]["cost"] and np.array_equal(out[1]["path"], out[2]["path"])
     ratios = [a / b for a, b in zip(times[1], times[2], strict=True)]
     wall_ratios = [a / b for a, b in zip(walls[1], walls[2], strict=True)]
@@ -69,6 +75,9 @@ def compare(name: str, problem: PlanningProblem, reps: int, batches: int) -> flo
         f"{med(walls[1]):.2f} s vs {med(walls[2]):.2f} s, ratio {med(wall_ratios):.2f}x; "
         f"same path and cost for 1 and 2 workers: {same}"
     )
+    share = med(parallel_share)
+    print(f"        {share:.0%} of the 1-worker batch stage runs in chunked (GIL-free) jobs; Amdahl's bound for "
+          f"2 free cores: {1 / (1 - share + share / 2):.2f}x")
     return med(ratios)
 
 

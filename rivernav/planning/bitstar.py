@@ -36,7 +36,7 @@ from scipy.spatial import cKDTree
 
 from rivernav.errors import RivernavError
 from rivernav.planning.base import Budget, PlanningProblem, PlanResult, Status
-from rivernav.planning.bitstar_batch import EdgeCache, _Batch
+from rivernav.planning.bitstar_batch import HEAVY_ROWS, EdgeCache, _Batch
 from rivernav.planning.sampling import InformedSampler
 
 
@@ -174,8 +174,11 @@ class BITStar:
         return {"reason": "start and goal lie in different bodies of water at this clearance"}
 
     # ----- hooks MEO-BIT* overrides to spread the batch work over threads ---------------------------
-    def _map(self, fn, *arrays, kind: str = "compute") -> np.ndarray:
-        """fn(*arrays) over aligned arrays; BIT* runs it in this thread, MEO-BIT* in chunks on an executor."""
+    def _map(self, fn, *arrays, kind: str = "compute", min_rows: int | None = None) -> np.ndarray:
+        """fn(*arrays) over aligned arrays; BIT* runs it in this thread, MEO-BIT* in chunks on an executor.
+
+        fn must treat rows independently. min_rows: the fewest rows worth a chunk of their own (a hint).
+        """
         return fn(*arrays)
 
     def _draw(self, search: _Search, n: int) -> np.ndarray:
@@ -184,7 +187,7 @@ class BITStar:
     def _knn(self, points: np.ndarray, k: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
         tree = cKDTree(points)
         upper = radius if np.isfinite(radius) else np.inf
-        return self._map(lambda q: tree.query(q, k=k + 1, distance_upper_bound=upper), points)
+        return self._map(lambda q: tree.query(q, k=k + 1, distance_upper_bound=upper), points, min_rows=HEAVY_ROWS)
 
     # ----- batches ---------------------------------------------------------------------------------
     def _run(self, search: _Search, clock: Budget) -> None:

@@ -11,6 +11,11 @@ import numpy as np
 
 from rivernav.energy import LengthCost
 
+# Rows of heavy batch work (an energy edge cost integrates ~100 current samples, a collision check walks
+# ~100 cells, a k-NN query visits ~40 neighbours) worth a parallel chunk of their own: ~1 ms of GIL-free
+# NumPy/SciPy work against ~0.1 ms to hand a chunk to a worker. Our choice, from those two figures.
+HEAVY_ROWS = 512
+
 
 class EdgeCache:
     """Values (collision results, edge costs) of edges already computed, keyed by their end states' stable ids."""
@@ -178,11 +183,13 @@ class _Batch:
         paired = np.isin(search.cost_cache.key(search.ids[v[todo]], search.ids[u[todo]]), keys[todo])
         pairs = todo[paired & (search.ids[u[todo]] < search.ids[v[todo]])] if both is not None else todo[:0]
         singles = todo[~paired] if both is not None else todo
+        ids, cache, run = search.ids, search.cost_cache, self.planner._map
         with np.errstate(invalid="ignore"):
-            fresh_keys, fresh = [keys[singles]], [self.planner._map(cost.segment_costs, X[u[singles]], X[v[singles]])]
+            fresh_keys = [keys[singles]]
+            fresh = [run(cost.segment_costs, X[u[singles]], X[v[singles]], min_rows=HEAVY_ROWS)]
             if len(pairs):
-                forward, backward = self.planner._map(both, X[u[pairs]], X[v[pairs]])
-                fresh_keys += [keys[pairs], search.cost_cache.key(search.ids[v[pairs]], search.ids[u[pairs]])]
+                forward, backward = run(both, X[u[pairs]], X[v[pairs]], min_rows=HEAVY_ROWS)
+                fresh_keys += [keys[pairs], cache.key(ids[v[pairs]], ids[u[pairs]])]
                 fresh += [forward, backward]
         fresh_keys, fresh = np.concatenate(fresh_keys), np.concatenate(fresh)
         search.cost_cache.add(fresh_keys, fresh)
@@ -198,7 +205,8 @@ class _Batch:
         if len(new_keys):
             todo = np.flatnonzero(~known)[first]
             grid, clearance = search.problem.grid, search.problem.clearance
-            result = self.planner._map(lambda a, b: grid.segments_free(a, b, clearance), X[u[todo]], X[v[todo]])
+            check = lambda a, b: grid.segments_free(a, b, clearance)  # noqa: E731
+            result = self.planner._map(check, X[u[todo]], X[v[todo]], min_rows=HEAVY_ROWS)
             search.edges_checked += len(new_keys)
             search.cache.add(new_keys, result)
             free[~known] = result[inverse.ravel()]

@@ -23,6 +23,7 @@ honest measure of a parallel planner. Pass `clock="process"` for CPU-time budget
 
 from __future__ import annotations
 
+import time
 import weakref
 from concurrent.futures import Executor, ThreadPoolExecutor
 
@@ -40,7 +41,8 @@ except ImportError:  # pragma: no cover - the scheduler module is optional for p
 
 
 # Fewer rows than this run in the calling thread: thread hand-off costs more than it saves (our choice,
-# measured: a chunk needs ~10^4 rows before the GIL-free kernel time dominates the overhead).
+# measured: a chunk of cheap rows, e.g. lower bounds, needs ~10^4 rows before the GIL-free kernel time
+# dominates the overhead). Heavy rows (edge energies, collision checks, k-NN) pass a smaller `min_rows`.
 MIN_PARALLEL_ROWS = 8192
 # Sampling is split into this many chunks regardless of the worker count, so results do not depend on it.
 SAMPLING_CHUNKS = 4
@@ -63,24 +65,32 @@ class MEOBITStar(BITStar):
         if int(workers) < 1:
             raise RivernavError(f"workers must be a positive number of threads, got {workers}")
         self.workers = int(workers)
+        self._mapped_seconds = 0.0
         self._owned = executor is None
         self.executor = executor if executor is not None else ThreadPoolExecutor(self.workers, "meo-bitstar")
         if self._owned:
             weakref.finalize(self, self.executor.shutdown, wait=False)
 
-    def _map(self, fn, *arrays, kind: str = "compute"):
+    def _map(self, fn, *arrays, kind: str = "compute", min_rows: int | None = None):
+        tic = time.perf_counter()
         n = len(arrays[0])
-        if self.workers == 1 or n < MIN_PARALLEL_ROWS:
-            return fn(*arrays)
-        bounds = np.linspace(0, n, self.workers + 1).astype(int)
-        chunks = zip(bounds[:-1], bounds[1:])
-        futures = [_submit(self.executor, fn, *(a[lo:hi] for a in arrays), kind=kind) for lo, hi in chunks]
-        parts = [f.result() for f in futures]
-        if isinstance(parts[0], tuple):
-            return tuple(np.concatenate(p) for p in zip(*parts))
-        return np.concatenate(parts)
+        threshold = MIN_PARALLEL_ROWS if min_rows is None else min(min_rows, MIN_PARALLEL_ROWS)
+        if self.workers == 1 or n < threshold:
+            out = fn(*arrays)
+        else:
+            bounds = np.linspace(0, n, self.workers + 1).astype(int)
+            chunks = zip(bounds[:-1], bounds[1:])
+            futures = [_submit(self.executor, fn, *(a[lo:hi] for a in arrays), kind=kind) for lo, hi in chunks]
+            parts = [f.result() for f in futures]
+            if isinstance(parts[0], tuple):
+                out = tuple(np.concatenate(p) for p in zip(*parts))
+            else:
+                out = np.concatenate(parts)
+        self._mapped_seconds += time.perf_counter() - tic
+        return out
 
     def _draw(self, search, n: int) -> np.ndarray:
+        tic = time.perf_counter()
         search.sampler.candidates(search.best_cost)  # fill the shared cache before the threads read it
         children = search.rng.spawn(SAMPLING_CHUNKS)
         sizes = np.diff(np.linspace(0, n, SAMPLING_CHUNKS + 1).astype(int))
@@ -88,4 +98,16 @@ class MEOBITStar(BITStar):
             _submit(self.executor, search.sampler.sample, int(m), rng, search.best_cost, kind="compute")
             for m, rng in zip(sizes, children)
         ]
-        return np.concatenate([f.result() for f in futures])
+        out = np.concatenate([f.result() for f in futures])
+        self._mapped_seconds += time.perf_counter() - tic
+        return out
+
+    def _new_search(self, problem):
+        self._mapped_seconds = 0.0
+        return super()._new_search(problem)
+
+    def _result(self, search):
+        result = super()._result(search)
+        # Wall seconds inside the chunked (parallelisable) jobs; batch_seconds minus this is the serial glue.
+        result.extra["mapped_seconds"] = self._mapped_seconds
+        return result
