@@ -31,8 +31,9 @@ from rivernav.track_time import TrackTimer
 
 GRAVITY = 9.80665  # m/s^2, standard gravity (CGPM 1901)
 # Current samples evaluated at once in EnergyCost.segment_time: bounds memory (~20 temporaries of this
-# many floats) and keeps them in cache; our choice, measured on Achao: 2^15-2^17 alike, 2^20 ~1.3x slower.
-SAMPLES_PER_CHUNK = 1 << 16
+# many floats) and keeps them in a core's L2 cache; our choice, measured on Achao (benchmarks/meo_threads.py
+# box): 2^13-2^14 fastest, 2^16 ~1.3x slower, 2^11 ~1.9x slower (NumPy's per-call overhead).
+SAMPLES_PER_CHUNK = 1 << 14
 
 
 class LengthCost:

@@ -24,9 +24,9 @@ import numpy as np
 from rivernav.errors import RivernavError
 
 # Default samples per vectorised pass: big enough that NumPy's per-call overhead (and the GIL it holds) is a
-# few per cent of the kernel time, small enough that the ~20 temporaries stay in cache. Our choice, measured
-# on the Achao map: 2^15 to 2^17 run alike, 2^20 ~1.3x slower. (`EnergyCost` passes its SAMPLES_PER_CHUNK.)
-SAMPLES_PER_PASS = 1 << 16
+# small part of the kernel time, small enough that the ~20 temporaries stay in a core's L2 cache. Our choice,
+# measured on the Achao map: 2^13-2^14 fastest, 2^16 ~1.3x slower. (`EnergyCost` passes its SAMPLES_PER_CHUNK.)
+SAMPLES_PER_PASS = 1 << 14
 # Calls with at most this many segments go through a memo of segment times: the search asks again and again
 # for the same few segments (the best path's cost after every improvement, a rewired vertex's children),
 # where NumPy's per-call overhead, not the samples, is the cost. Our choice: 256 rows keeps key-building
