@@ -55,7 +55,7 @@ test: lint unit notebooks
 
 # Paper scale: every notebook with the parameters in notebooks/profiles/$(PROFILE).json.
 reproduce: $(STAMP)
-	$(BIN)/python scripts/reproduce.py --profile $(PROFILE) --out $(BUILD)
+	$(BIN)/python -m rivernav reproduce --profile $(PROFILE) --out $(BUILD)
 
 train: $(STAMP)
 	$(BIN)/python -m rivernav train --profile paper

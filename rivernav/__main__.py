@@ -2,6 +2,9 @@
 
     python -m rivernav train --profile paper        # what `make train` runs: the shipped DQN checkpoint
     python -m rivernav train --profile quick        # the same pipeline in about a minute, into build/
+    python -m rivernav plan --map achao --upstream  # an energy-optimal route with MEO-BIT*
+    python -m rivernav navigate --episodes 20       # the hybrid on held-out episodes among traffic
+    python -m rivernav reproduce --profile paper    # what `make reproduce` runs: every notebook, the report
 
 Each command is one subparser with its own `run(args)`; add new ones in `COMMANDS`.
 """
@@ -11,6 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from rivernav.commands import add_navigate, add_plan, add_reproduce
 from rivernav.errors import RivernavError
 
 
@@ -40,7 +44,7 @@ def run_train(args) -> int:
     return 0
 
 
-COMMANDS = [add_train]
+COMMANDS = [add_train, add_plan, add_navigate, add_reproduce]
 
 
 def main(argv: list[str] | None = None) -> int:

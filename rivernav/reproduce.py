@@ -1,7 +1,7 @@
 """Run every notebook through papermill with a profile's parameters; collect the report.
 
-    python scripts/reproduce.py --profile paper --out build        # what `make reproduce` runs
-    python scripts/reproduce.py --profile quick --only 03_bitstar   # one notebook, fast defaults
+    python -m rivernav reproduce --profile paper --out build        # what `make reproduce` runs
+    python -m rivernav reproduce --profile quick --only 03_bitstar   # one notebook, fast defaults
 
 Executed notebooks go to <out>/notebooks/, figures and tables (each notebook's `report_dir`) to
 <out>/report/, an HTML rendering of each executed notebook and an index page to <out>/report/html/.
@@ -18,6 +18,8 @@ import sys
 import time
 from pathlib import Path
 
+from rivernav.errors import RivernavError
+
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
 PROFILES = NOTEBOOKS / "profiles"
@@ -30,7 +32,7 @@ def profile_parameters(profile: str, stem: str) -> dict:
     path = PROFILES / profile / f"{stem}.json"
     if not (PROFILES / profile).is_dir():
         known = sorted(p.name for p in PROFILES.iterdir() if p.is_dir()) + ["quick"]
-        sys.exit(f"unknown profile {profile!r}; known profiles: {', '.join(known)}")
+        raise RivernavError(f"unknown profile {profile!r}; known profiles: {', '.join(known)}")
     return json.loads(path.read_text()) if path.is_file() else {}
 
 
@@ -87,19 +89,21 @@ def export_html(out_dir: Path, timings: dict[str, float]) -> Path:
     return index
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--profile", default="paper", help="paper (default) or quick (the notebooks' fast defaults)")
     ap.add_argument("--out", default=str(ROOT / "build"), help="output directory (default: build/)")
     ap.add_argument("--only", nargs="*", help="notebook stems to run (default: all, in order)")
     ap.add_argument("--force", action="store_true", help="rerun notebooks that already ran")
-    args = ap.parse_args(argv)
+
+
+def run(args) -> int:
+    """Run the notebooks of a profile into <out>/notebooks and collect <out>/report."""
     out_dir = Path(args.out).resolve()
     notebooks = sorted(NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
     if args.only:
         unknown = set(args.only) - {nb.stem for nb in notebooks}
         if unknown:
-            sys.exit(f"unknown notebooks {sorted(unknown)}; known: {[nb.stem for nb in notebooks]}")
+            raise RivernavError(f"unknown notebooks {sorted(unknown)}; known: {[nb.stem for nb in notebooks]}")
         notebooks = [nb for nb in notebooks if nb.stem in args.only]
     timings, start = {}, time.perf_counter()
     for i, notebook in enumerate(notebooks, 1):
@@ -112,6 +116,12 @@ def main(argv=None) -> int:
     index = export_html(out_dir, timings)
     print(f"done in {time.perf_counter() - start:.0f} s. Report: {index}")
     return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_arguments(ap)
+    return run(ap.parse_args(argv))
 
 
 if __name__ == "__main__":

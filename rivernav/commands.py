@@ -1,0 +1,125 @@
+"""The `plan`, `navigate` and `reproduce` subcommands of `python -m rivernav` (`train` lives with the DQN).
+
+    python -m rivernav plan --map achao --upstream --planner meo-bitstar --budget 2
+    python -m rivernav navigate --map achao --episodes 20 --navigator hybrid
+    python -m rivernav reproduce --profile quick
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rivernav.errors import RivernavError
+
+PLANNERS = ("meo-bitstar", "bitstar", "astar", "rrtstar", "informed-rrtstar")
+
+
+def _point(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError as exc:
+        raise RivernavError(f"a point is 'x,y' in metres, e.g. 17503,8304; got {text!r}") from exc
+    return x, y
+
+
+def _endpoints(grid, args):
+    start = _point(args.start) if args.start else grid.default_start
+    goal = _point(args.goal) if args.goal else grid.default_goal
+    if start is None or goal is None:
+        raise RivernavError(f"map {grid.name!r} has no default start/goal; pass --start x,y and --goal x,y")
+    return (goal, start) if args.upstream else (start, goal)
+
+
+def add_plan(sub) -> None:
+    p = sub.add_parser("plan", help="plan a global route and print its length and energy", description=run_plan.__doc__)
+    p.add_argument("--map", default="achao", help="bundled map name or .npz path (default: achao)")
+    p.add_argument("--start", help="x,y in metres (default: the map's default start)")
+    p.add_argument("--goal", help="x,y in metres (default: the map's default goal)")
+    p.add_argument("--upstream", action="store_true", help="swap start and goal: sail against the current")
+    p.add_argument("--planner", choices=PLANNERS, default="meo-bitstar")
+    p.add_argument("--cost", choices=("energy", "length"), default=None,
+                   help="objective (default: energy for MEO-BIT*, length for the others)")
+    p.add_argument("--budget", type=float, default=2.0, help="planning seconds (default: 2)")
+    p.add_argument("--current", type=float, default=0.5, help="mean river current, m/s (default: 0.5)")
+    p.add_argument("--clearance", type=float, default=50.0, help="metres kept from land (default: 50)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", help="write the path as CSV (x,y in metres); refuses to overwrite")
+    p.set_defaults(run=run_plan)
+
+
+def run_plan(args) -> int:
+    """Plan a route on a map and print its status, length, energy and time to a first solution."""
+    from pathlib import Path
+
+    from rivernav.energy import EnergyCost, LengthCost
+    from rivernav.flow import FlowField
+    from rivernav.maps import load_map
+    from rivernav.planning import AStar, BITStar, InformedRRTStar, MEOBITStar, PlanningProblem, RRTStar
+
+    if args.current < 0:
+        raise RivernavError(f"--current must be >= 0 m/s, got {args.current}")
+    grid = load_map(args.map)
+    start, goal = _endpoints(grid, args)
+    energy = EnergyCost(FlowField.from_map(grid, mean_speed=args.current))
+    objective = args.cost or ("energy" if args.planner == "meo-bitstar" else "length")
+    problem = PlanningProblem(grid, start, goal, cost=energy if objective == "energy" else LengthCost(),
+                              clearance=args.clearance)
+    planner = {"meo-bitstar": MEOBITStar, "bitstar": BITStar, "rrtstar": RRTStar,
+               "informed-rrtstar": InformedRRTStar}.get(args.planner)
+    planner = planner(seed=args.seed) if planner else AStar()
+    result = planner.plan(problem, budget=args.budget)
+    print(f"{planner.name} on {grid.name}: {result.status}")
+    if result.solved:
+        print(f"  length {result.length / 1e3:.3f} km, energy {energy.path_cost(result.path) / 1e6:.2f} MJ "
+              f"(current {args.current} m/s), first solution after {result.time_to_first:.3f} s, "
+              f"{len(result.path)} waypoints")
+        if args.out:
+            out = Path(args.out)
+            if out.exists():
+                raise RivernavError(f"{out} exists; choose another --out or remove it first")
+            np.savetxt(out, result.path, delimiter=",", header="x_m,y_m", comments="", fmt="%.3f")
+            print(f"  path written to {out}")
+    return 0 if result.solved else 1
+
+
+def add_navigate(sub) -> None:
+    p = sub.add_parser("navigate", help="sail seeded episodes with the hybrid (or a baseline) and report",
+                       description=run_navigate.__doc__)
+    p.add_argument("--map", default="achao")
+    p.add_argument("--navigator", choices=("hybrid", "planner-only", "DQN-only"), default="hybrid")
+    p.add_argument("--scenario", choices=("dense", "head_on", "crossing", "overtaking"), default="dense")
+    p.add_argument("--episodes", type=int, default=10, help="how many evaluation seeds (default: 10)")
+    p.add_argument("--checkpoint", default=None, help="DQN checkpoint (default: the shipped one)")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(run=run_navigate)
+
+
+def run_navigate(args) -> int:
+    """Navigate the DQN's held-out evaluation episodes and print success, collisions and energy."""
+    from rivernav.dqn import DQNAgent
+    from rivernav.dqn.profiles import PROFILES, ROOT, outputs
+    from rivernav.experiments import Profile, run_navigation_comparison, success_rates
+
+    if args.episodes < 1:
+        raise RivernavError(f"--episodes must be >= 1, got {args.episodes}")
+    agent = DQNAgent.load(args.checkpoint or outputs(ROOT / PROFILES["paper"].out)["agent"])
+    prof = Profile(seeds=1, planner_budget=1.0, episodes=args.episodes, encounter_episodes=args.episodes, maps=())
+    table = run_navigation_comparison(agent, prof, scenarios=[args.scenario], map_name=args.map,
+                                      names=[args.navigator], progress=not args.no_progress)
+    rates = success_rates(table, ["navigator"]).iloc[0]
+    print(f"{args.navigator} on {args.map}, {args.scenario} traffic, {int(rates.episodes)} episodes: "
+          f"success {rates.success:.0%} (95 % CI {rates.success_lo:.0%}-{rates.success_hi:.0%}); "
+          f"land {rates.land}, vessel {rates.vessel}, time-outs {rates.time}")
+    print(f"  median energy {table.energy.median() / 1e6:.2f} MJ, median decision latency "
+          f"{table.decision_latency.median() * 1e3:.3f} ms, replans per episode {table.replans.mean():.1f}")
+    return 0
+
+
+def add_reproduce(sub) -> None:
+    from rivernav.reproduce import add_arguments, run
+
+    p = sub.add_parser("reproduce", help="run every notebook through papermill and collect build/report",
+                       description=run.__doc__)
+    add_arguments(p)
+    p.set_defaults(run=run)
+
