@@ -96,6 +96,7 @@ class _Search:
     g: np.ndarray  # cost-to-come in the tree (inf: a sample)
     parent: np.ndarray  # parent index (-1: none)
     edge_cost: np.ndarray  # true cost of the tree edge parent -> state (turning at the parent included)
+    edge_base: np.ndarray  # the same edge's cost without the turn (to re-cost it cheaply when the parent moves)
     ids: np.ndarray  # stable id of each state, for the cross-batch collision cache
     expanded_before: np.ndarray  # expanded in an earlier batch (BIT*'s V_old: no new rewiring edges)
     next_id: int = 2
@@ -159,6 +160,7 @@ class BITStar:
             g=np.array([0.0, np.inf]),
             parent=np.array([-1, -1]),
             edge_cost=np.zeros(2),
+            edge_base=np.zeros(2),
             ids=np.array([0, 1]),
             expanded_before=np.zeros(2, dtype=bool),
         )
@@ -220,6 +222,7 @@ class BITStar:
         search.g = np.concatenate((search.g, np.full(m, np.inf)))
         search.parent = np.concatenate((search.parent, np.full(m, -1)))
         search.edge_cost = np.concatenate((search.edge_cost, np.zeros(m)))
+        search.edge_base = np.concatenate((search.edge_base, np.zeros(m)))
         search.ids = np.concatenate((search.ids, np.arange(search.next_id, search.next_id + m)))
         search.expanded_before = np.concatenate((search.expanded_before, np.zeros(m, dtype=bool)))
         search.next_id += m
@@ -250,6 +253,7 @@ class BITStar:
         search.parent = np.where(vertex, remap[np.maximum(search.parent[order], 0)], -1)
         search.parent[0] = -1
         search.edge_cost = np.where(vertex, search.edge_cost[order], 0.0)
+        search.edge_base = np.where(vertex, search.edge_base[order], 0.0)
         search.expanded_before = search.expanded_before[order] & vertex
 
     # ----- the search within a batch -----------------------------------------------------------
@@ -282,6 +286,7 @@ class BITStar:
         old_parent = int(search.parent[v])
         search.parent[v] = u
         search.edge_cost[v] = c_true
+        search.edge_base[v] = batch.base_cost[u, j]
         g[v] = g[u] + c_true
         batch.children[u].add(v)
         if was_vertex:

@@ -63,8 +63,10 @@ def cost_traits(cost, probe_points: np.ndarray) -> tuple[bool, bool, float | Non
     angles = np.array([np.pi / 6, np.pi / 2, 5 * np.pi / 6, np.pi])
     a = np.repeat(probe_points[:2], len(angles), axis=0)
     out = np.column_stack((np.cos(angles), np.sin(angles)))
-    out = np.tile(out, (2, 1)) * 1e-3
-    b, prev = a + out, a - np.tile([[1e-3, 0.0]], (len(a), 1))
+    # 1 m legs: short enough to stay in the water around the start and goal, long enough that the heading
+    # of a leg is exact to ~1e-12 rad at map coordinates of ~1e4 m (1 mm legs gave a rate off by ~1e-9).
+    out = np.tile(out, (2, 1)) * 1.0
+    b, prev = a + out, a - np.tile([[1.0, 0.0]], (len(a), 1))
     with np.errstate(all="ignore"):
         turn = cost.segment_costs(a, b, prev) - cost.segment_costs(a, b)
     if np.allclose(turn, 0.0, atol=1e-12):
@@ -292,9 +294,13 @@ class _Batch:
         search = self.search
         g, X, parent = search.g, search.X, search.parent
         kids = sorted(self.children[v])
-        if kids and self.turning:
+        p = parent[v]
+        if kids and self.turning and self.turn_rate is not None:  # base + rate x angle, as `true_cost` adds it
+            for c in kids:
+                turn = self.turn_rate * turn_angle(X[p], X[v], X[c]) if p >= 0 else 0.0
+                search.edge_cost[c] = search.edge_base[c] + turn
+        elif kids and self.turning:
             with np.errstate(invalid="ignore"):
-                p = parent[v]
                 here, before = np.repeat(X[v : v + 1], len(kids), 0), np.repeat(X[p : p + 1], len(kids), 0)
                 search.edge_cost[kids] = search.problem.cost.segment_costs(here, X[kids], before)
         frontier = [v]
