@@ -4,8 +4,9 @@ Epsilon decays **per step** by default. The paper gives 0.9 -> x0.995 -> 0.1 wit
 Per step, 0.9 * 0.995**n reaches the 0.1 floor after n = 439 steps, about two episodes; per episode,
 after 439 episodes (~150,000 steps on the Achao river), the more common reading of such
 multiplicative schedules. We measured both on RiverEnv (Achao, 10 obstacles, seed 0, train_freq 4,
-greedy validation on 20 held-out episodes every 10,000 steps, 120,000 steps): per step averaged 0.49
-validation success (0.40-0.65), per episode 0.30 (0.05-0.55), below per step at 11 of 12 points. The
+greedy validation on 20 held-out episodes every 10,000 steps, 120,000 steps; env of commit aec047d):
+per step averaged 0.50 validation success (0.40-0.65), per episode 0.30 (0.05-0.55), below per step
+at 11 of 12 points. The
 env's dense progress reward along the global path already tells the agent where to go, so 10 %
 random actions explore enough, while the per-episode schedule spends most of a 20-minute budget
 acting near-randomly. `"episode"` is kept for comparison (notebook 07).
