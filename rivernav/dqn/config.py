@@ -44,7 +44,7 @@ class DQNConfig:
     epsilon_schedule: str = "step"  # our choice, measured: per step beat per episode on RiverEnv (module doc)
     train_freq: int = 1  # our choice, because the paper's loop (Fig. 5) learns after every action (profiles: 4)
     learning_starts: int = 1_000  # our choice, because 1,000 transitions (~30 batches) avoid fitting the first few
-    total_steps: int = 100_000  # our choice, because it fits the 20-minute training budget on 2 shared cores
+    total_steps: int = 100_000  # our choice for ad-hoc runs (a few minutes); `make train` runs 200,000 (profiles.py)
     eval_interval: int = 10_000  # our choice: greedy evaluation 10 times per run is cheap and shows progress
     eval_episodes: int = 10  # our choice: validation episodes per evaluation (seeds disjoint from training)
     checkpoint_interval: int = 0  # our choice: 0 saves only at the end (and on Ctrl-C); N > 0 every N steps
