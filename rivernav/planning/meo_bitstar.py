@@ -8,10 +8,17 @@ edge costs and the exact edge collision checks are split into large contiguous c
 `concurrent.futures.Executor` (default a `ThreadPoolExecutor` of 2 workers; the core-affinity
 `rivernav.scheduler.AffinityExecutor` plugs in, receiving the chunks as `kind="compute"` work).
 
-What runs in parallel and what the GIL keeps serial: `cKDTree.query` and NumPy's big vectorised kernels
-(the supercover traversal, the current sampling and energy integrals) release the GIL, so two chunks
-really run on two cores. Building the k-d tree, the Python bookkeeping between kernels, and the search
-itself (queue pops, rewiring: sequential by nature) stay in one thread.
+What runs in parallel and what the GIL keeps serial: `cKDTree.query` and NumPy's vectorised kernels
+(the supercover traversal in `grid.segments_free`; the along-track current integral of `EnergyCost`,
+`rivernav.track_time`, which prices both directions of an edge from one pass) release the GIL, so two
+chunks really run on two cores. A chunk is at least `HEAVY_ROWS` edges (~1 ms of GIL-free work against
+~0.1 ms to hand it over), and inside it the integral runs in passes of 2^14 samples whose ~50 NumPy calls
+hold the GIL only between kernels (~5 % of a pass). Serial: building the k-d tree, the edge-cache
+lookups (sorting 10^5 keys), scattering results into the batch tables, and the search itself (queue pops,
+rewiring: sequential by nature). Measured on Achao with 1 worker (`benchmarks/meo_threads.py`): ~83 % of
+the batch stage is inside the chunked jobs, so two *free* cores can speed it up by at most ~1.7x; on a
+box whose cores are busy with other jobs, the second thread finds no core and the ratio drops to ~1 or
+below (two threads time-slicing one core also trade the GIL back and forth).
 
 Determinism: chunks are cut at fixed boundaries and concatenated in order, and each sampling chunk has
 its own generator spawned from the planner's, so 1 and 2 workers give the same path for the same seed.
