@@ -11,8 +11,10 @@ Repetitions alternate which worker count goes first (the box is shared, so absol
 print medians and the median of the paired ratios 1-worker / 2-worker, and check that both runs found
 the same path (chunking is deterministic). Target (issue 3): ratio >= 1.5 on 2 cores. We also print the
 share of the 1-worker batch stage spent inside the chunked jobs (`extra["mapped_seconds"]`) and the
-speed-up Amdahl's law allows with it: on a box whose cores are busy with other jobs (see the load
-average), the measured ratio falls short of that bound because the second core is not free.
+speed-up Amdahl's law allows with it, and calibrate the box: the same 1-vs-2-thread ratio for a perfectly
+parallel GIL-free NumPy loop. On a box whose cores are busy with other jobs (see the load average; Linux
+shares CPU time between sessions, so more threads do not buy more of it) that ratio, and MEO-BIT*'s with
+it, falls to ~1.
 
 Usage: .venv/bin/python benchmarks/meo_threads.py [--reps 5] [--batches 6] [--map achao] [--direction up]
 """
@@ -81,6 +83,28 @@ def compare(name: str, problem: PlanningProblem, reps: int, batches: int) -> flo
     return med(ratios)
 
 
+def calibrate(reps: int) -> float:
+    """1 vs 2 threads on a perfectly parallel GIL-free NumPy loop: how much parallelism the box offers now."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    x = np.random.default_rng(0).random(1 << 15)
+
+    def job():
+        for _ in range(400):
+            np.sin(x)
+
+    ratios = []
+    with ThreadPoolExecutor(2) as pool:
+        for _ in range(reps):
+            tic = time.perf_counter()
+            job(), job()
+            serial = time.perf_counter() - tic
+            tic = time.perf_counter()
+            [f.result() for f in [pool.submit(job), pool.submit(job)]]
+            ratios.append(serial / (time.perf_counter() - tic))
+    return statistics.median(ratios)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--reps", type=int, default=5, help="paired repetitions (default 5)")
@@ -96,12 +120,14 @@ def main() -> None:
     print(f"MEO-BIT* batch stage, 1 vs 2 worker threads: {args.map}, EnergyCost, clearance {args.clearance:g} m, "
           f"{args.batches} batches per run, {args.reps} paired reps; load average {load[0]:.1f} "
           f"on {os.cpu_count()} CPUs")
+    print(f"  calibration: a perfectly parallel NumPy loop runs {calibrate(args.reps):.2f}x faster on 2 threads "
+          "than on 1 right now (2.0x on two free cores)")
     chosen = ("down", "up") if args.direction == "both" else (args.direction,)
     ratios = [compare(name, problem, args.reps, args.batches)
               for name, problem in problems(args.map, args.clearance).items() if name in chosen]
     verdict = "meets" if min(ratios) >= 1.5 else "misses"
     print(f"  speed-up of the batch stage (median of paired ratios): {', '.join(f'{r:.2f}x' for r in ratios)}; "
-          f"{verdict} the 1.5x target")
+          f"{verdict} the 1.5x target; calibration after the runs: {calibrate(args.reps):.2f}x")
 
 
 if __name__ == "__main__":

@@ -175,7 +175,7 @@ class _Batch:
         """True cost of each edge u[i] -> v[i] without turning, computed once per directed edge, in one batch."""
         search, cost = self.search, self.search.problem.cost
         keys = search.cost_cache.key(search.ids[u], search.ids[v])
-        known, value = search.cost_cache.lookup(keys)
+        known, value = self.planner._map(search.cost_cache.lookup, keys)  # sorts and searches: GIL-free, by rows
         todo = np.flatnonzero(~known)
         if len(todo) == 0:
             return value
@@ -195,14 +195,14 @@ class _Batch:
                 fresh += [forward, backward]
         fresh_keys, fresh = np.concatenate(fresh_keys), np.concatenate(fresh)
         search.cost_cache.add(fresh_keys, fresh)
-        value[todo] = search.cost_cache.lookup(keys[todo])[1]
+        value[todo] = self.planner._map(search.cost_cache.lookup, keys[todo])[1]
         return value
 
     def _collision_free(self, X: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Collision result of each edge u[i] -> v[i], checking each unseen undirected edge once, in one batch."""
         search = self.search
         keys = search.cache.key(search.ids[u], search.ids[v])
-        known, free = search.cache.lookup(keys)
+        known, free = self.planner._map(search.cache.lookup, keys)
         new_keys, first, inverse = np.unique(keys[~known], return_index=True, return_inverse=True)
         if len(new_keys):
             todo = np.flatnonzero(~known)[first]
