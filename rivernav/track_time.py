@@ -110,20 +110,24 @@ class TrackTimer:
         first = np.cumsum(pieces) - pieces
         m = int(pieces.sum())
         # Local sample index k = 0..n-1 of each sample within its own segment (integers: exact).
-        k = np.arange(m) - np.repeat(first, pieces)
-        frac = (k + 0.5) / np.repeat(pieces, pieces)
-        scale = 1.0 / self.resolution
-        sx = np.repeat(a[:, 0] * scale, pieces) + frac * np.repeat(delta[:, 0] * scale, pieces)
-        sy = np.repeat(a[:, 1] * scale, pieces) + frac * np.repeat(delta[:, 1] * scale, pieces)
+        middle = (np.arange(m) - np.repeat(first, pieces)) + 0.5  # k + 1/2: the piece's midpoint, in pieces
+        step = delta / (self.resolution * pieces[:, None])  # one piece, in cell units
+        sx = np.repeat(a[:, 0] / self.resolution, pieces) + middle * np.repeat(step[:, 0], pieces)
+        sy = np.repeat(a[:, 1] / self.resolution, pieces) + middle * np.repeat(step[:, 1], pieces)
         # Anything off the map reads the padding (land, still water); inside the map nothing is clipped,
-        # so every index below is in range and `take(mode="clip")` skips NumPy's bounds checks.
-        np.clip(sx, -1.0, self.w + 1.0, out=sx)
-        np.clip(sy, -1.0, self.h + 1.0, out=sy)
-        land = np.take(self.land, self._flat(np.floor(sy), np.floor(sx)), mode="clip")
-        cx, cy = sx - 0.5, sy - 0.5  # cell centres at integers
-        jx, jy = np.floor(cx), np.floor(cy)
-        fx, fy = cx - jx, cy - jy
-        i00 = self._flat(jy, jx)
+        # so every index below is in range and `take(mode="clip")` skips NumPy's bounds checks. Shifted by
+        # PAD, every coordinate is positive: truncating to an integer is then flooring, and lands in the
+        # padded grids directly.
+        px = np.clip(sx, -1.0, self.w + 1.0, out=sx)
+        py = np.clip(sy, -1.0, self.h + 1.0, out=sy)
+        px += PAD
+        py += PAD
+        land = np.take(self.land, py.astype(np.intp) * self.stride + px.astype(np.intp), mode="clip")
+        px -= 0.5  # cell centres at integers
+        py -= 0.5
+        jx, jy = px.astype(np.intp), py.astype(np.intp)
+        fx, fy = px - jx, py - jy
+        i00 = jy * self.stride + jx
         corners = (i00, i00 + 1, i00 + self.stride, i00 + (self.stride + 1))  # south-west, -east, north-west, -east
         u = _bilinear(self.u, corners, fx, fy)
         v = _bilinear(self.v, corners, fx, fy)
@@ -137,9 +141,6 @@ class TrackTimer:
         cannot = slack < 0
         crab = np.sqrt(np.maximum(slack, 0.0))
         return [_inverse_sum(sign * along + crab, cannot, first) for sign in ((1.0, -1.0) if both else (1.0,))]
-
-    def _flat(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        return (rows.astype(np.intp) + PAD) * self.stride + (cols.astype(np.intp) + PAD)
 
 
 def _inverse_sum(ground: np.ndarray, cannot: np.ndarray, first: np.ndarray) -> np.ndarray:
