@@ -179,13 +179,15 @@ class _Batch:
         todo = np.flatnonzero(~known)
         if len(todo) == 0:
             return value
-        both = getattr(cost, "segment_costs_both", None)
-        # Most edges to cost come with their reverse (k-nearest neighbourhoods overlap); a cost that can
-        # price both directions from one pass over the segment (EnergyCost: ~1.5x cheaper) gets them as pairs.
-        paired = np.isin(search.cost_cache.key(search.ids[v[todo]], search.ids[u[todo]]), keys[todo])
-        pairs = todo[paired & (search.ids[u[todo]] < search.ids[v[todo]])] if both is not None else todo[:0]
-        singles = todo[~paired] if both is not None else todo
         ids, cache, run = search.ids, search.cost_cache, self.planner._map
+        # Most edges to cost come with their reverse (k-nearest neighbourhoods overlap). A cost that prices
+        # both directions from one pass over the segment (EnergyCost.segment_costs_both: about the price of
+        # one direction, measured) gets each such pair once, from its lower-id end.
+        both = getattr(cost, "segment_costs_both", None)
+        paired = np.zeros(len(todo), bool)
+        if both is not None:
+            paired = np.isin(cache.key(ids[v[todo]], ids[u[todo]]), keys[todo])
+        pairs, singles = todo[paired & (ids[u[todo]] < ids[v[todo]])], todo[~paired]
         with np.errstate(invalid="ignore"):
             fresh_keys = [keys[singles]]
             fresh = [run(cost.segment_costs, X[u[singles]], X[v[singles]], min_rows=HEAVY_ROWS)]
@@ -193,9 +195,8 @@ class _Batch:
                 forward, backward = run(both, X[u[pairs]], X[v[pairs]], min_rows=HEAVY_ROWS)
                 fresh_keys += [keys[pairs], cache.key(ids[v[pairs]], ids[u[pairs]])]
                 fresh += [forward, backward]
-        fresh_keys, fresh = np.concatenate(fresh_keys), np.concatenate(fresh)
-        search.cost_cache.add(fresh_keys, fresh)
-        value[todo] = self.planner._map(search.cost_cache.lookup, keys[todo])[1]
+        cache.add(np.concatenate(fresh_keys), np.concatenate(fresh))
+        value[todo] = run(cache.lookup, keys[todo])[1]
         return value
 
     def _collision_free(self, X: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
