@@ -10,8 +10,9 @@ g <= 0 makes the whole segment impossible: infinite time.
 This is the planners' hot path (a BIT* batch on an 800 x 800 map asks for ~10^4 segments and ~10^6
 current samples), so the samples of many segments are laid out in one flat array and processed in
 passes of ~`SAMPLES_PER_PASS`, with one gather per bilinear corner from flat padded arrays and one
-`np.add.reduceat` per pass. Per sample this is ~40 plain NumPy ufunc steps, against ~100 (with 2-D
-fancy indexing and bounds masks) for `FlowField.velocity` plus the projection. Each segment's arithmetic
+`np.add.reduceat` per pass. Per sample this is ~35 plain NumPy steps, against ~100 (with 2-D fancy
+indexing and bounds masks) for `FlowField.velocity` plus the projection; `times_both` prices a segment in
+both directions from one pass (the current at the samples is shared). Each segment's arithmetic
 depends only on its own end points and its local sample index, so a segment's time is bit-for-bit the
 same however the segments are split into passes or across threads (what makes MEO-BIT* with 1 and 2
 workers give the same result).
