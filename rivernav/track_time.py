@@ -110,11 +110,18 @@ class TrackTimer:
         with `both`, also for the segment run backwards."""
         first = np.cumsum(pieces) - pieces
         m = int(pieces.sum())
+        # The segment each sample belongs to, by a cumulative sum over segment starts. Per-segment values are
+        # then spread to their samples with `take`: unlike `np.repeat`, it releases the GIL (measured), and
+        # this loop must run GIL-free to run on two cores at once.
+        starts = np.zeros(m, dtype=np.intp)
+        starts[first[1:]] = 1
+        owner = np.cumsum(starts)
+        spread = lambda values: np.take(values, owner)  # noqa: E731
         # Local sample index k = 0..n-1 of each sample within its own segment (integers: exact).
-        middle = (np.arange(m) - np.repeat(first, pieces)) + 0.5  # k + 1/2: the piece's midpoint, in pieces
+        middle = (np.arange(m) - spread(first)) + 0.5  # k + 1/2: the piece's midpoint, in pieces
         step = delta / (self.resolution * pieces[:, None])  # one piece, in cell units
-        sx = np.repeat(a[:, 0] / self.resolution, pieces) + middle * np.repeat(step[:, 0], pieces)
-        sy = np.repeat(a[:, 1] / self.resolution, pieces) + middle * np.repeat(step[:, 1], pieces)
+        sx = spread(a[:, 0] / self.resolution) + middle * spread(step[:, 0])
+        sy = spread(a[:, 1] / self.resolution) + middle * spread(step[:, 1])
         # Anything off the map reads the padding (land, still water); inside the map nothing is clipped,
         # so every index below is in range and `take(mode="clip")` skips NumPy's bounds checks. Shifted by
         # PAD, every coordinate is positive: truncating to an integer is then flooring, and lands in the
@@ -135,7 +142,7 @@ class TrackTimer:
         u[land] = 0.0  # still water on land (the bilinear blend reaches a little way into land cells)
         v[land] = 0.0
         safe = np.where(length > 0, length, 1.0)
-        tx, ty = np.repeat(delta[:, 0] / safe, pieces), np.repeat(delta[:, 1] / safe, pieces)
+        tx, ty = spread(delta[:, 0] / safe), spread(delta[:, 1] / safe)
         along = u * tx + v * ty
         across = u * ty - v * tx
         slack = self.speed * self.speed - across * across  # the same both ways: |c x t| does not change sign
