@@ -14,7 +14,7 @@ share of the 1-worker batch stage spent inside the chunked jobs (`extra["mapped_
 speed-up Amdahl's law allows with it, and calibrate the box: the same 1-vs-2-thread ratio for a perfectly
 parallel GIL-free NumPy loop. On a box whose cores are busy with other jobs (see the load average; Linux
 shares CPU time between sessions, so more threads do not buy more of it) that ratio, and MEO-BIT*'s with
-it, falls to ~1.
+it, falls to ~1. (MEO-BIT*'s stayed at ~1 even with calibration at 1.96x; see `meo_bitstar.py` for why.)
 
 Usage: .venv/bin/python benchmarks/meo_threads.py [--reps 5] [--batches 6] [--map achao] [--direction up]
 """

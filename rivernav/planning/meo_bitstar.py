@@ -10,16 +10,16 @@ edge costs and the exact edge collision checks are split into large contiguous c
 
 What runs in parallel and what the GIL keeps serial: `cKDTree.query` and NumPy's vectorised kernels
 (the supercover traversal in `grid.segments_free`; the along-track current integral of `EnergyCost`,
-`rivernav.track_time`, which prices both directions of an edge from one pass) release the GIL, so two
-chunks really run on two cores. A chunk is at least `HEAVY_ROWS` edges (~1 ms of GIL-free work against
-~0.1 ms to hand it over), and inside it the integral runs in passes of 2^14 samples whose ~50 NumPy calls
-hold the GIL only between kernels (~5 % of a pass). Serial: building the k-d tree, the edge-cache
-lookups (sorting 10^5 keys), scattering results into the batch tables, and the search itself (queue pops,
-rewiring: sequential by nature). Measured on Achao with 1 worker (`benchmarks/meo_threads.py`): ~83 % of
-the batch stage is inside the chunked jobs, so two *free* cores can speed it up by at most ~1.7x; on a
-box whose cores are busy with other jobs, the second thread finds no core and the ratio drops to ~1 or
-below (two threads time-slicing one core also trade the GIL back and forth).
-
+`rivernav.track_time`, which prices both directions of an edge from one pass; the edge-cache sorts and
+searches) release the GIL. A chunk is at least `HEAVY_ROWS` edges, and inside it the integral runs in
+passes of 2^14 samples of ~35 NumPy calls each. Serial: building the k-d tree, set operations on the
+edge keys, scattering results into the batch tables, and the search itself (queue pops, rewiring:
+sequential by nature). Measured on Achao with 1 worker (`benchmarks/meo_threads.py`): ~86 % of the batch
+stage is inside the chunked jobs, so Amdahl allows ~1.75x on two cores. What we measured is ~1.0x, also
+at a moment when the box was idle and a loop of long NumPy calls ran 1.96x faster on two threads: each
+of the integral's NumPy calls lasts only ~10-50 us, and every call gives up and takes back the GIL, and
+on this VM waking the other thread for the GIL seems to cost about as much as the call. Getting the
+speed-up needs fewer, longer GIL-free calls (a compiled kernel, or worker processes).
 Determinism: chunks are cut at fixed boundaries and concatenated in order, and each sampling chunk has
 its own generator spawned from the planner's, so 1 and 2 workers give the same path for the same seed.
 
