@@ -53,9 +53,11 @@ notebooks: $(STAMP)
 
 test: lint unit notebooks
 
-# Paper scale: every notebook with the parameters in notebooks/profiles/$(PROFILE).json.
+# Paper scale: every notebook with the parameters in notebooks/profiles/paper/; other profiles write
+# to build/<profile>/ so a quick run never replaces the paper-scale report.
+REPORT_OUT = $(if $(filter paper,$(PROFILE)),$(BUILD),$(BUILD)/$(PROFILE))
 reproduce: $(STAMP)
-	$(BIN)/python -m rivernav reproduce --profile $(PROFILE) --out $(BUILD)
+	$(BIN)/python -m rivernav reproduce --profile $(PROFILE) --out $(REPORT_OUT)
 
 train: $(STAMP)
 	$(BIN)/python -m rivernav train --profile paper
