@@ -18,7 +18,7 @@ from matplotlib.path import Path as MplPath
 from rivernav.errors import RivernavError
 from rivernav.maps import bundled_map_names, grid_sha256, load_map, read_map
 from rivernav.maps.library import MAP_DIR
-from rivernav.shoreline import LocalTransverseMercator, gaussian_radius, rasterise, read_gshhg
+from rivernav.maps.shoreline import LocalTransverseMercator, gaussian_radius, rasterise, read_gshhg
 
 REAL_MAPS = ["achao", "chonchi", "calbuco"]
 ROOT = Path(__file__).resolve().parents[1]
