@@ -21,14 +21,13 @@ from rivernav.errors import RivernavError
 from rivernav.maps import GridMap
 
 
-def cost_lipschitz(cost, grid: GridMap, points: np.ndarray, rng: np.random.Generator) -> float:
-    """An estimate of how fast `cost.lower_bound` can change per metre moved, probed near `points`.
+def cost_lipschitz(cost, grid: GridMap, probes: np.ndarray) -> float:
+    """An estimate of how fast `cost.lower_bound` can change per metre moved, probed at `probes`.
 
     Used only to widen the cell prefilter; the informed test on each sample is exact. 16 directions at
     up to 32 probe points, doubled for safety (our choice: the protocol promises admissibility, not a
     Lipschitz constant, and for length and energy bounds the probe is exact up to rounding).
     """
-    probes = points[rng.choice(len(points), size=min(32, len(points)), replace=False)]
     angles = np.linspace(0, 2 * np.pi, 16, endpoint=False)
     step = grid.resolution
     a = np.repeat(probes, len(angles), axis=0)
@@ -53,15 +52,27 @@ class InformedSampler:
         self.cells = grid.free_cells(clearance)
         if len(self.cells) == 0:
             raise RivernavError(f"no water is farther than clearance={clearance} m from land on {grid.name!r}")
-        rows, cols = np.divmod(self.cells, grid.shape[1])
-        centres = grid.cell_to_world(np.column_stack((rows, cols)))
-        self.f_centre = self.focal_sum(centres)
-        # Any point of a cell lies within half a diagonal of its centre; each of the two bounds moves by at
-        # most L per metre, so the focal sum by 2 L per metre.
-        half_diagonal = grid.resolution * np.sqrt(0.5)
-        self.slack = 2.0 * cost_lipschitz(cost, grid, centres, rng) * half_diagonal
+        # The prefilter (focal sum at every free cell's centre) is only needed once a solution exists:
+        # it is built on first use, so planning to a first solution never pays for it. The probe cells
+        # are drawn now, so the generator's stream does not depend on when that happens.
+        self._probe_cells = self.cells[rng.choice(len(self.cells), size=min(32, len(self.cells)), replace=False)]
+        self._prefilter: tuple[np.ndarray, float] | None = None
         self._candidates = self.cells
         self._candidates_for = np.inf
+
+    def _centres(self, cells: np.ndarray) -> np.ndarray:
+        rows, cols = np.divmod(cells, self.grid.shape[1])
+        return self.grid.cell_to_world(np.column_stack((rows, cols)))
+
+    def prefilter(self) -> tuple[np.ndarray, float]:
+        """(focal sum at each free cell's centre, slack covering every point of a cell), built once."""
+        if self._prefilter is None:
+            # Any point of a cell lies within half a diagonal of its centre; each of the two bounds moves by
+            # at most L per metre, so the focal sum by 2 L per metre.
+            half_diagonal = self.grid.resolution * np.sqrt(0.5)
+            slack = 2.0 * cost_lipschitz(self.cost, self.grid, self._centres(self._probe_cells)) * half_diagonal
+            self._prefilter = (self.focal_sum(self._centres(self.cells)), slack)
+        return self._prefilter
 
     def focal_sum(self, points: np.ndarray) -> np.ndarray:
         """lb(start, x) + lb(x, goal) for each point x: the informed set is where this is below c_best."""
@@ -73,8 +84,11 @@ class InformedSampler:
     def candidates(self, c_best: float) -> np.ndarray:
         """Free cells that may hold informed points (all free cells while no solution exists)."""
         if c_best != self._candidates_for:
-            inside = self.f_centre - self.slack < c_best
-            self._candidates = self.cells if not np.isfinite(c_best) else self.cells[inside]
+            if np.isfinite(c_best):
+                f_centre, slack = self.prefilter()
+                self._candidates = self.cells[f_centre - slack < c_best]
+            else:
+                self._candidates = self.cells
             self._candidates_for = c_best
         return self._candidates
 
