@@ -44,8 +44,10 @@ from rivernav.planning.sampling import InformedSampler
 class BITStarConfig:
     """BIT*'s knobs. Defaults follow OMPL's BITstar unless noted."""
 
-    batch_size: int = 400  # samples per batch; our choice (OMPL: 100): bigger first batches find the narrows
-    # of a winding river sooner, and peers measured better final costs with more (100 -> 2000)
+    batch_size: int = 200  # samples per batch; our choice (OMPL: 100). Every edge of a batch is checked up
+    # front, so the first batch's size sets the time to a first route: measured on Achao, 100/200/400
+    # samples gave ~0.02/0.03/0.04 s; on the meander 400 found the narrows no sooner than 200, and costs at
+    # 1 s were alike for 200 and 400 but worse for 100.
     rewire_factor: float = 1.1  # OMPL's default; scales the RGG k or radius above its asymptotic minimum
     neighbours: str = "k"  # "k": k-nearest, k = ceil(rf (e + e/d) log n) (OMPL default); "radius": r-disc
     max_radius_neighbours: int = 64  # r-disc cap on neighbours per state; our choice, bounds the batch work
