@@ -24,6 +24,7 @@ import numpy as np
 
 from rivernav.energy import EnergyCost, LengthCost
 from rivernav.env import RiverEnv
+from rivernav.env.physics import flow_for
 from rivernav.errors import RivernavError
 from rivernav.maps import GridMap
 from rivernav.planning import PlanningProblem
@@ -97,7 +98,10 @@ class HybridNavigator:
 
     # ----- planning --------------------------------------------------------------------------
     def _cost(self, grid: GridMap):
-        return EnergyCost(self.env.flow) if self.config.energy_cost else LengthCost()
+        """The planning objective on `grid`, with that map's current (the env may still hold another map)."""
+        if not self.config.energy_cost:
+            return LengthCost()
+        return EnergyCost(flow_for(grid, self.env.config.mean_current))
 
     def plan(self, grid: GridMap, start, goal, budget: float, extra_land: np.ndarray | None = None):
         """A route start -> goal, or None. `extra_land` (HxW bool) marks cells to avoid for this plan."""
