@@ -1,7 +1,7 @@
 """The paper's comparisons as named experiments, each with a `quick` and a `paper` profile.
 
 Every runner returns a pandas DataFrame with one row per (configuration, seed), so a notebook can
-show spreads, and `summarise` turns it into medians and quartiles. Runners compute; `rivernav.plotting`
+show spreads, and `success_rates` turns episodes into rates with 95 % intervals. Runners compute; `rivernav.plotting`
 and the notebooks draw.
 """
 
@@ -45,16 +45,6 @@ def profile(name: str | Profile) -> Profile:
     return PROFILES[name]
 
 
-def summarise(table: pd.DataFrame, by: list[str], values: list[str]) -> pd.DataFrame:
-    """Median and interquartile range of `values` per group, success as a rate."""
-    grouped = table.groupby(by, sort=False)[values]
-    med, q1, q3 = grouped.median(), grouped.quantile(0.25), grouped.quantile(0.75)
-    out = med.copy()
-    for v in values:
-        out[f"{v}_iqr"] = q3[v] - q1[v]
-    return out.reset_index()
-
-
 def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
     """95 % Wilson score interval of a success rate: honest at 0 %, 100 % and small n."""
     if n == 0:
@@ -79,7 +69,7 @@ def success_rates(table: pd.DataFrame, by: list[str]) -> pd.DataFrame:
 
 
 # ----- global planners -------------------------------------------------------------------------
-def planner_factories(executor=None) -> dict:
+def planner_factories() -> dict:
     """Every global planner of the paper's comparison, by name: seed -> planner."""
     from rivernav.planning import AStar, BITStar, InformedRRTStar, MEOBITStar, RRTStar
 
@@ -88,7 +78,7 @@ def planner_factories(executor=None) -> dict:
         "RRT*": lambda seed: RRTStar(seed=seed),
         "Informed RRT*": lambda seed: InformedRRTStar(seed=seed),
         "BIT*": lambda seed: BITStar(seed=seed),
-        "MEO-BIT*": lambda seed: MEOBITStar(seed=seed, executor=executor),
+        "MEO-BIT*": lambda seed: MEOBITStar(seed=seed),
     }
 
 

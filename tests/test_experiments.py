@@ -1,0 +1,34 @@
+"""The statistics the reproduction reports: Wilson intervals and per-group success tables."""
+
+import pandas as pd
+import pytest
+
+from rivernav import RivernavError
+from rivernav.experiments import profile, success_rates, wilson_interval
+
+
+def test_wilson_interval_matches_the_closed_form_at_the_extremes():
+    z2 = 1.96**2
+    lo, hi = wilson_interval(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(z2 / (10 + z2))
+    lo, hi = wilson_interval(10, 10)
+    assert hi == 1.0 and lo == pytest.approx(10 / (10 + z2))
+    lo, hi = wilson_interval(47, 100)
+    assert lo < 0.47 < hi and hi - lo == pytest.approx(0.19, abs=0.01)  # ~ 2 x 1.96 x sqrt(p q / n)
+
+
+def test_success_rates_count_outcomes_per_group():
+    table = pd.DataFrame({
+        "navigator": ["a", "a", "a", "b", "b"],
+        "success": [True, False, False, True, True],
+        "outcome": ["goal", "land", "vessel", "goal", "goal"],
+    })
+    rates = success_rates(table, ["navigator"]).set_index("navigator")
+    assert rates.loc["a", "success"] == pytest.approx(1 / 3) and rates.loc["b", "success"] == 1.0
+    assert (rates.loc["a", ["land", "vessel", "time"]] == [1, 1, 0]).all()
+    assert rates.loc["a", "success_lo"] < 1 / 3 < rates.loc["a", "success_hi"]
+
+
+def test_unknown_profile_names_the_known_ones():
+    with pytest.raises(RivernavError, match="quick"):
+        profile("huge")
