@@ -158,11 +158,10 @@ def navigators(agent, planner_factory=None, env=None) -> dict:
 
     env = env or RiverEnv()
     follow = WaypointFollower(env.config.heading_step)
-    dqn = lambda obs: agent.act(obs, greedy=True)  # noqa: E731
     return {
-        "hybrid": HybridNavigator(dqn, planner_factory, env),
+        "hybrid": HybridNavigator.from_agent(agent, planner_factory=planner_factory, env=env),
         "planner-only": HybridNavigator(follow, planner_factory, env),
-        "DQN-only": HybridNavigator(dqn, planner_factory, env, use_path=False),
+        "DQN-only": HybridNavigator.from_agent(agent, planner_factory=planner_factory, env=env, use_path=False),
     }
 
 

@@ -156,9 +156,8 @@ class HybridNavigator:
                 if new is not None:
                     obs = env.set_path(new)
                     route, replans, last_replan = new, replans + 1, env.steps
-        record = self._record(seed, info, np.array(track), np.array(headings), route, gaps, replans, latencies, grid)
-        record.traffic = traffic_seen
-        return record
+        return self._record(seed, info, np.array(track), np.array(headings), route, gaps, replans, latencies, grid,
+                            traffic_seen)
 
     def _needs_replan(self, info) -> bool:
         return info["path_deviation"] > self.config.replan_deviation or self._route_blocked()
@@ -193,7 +192,7 @@ class HybridNavigator:
         mask[rows[ok], cols[ok]] = True
         return mask
 
-    def _record(self, seed, info, track, headings, route, gaps, replans, latencies, grid) -> EpisodeRecord:
+    def _record(self, seed, info, track, headings, route, gaps, replans, latencies, grid, traffic) -> EpisodeRecord:
         outcome = "goal" if info["is_success"] else info["collision"] or "time"
         turns = np.abs(np.angle(np.exp(1j * np.diff(headings))))
         return EpisodeRecord(
@@ -212,6 +211,7 @@ class HybridNavigator:
             steps=len(track) - 1,
             decision_latency=float(np.median(latencies)) if latencies else 0.0,
             latencies=np.array(latencies),
+            traffic=traffic,
         )
 
 
