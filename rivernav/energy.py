@@ -30,11 +30,6 @@ from rivernav.maps import as_points
 from rivernav.track_time import TrackTimer
 
 GRAVITY = 9.80665  # m/s^2, standard gravity (CGPM 1901)
-# Current samples evaluated at once in EnergyCost.segment_time: bounds memory (~20 temporaries of this
-# many floats) and keeps them in a core's L2 cache; our choice, measured on Achao (benchmarks/meo_threads.py
-# box): 2^13-2^14 fastest, 2^16 ~1.3x slower, 2^11 ~1.9x slower (NumPy's per-call overhead).
-SAMPLES_PER_CHUNK = 1 << 14
-
 
 class LengthCost:
     """Euclidean length in metres; its own lower bound (straight lines are shortest)."""
@@ -207,13 +202,18 @@ class EnergyCost:
             energy = self.power * self.segment_time(a, b)
             return energy, energy.copy()
         with np.errstate(invalid="ignore"):
-            forward, backward = self._timer.times_both(a, b, SAMPLES_PER_CHUNK)
+            forward, backward = self._timer.times_both(a, b)
         return self.power * forward, self.power * backward
+
+    @property
+    def lower_bound_per_metre(self) -> float:
+        """J per metre of straight line: P(V) / (V + max current). No track is faster over the ground."""
+        return self.power / (self.speed + self.max_current)
 
     def lower_bound(self, a, b) -> np.ndarray:
         """P(V) |b - a| / (V + max current): no path is faster over the ground, so none costs less."""
         a, b = _pair(a, b)
-        return self.power * np.hypot(*(b - a).T) / (self.speed + self.max_current)
+        return self.lower_bound_per_metre * np.hypot(*(b - a).T)
 
     def path_cost(self, path) -> float:
         path = as_points(path, "path")
@@ -229,7 +229,7 @@ class EnergyCost:
         length = np.hypot(*(b - a).T)
         if self._timer is None:
             return length / self.speed
-        return self._timer.times(a, b, SAMPLES_PER_CHUNK)  # midpoint rule, samples <= `sample_spacing` apart
+        return self._timer.times(a, b)  # midpoint rule, samples <= `sample_spacing` apart
 
     def turn_energy(self, prev, a, b) -> np.ndarray:
         """Energy of the heading change at a[i] between prev[i] -> a[i] and a[i] -> b[i] (0 for NaN prev)."""

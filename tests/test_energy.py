@@ -190,14 +190,3 @@ def test_bad_input_is_refused():
         cost.segment_costs(np.zeros((3, 2)), np.ones((3, 2)), prev=np.zeros((2, 2)))
     with pytest.raises(RivernavError, match="shape"):
         cost.lower_bound(np.zeros((3, 3)), np.zeros((3, 3)))
-
-
-def test_chunked_sampling_gives_the_same_times(bend, monkeypatch):
-    import rivernav.energy as energy_module
-
-    grid, flow = bend
-    rng = np.random.default_rng(5)
-    a, b = grid.sample_free(300, rng), grid.sample_free(300, rng)
-    whole = EnergyCost(flow).segment_time(a, b)
-    monkeypatch.setattr(energy_module, "SAMPLES_PER_CHUNK", 97)  # far fewer samples than one long segment
-    np.testing.assert_array_equal(EnergyCost(flow).segment_time(a, b), whole)

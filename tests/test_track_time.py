@@ -53,13 +53,13 @@ def test_matches_a_plain_midpoint_rule_over_flow_velocity(bend):
 
 
 @settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), cut=st.integers(0, 80), per_pass=st.sampled_from([1, 7, 100, 1 << 16]))
-def test_times_do_not_depend_on_how_segments_are_split(bend, seed, cut, per_pass):
+@given(seed=st.integers(0, 2**32 - 1), cut=st.integers(0, 80))
+def test_times_do_not_depend_on_how_segments_are_split(bend, seed, cut):
     grid, flow, _ = bend
     a, b = random_segments(grid, np.random.default_rng(seed), 80)
     whole = TrackTimer(flow, SPEED, 5.0).times(a, b)
     fresh = TrackTimer(flow, SPEED, 5.0)  # its own (empty) memo, so nothing is reused from `whole`
-    parts = np.concatenate((fresh.times(a[:cut], b[:cut], per_pass), fresh.times(a[cut:], b[cut:], per_pass)))
+    parts = np.concatenate((fresh.times(a[:cut], b[:cut]), fresh.times(a[cut:], b[cut:])))
     np.testing.assert_array_equal(parts, whole)  # bit for bit: 1 and 2 planner threads must agree
 
 

@@ -9,7 +9,10 @@ supercover). Visiting exactly those cells is what makes `segments_clear` exact, 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 # A crossing that lands within this many cells of a grid corner counts as touching both neighbours.
 CORNER_EPS = 1e-9
@@ -41,47 +44,57 @@ class PaddedGrid:
         return self.flat[r * (self.w + 2) + c]
 
 
-def _ragged_range(first: np.ndarray, count: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For each i, the integers first[i], first[i]+1, ... (count[i] of them), flattened, with owner i."""
-    owner = np.repeat(np.arange(len(count)), count)
-    start = np.cumsum(count) - count
-    values = first[owner] + (np.arange(owner.size) - start[owner])
-    return owner, values
-
-
 def segments_clear(blocked: PaddedGrid, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """True for each segment a[i] -> b[i] (cell coordinates) that touches no blocked cell."""
-    n = len(a)
-    ends = np.floor(np.concatenate((a, b))).astype(np.int64)
-    end_hit = blocked.at(ends[:, 1], ends[:, 0])
-    clear = ~(end_hit[:n] | end_hit[n:])
-    for axis in (0, 1):  # axis 0: lines u = k; axis 1: lines v = k
-        other = 1 - axis
-        lo = np.minimum(a[:, axis], b[:, axis])
-        hi = np.maximum(a[:, axis], b[:, axis])
-        count = (np.floor(hi) - np.floor(lo)).astype(np.int64)
-        count[~clear] = 0  # segments already known blocked need no more work
-        seg, line = _ragged_range(np.floor(lo).astype(np.int64) + 1, count)
-        if seg.size == 0:
-            continue
-        t = (line - a[seg, axis]) / (b[seg, axis] - a[seg, axis])
-        across = a[seg, other] + t * (b[seg, other] - a[seg, other])
-        cell = np.floor(across).astype(np.int64)
-        hit = _both_sides(blocked, axis, line, cell)
-        # Within CORNER_EPS of a grid corner the segment also touches the diagonal neighbours.
-        near = np.flatnonzero(np.abs(across - np.round(across)) < CORNER_EPS)
-        if near.size:
-            flip = np.where(cell[near] == np.round(across[near]), cell[near] - 1, cell[near] + 1)
-            hit[near] |= _both_sides(blocked, axis, line[near], flip)
-        clear &= np.bincount(seg[hit], minlength=n) == 0
-    return clear
+    a = np.ascontiguousarray(a, dtype=float)
+    b = np.ascontiguousarray(b, dtype=float)
+    return _segments_clear(blocked.flat, blocked.h, blocked.w, a, b)
 
 
-def _both_sides(blocked: PaddedGrid, axis: int, line: np.ndarray, cell: np.ndarray) -> np.ndarray:
-    """Blocked state of the two cells either side of grid line `line` at cross-axis index `cell`."""
+# The planners' hottest loop, compiled and run without the GIL (`nogil`): one call checks a whole chunk of
+# segments, so MEO-BIT*'s threads really run on two cores (NumPy's ~50 short calls per chunk each gave the
+# GIL up and back, and on this VM that hand-off cost as much as the call). One segment at a time, it
+# stops at the first blocked cell.
+@njit(nogil=True, cache=True)
+def _segments_clear(flat, h, w, a, b):
+    out = np.empty(len(a), dtype=np.bool_)
+    for i in range(len(a)):
+        out[i] = _segment_clear(flat, h, w, a[i, 0], a[i, 1], b[i, 0], b[i, 1])
+    return out
+
+
+@njit(nogil=True, cache=True)
+def _segment_clear(flat, h, w, ax, ay, bx, by):
+    """The end points' cells, then both cells beside every grid line crossed (four at a corner)."""
+    if _at(flat, h, w, math.floor(ay), math.floor(ax)) or _at(flat, h, w, math.floor(by), math.floor(bx)):
+        return False
+    for axis in range(2):  # axis 0: lines u = k; axis 1: lines v = k
+        a0, b0, a1, b1 = (ax, bx, ay, by) if axis == 0 else (ay, by, ax, bx)
+        for line in range(math.floor(min(a0, b0)) + 1, math.floor(max(a0, b0)) + 1):
+            across = a1 + (line - a0) / (b0 - a0) * (b1 - a1)
+            cell = math.floor(across)
+            if _beside(flat, h, w, axis, line, cell):
+                return False
+            # Within CORNER_EPS of a grid corner the segment also touches the diagonal neighbours.
+            nearest = math.floor(across + 0.5)
+            if abs(across - nearest) < CORNER_EPS:
+                if _beside(flat, h, w, axis, line, cell - 1 if cell == nearest else cell + 1):
+                    return False
+    return True
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _beside(flat, h, w, axis, line, cell):
+    """Whether either cell beside grid line `line` at cross-axis index `cell` is blocked."""
     if axis == 0:
-        return blocked.at(cell, line - 1) | blocked.at(cell, line)
-    return blocked.at(line - 1, cell) | blocked.at(line, cell)
+        return _at(flat, h, w, cell, line - 1) or _at(flat, h, w, cell, line)
+    return _at(flat, h, w, line - 1, cell) or _at(flat, h, w, line, cell)
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _at(flat, h, w, row, col):
+    """PaddedGrid.at for one cell."""
+    return flat[(min(max(row, -1), h) + 1) * (w + 2) + min(max(col, -1), w) + 1]
 
 
 def ray_cast(blocked: PaddedGrid, origin: np.ndarray, direction: np.ndarray, max_steps: float) -> np.ndarray:

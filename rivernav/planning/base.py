@@ -21,7 +21,12 @@ from rivernav.maps import GridMap
 
 @runtime_checkable
 class SegmentCost(Protocol):
-    """Cost of straight segments, vectorised; see `rivernav.energy` for LengthCost and EnergyCost."""
+    """Cost of straight segments, vectorised; see `rivernav.energy` for LengthCost and EnergyCost.
+
+    Optional fast paths a cost may offer (BIT* uses them when present): `segment_costs_both(a, b)`, both
+    directions from one pass; `lower_bound_per_metre`, when the lower bound is that constant times the
+    straight-line length; `lower_bound_is_exact`, when the lower bound is the true cost.
+    """
 
     name: str
     unit: str

@@ -147,8 +147,11 @@ class _Batch:
         g_hat = planner._map(cost.lower_bound, np.repeat(X[0:1], n, 0), X)
         u_idx, j_idx = np.nonzero(self.valid)
         v_idx = self.knn[u_idx, j_idx]
-        if type(cost) is LengthCost:  # the k-d tree already measured these lengths
-            c_hat_flat = self._dist[u_idx, j_idx]
+        # A bound proportional to straight-line length (LengthCost's, EnergyCost's) comes from the lengths the
+        # k-d tree already measured: no pass over the ~10^5 edges.
+        per_metre = 1.0 if type(cost) is LengthCost else getattr(cost, "lower_bound_per_metre", None)
+        if per_metre is not None:
+            c_hat_flat = per_metre * self._dist[u_idx, j_idx]
         else:
             c_hat_flat = planner._map(cost.lower_bound, X[u_idx], X[v_idx])
         self.c_hat = np.full(self.knn.shape, np.inf)
