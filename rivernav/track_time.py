@@ -47,8 +47,9 @@ class TrackTimer:
         self.spacing = float(spacing)
         self.stride = self.w + 2 * PAD
         # South-up (row 0 at the south edge) so that cell units grow with x and y; flattened for 1-D gathers.
-        self.u = np.pad(np.asarray(flow.u, dtype=float)[::-1], PAD).ravel()
-        self.v = np.pad(np.asarray(flow.v, dtype=float)[::-1], PAD).ravel()
+        # (u, v) side by side per cell: one cache line serves both components of a corner.
+        u, v = (np.pad(np.asarray(c, dtype=float)[::-1], PAD).ravel() for c in (flow.u, flow.v))
+        self.uv = np.column_stack((u, v))
         self.land = np.pad(grid.occupancy[::-1], PAD, constant_values=True).ravel()
         self._memo: dict[bytes, float] = {}
 
@@ -86,15 +87,15 @@ class TrackTimer:
     def _compute(self, a: np.ndarray, b: np.ndarray, both: bool = False):
         a = np.ascontiguousarray(a, dtype=float)
         b = np.ascontiguousarray(b, dtype=float)
-        times = _track_times(self.u, self.v, self.land, self.h, self.w, self.resolution, self.speed, self.spacing,
+        times = _track_times(self.uv, self.land, self.h, self.w, self.resolution, self.speed, self.spacing,
                              a, b, both)
         return (times[0], times[1]) if both else times[0]
 
 
 @njit(nogil=True, cache=True)
-def _track_times(u, v, land, h, w, resolution, speed, spacing, a, b, both):
+def _track_times(uv, land, h, w, resolution, speed, spacing, a, b, both):
     """(2, N): seconds a[i] -> b[i], and b[i] -> a[i] if `both` (else 0), by the midpoint rule through the
-    padded south-up grids u, v (still water where `land`)."""
+    padded south-up current grid uv (cells x (u, v); still water where `land`)."""
     stride = w + 2 * PAD
     out = np.zeros((2, len(a)))
     for i in range(len(a)):
@@ -115,8 +116,8 @@ def _track_times(u, v, land, h, w, resolution, speed, spacing, a, b, both):
             if not land[int(py) * stride + int(px)]:
                 px, py = px - 0.5, py - 0.5  # cell centres at integers
                 i00 = int(py) * stride + int(px)
-                cu = _bilinear(u, i00, stride, px - int(px), py - int(py))
-                cv = _bilinear(v, i00, stride, px - int(px), py - int(py))
+                cu = _bilinear(uv, 0, i00, stride, px - int(px), py - int(py))
+                cv = _bilinear(uv, 1, i00, stride, px - int(px), py - int(py))
             along, across = cu * tx + cv * ty, cu * ty - cv * tx
             slack = speed * speed - across * across  # the same both ways: |c x t| does not change sign
             crab = math.sqrt(max(slack, 0.0))
@@ -129,10 +130,10 @@ def _track_times(u, v, land, h, w, resolution, speed, spacing, a, b, both):
 
 
 @njit(nogil=True, cache=True, inline="always")
-def _bilinear(values, i00, stride, fx, fy):
+def _bilinear(values, k, i00, stride, fx, fy):
     """Bilinear blend of the four cell centres around a point, from the south-west corner's flat index."""
-    south = values[i00] + fx * (values[i00 + 1] - values[i00])
-    north = values[i00 + stride] + fx * (values[i00 + stride + 1] - values[i00 + stride])
+    south = values[i00, k] + fx * (values[i00 + 1, k] - values[i00, k])
+    north = values[i00 + stride, k] + fx * (values[i00 + stride + 1, k] - values[i00 + stride, k])
     return south + fy * (north - south)
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -80,6 +82,27 @@ def test_a_plain_executor_plugs_in_and_is_left_running(bend, monkeypatch):
         result = MEOBITStar(seed=0, executor=pool, max_batches=2).plan(problem, budget=60.0)
         assert result.solved
         assert pool.submit(lambda: 7).result() == 7  # the planner did not shut down what it does not own
+
+
+def test_shared_jobs_come_back_in_order_and_a_worker_error_is_raised():
+    planner = MEOBITStar(workers=3)
+    ran_by = []
+
+    def job(i):
+        def run():
+            time.sleep(0.002)  # long enough that the pool threads take some jobs
+            ran_by.append(threading.get_ident())
+            return i
+        return run
+
+    assert planner._share([job(i) for i in range(12)]) == list(range(12))
+    assert len(set(ran_by)) > 1  # the executor's threads worked beside the calling one
+
+    def fail():
+        raise ValueError("boom")
+
+    with pytest.raises(ValueError, match="boom"):
+        planner._share([job(0), fail, job(2)] * 4)
 
 
 def test_meo_bitstar_budgets_wall_time_by_default():

@@ -178,7 +178,7 @@ class BITStar:
         return {"reason": "start and goal lie in different bodies of water at this clearance"}
 
     # ----- hooks MEO-BIT* overrides to spread the batch work over threads ---------------------------
-    def _map(self, fn, *arrays, kind: str = "compute", min_rows: int | None = None) -> np.ndarray:
+    def _map(self, fn, *arrays, min_rows: int | None = None) -> np.ndarray:
         """fn(*arrays) over aligned arrays; BIT* runs it in this thread, MEO-BIT* in chunks on an executor.
 
         fn must treat rows independently. min_rows: the fewest rows worth a chunk of their own (a hint).

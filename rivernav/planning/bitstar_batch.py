@@ -11,9 +11,9 @@ import numpy as np
 
 from rivernav.energy import LengthCost
 
-# Rows of heavy batch work (an energy edge cost integrates ~100 current samples, a collision check walks
-# ~100 cells, a k-NN query visits ~40 neighbours) worth a parallel chunk of their own: ~1 ms of GIL-free
-# NumPy/SciPy work against ~0.1 ms to hand a chunk to a worker. Our choice, from those two figures.
+# Rows of heavy batch work (an energy edge cost integrates ~20 current samples, a collision check walks
+# ~20 cells, a k-NN query visits ~40 neighbours) worth a parallel chunk of their own: ~0.3-1 ms of GIL-free
+# work against ~0.1 ms to hand a chunk to a worker. Our choice, from those figures.
 HEAVY_ROWS = 512
 
 

@@ -5,23 +5,30 @@ The search is BIT*'s (`bitstar.py`), unchanged: it minimises whatever `problem.c
 admissible `lower_bound`, so the informed set stays correct for energy. What MEO-BIT* adds is *where*
 the batch work runs: at each batch start the sampling, the k-d tree queries, the heuristic and true
 edge costs and the exact edge collision checks are split into large contiguous chunks and run on a
-`concurrent.futures.Executor` (default a `ThreadPoolExecutor` of 2 workers; the core-affinity
-`rivernav.scheduler.AffinityExecutor` plugs in, receiving the chunks as `kind="compute"` work).
+`concurrent.futures.Executor` (default: a `ThreadPoolExecutor` of `workers - 1` threads beside the
+calling one, `workers=2`; the core-affinity `rivernav.scheduler.AffinityExecutor` plugs in, receiving
+the work as `kind="compute"` tasks).
 
-What runs in parallel and what the GIL keeps serial: `cKDTree.query` and NumPy's vectorised kernels
-(the supercover traversal in `grid.segments_free`; the along-track current integral of `EnergyCost`,
-`rivernav.track_time`, which prices both directions of an edge from one pass; the edge-cache sorts and
-searches) release the GIL. A chunk is at least `HEAVY_ROWS` edges, and inside it the integral runs in
-passes of 2^14 samples of ~35 NumPy calls each. Serial: building the k-d tree, set operations on the
-edge keys, scattering results into the batch tables, and the search itself (queue pops, rewiring:
-sequential by nature). Measured on Achao with 1 worker (`benchmarks/meo_threads.py`): ~86 % of the batch
-stage is inside the chunked jobs, so Amdahl allows ~1.75x on two cores. What we measured is ~1.0x, also
-at a moment when the box was idle and a loop of long NumPy calls ran 1.96x faster on two threads: each
-of the integral's NumPy calls lasts only ~10-50 us, and every call gives up and takes back the GIL, and
-on this VM waking the other thread for the GIL seems to cost about as much as the call. Getting the
-speed-up needs fewer, longer GIL-free calls (a compiled kernel, or worker processes).
-Determinism: chunks are cut at fixed boundaries and concatenated in order, and each sampling chunk has
-its own generator spawned from the planner's, so 1 and 2 workers give the same path for the same seed.
+What runs in parallel and what the GIL keeps serial: the exact edge collision checks
+(`raster.segments_clear`) and the along-track current integral behind the energy edge costs
+(`rivernav.track_time`, both directions of an edge from one pass) are compiled loops that hold no GIL
+for a whole chunk; `cKDTree.query` and the edge-cache sorts and searches release it inside SciPy and
+NumPy; sampling is small NumPy work that mostly holds it. Serial: building the k-d tree, the set
+operations on edge keys (`np.unique`, `np.isin`), scattering results into the batch tables, and the
+search itself (queue pops, rewiring: sequential by nature). Each job is cut into up to
+`CHUNKS_PER_WORKER` chunks per thread; the calling thread claims chunks too, so none waits for a pool
+thread to wake.
+
+What we measured (`benchmarks/meo_threads.py`, Achao, energy cost): ~77 % of the 1-worker batch stage
+is inside the parallel jobs (Amdahl: <= 1.6x on two cores), yet two threads run the batch stage only
+~1.0-1.15x faster than one, and the jobs themselves ~1.05-1.2x (~1.4x with 2000-sample batches). The
+same compiled integral run as one long loop per thread scales 1.7-2.1x, so the kernels are not the
+limit: a 200-sample batch is ~8 parallel jobs of 1-5 ms with serial glue between them, and on this VM
+each hand-off, and each chunk run beside another, costs a good part of what it saves.
+
+Determinism: every row of a job depends only on its own inputs and chunks are concatenated in order,
+and sampling is always cut into `SAMPLING_CHUNKS` pieces, each with its own generator spawned from the
+planner's, so 1 and 2 workers give the same path for the same seed.
 
 Clock: the default budget clock is **wall time**. CPU time (`time.process_time`) sums all threads, so a
 2-thread run would be charged twice for parallel work and could never show a speed-up; wall time is the
@@ -30,22 +37,16 @@ honest measure of a parallel planner. Pass `clock="process"` for CPU-time budget
 
 from __future__ import annotations
 
+import itertools
 import time
 import weakref
-from concurrent.futures import Executor, ThreadPoolExecutor
+from concurrent.futures import Executor, ThreadPoolExecutor, wait
 
 import numpy as np
 
 from rivernav.errors import RivernavError
 from rivernav.planning.bitstar import BITStar, BITStarConfig
-
-try:  # the scheduler's helper routes `kind` to executors that understand it
-    from rivernav.scheduler import submit as _submit
-except ImportError:  # pragma: no cover - the scheduler module is optional for planning
-
-    def _submit(executor, fn, *args, kind="compute"):
-        return executor.submit(fn, *args)
-
+from rivernav.scheduler import submit
 
 # Fewer rows than this run in the calling thread: thread hand-off costs more than it saves (our choice,
 # measured: a chunk of cheap rows, e.g. lower bounds, needs ~10^4 rows before the GIL-free kernel time
@@ -53,13 +54,17 @@ except ImportError:  # pragma: no cover - the scheduler module is optional for p
 MIN_PARALLEL_ROWS = 8192
 # Sampling is split into this many chunks regardless of the worker count, so results do not depend on it.
 SAMPLING_CHUNKS = 4
+# A vectorised job is cut into this many chunks per thread (each at least its `min_rows`), so that threads
+# which start late or run slow still share the work evenly. Our choice; results never depend on it.
+CHUNKS_PER_WORKER = 4
 
 
 class MEOBITStar(BITStar):
     """BIT* with its batch work on an executor: `MEOBITStar(executor=None, workers=2, seed=0, ...)`.
 
-    executor: any `concurrent.futures.Executor`; None creates a `ThreadPoolExecutor(workers)` owned by
-    the planner. workers: chunks per vectorised job (and threads of the default executor).
+    workers: threads working on each vectorised job, the calling thread included (`workers - 1` tasks go
+    to the executor). executor: any `concurrent.futures.Executor`; None creates a `ThreadPoolExecutor` of
+    `workers - 1` threads owned by the planner.
     """
 
     name = "MEO-BIT*"
@@ -74,38 +79,62 @@ class MEOBITStar(BITStar):
         self.workers = int(workers)
         self._mapped_seconds = 0.0
         self._owned = executor is None
-        self.executor = executor if executor is not None else ThreadPoolExecutor(self.workers, "meo-bitstar")
+        # The calling thread works on every job too, so an owned pool needs one thread fewer than `workers`.
+        if executor is None:
+            executor = ThreadPoolExecutor(max(self.workers - 1, 1), "meo-bitstar")
+        self.executor = executor
         if self._owned:
             weakref.finalize(self, self.executor.shutdown, wait=False)
 
-    def _map(self, fn, *arrays, kind: str = "compute", min_rows: int | None = None):
+    def _map(self, fn, *arrays, min_rows: int | None = None):
         tic = time.perf_counter()
         n = len(arrays[0])
-        threshold = MIN_PARALLEL_ROWS if min_rows is None else min(min_rows, MIN_PARALLEL_ROWS)
-        if self.workers == 1 or n < threshold:
+        rows = MIN_PARALLEL_ROWS if min_rows is None else min(min_rows, MIN_PARALLEL_ROWS)
+        if self.workers == 1 or n < rows:
             out = fn(*arrays)
         else:
-            bounds = np.linspace(0, n, self.workers + 1).astype(int)
-            chunks = zip(bounds[:-1], bounds[1:])
-            futures = [_submit(self.executor, fn, *(a[lo:hi] for a in arrays), kind=kind) for lo, hi in chunks]
-            parts = [f.result() for f in futures]
-            if isinstance(parts[0], tuple):
-                out = tuple(np.concatenate(p) for p in zip(*parts))
-            else:
-                out = np.concatenate(parts)
+            chunks = int(np.clip(n // rows, self.workers, CHUNKS_PER_WORKER * self.workers))
+            bounds = np.linspace(0, n, chunks + 1).astype(int)
+            parts = self._share([lambda lo=lo, hi=hi: fn(*(a[lo:hi] for a in arrays))
+                                 for lo, hi in zip(bounds[:-1], bounds[1:])])
+            tupled = isinstance(parts[0], tuple)
+            out = tuple(np.concatenate(p) for p in zip(*parts)) if tupled else np.concatenate(parts)
         self._mapped_seconds += time.perf_counter() - tic
         return out
+
+    def _share(self, jobs: list) -> list:
+        """Run `jobs` (callables) on this thread and `workers - 1` executor tasks; results in job order.
+
+        Each thread claims the next unclaimed job until none is left, and the calling thread works too: a
+        pool thread woken from sleep joins late (waking an idle vCPU costs ~0.1-1 ms here, as much as a
+        job), so no job waits for it, and a thread on a slow or busy core simply takes fewer jobs.
+        """
+        results = [None] * len(jobs)
+        claim = itertools.count()  # next() on a count is atomic under the GIL: each job is claimed once
+
+        def work():
+            for i in iter(claim.__next__, None):
+                if i >= len(jobs):
+                    return
+                results[i] = jobs[i]()
+
+        helpers = [submit(self.executor, work, kind="compute") for _ in range(self.workers - 1)]
+        try:
+            work()
+        finally:
+            wait(helpers)  # never leave a worker writing into a batch that has moved on
+        for f in helpers:
+            f.result()  # re-raises a worker's exception
+        return results
 
     def _draw(self, search, n: int) -> np.ndarray:
         tic = time.perf_counter()
         search.sampler.candidates(search.best_cost)  # fill the shared cache before the threads read it
         children = search.rng.spawn(SAMPLING_CHUNKS)
         sizes = np.diff(np.linspace(0, n, SAMPLING_CHUNKS + 1).astype(int))
-        futures = [
-            _submit(self.executor, search.sampler.sample, int(m), rng, search.best_cost, kind="compute")
-            for m, rng in zip(sizes, children)
-        ]
-        out = np.concatenate([f.result() for f in futures])
+        sample = search.sampler.sample
+        jobs = [lambda m=int(m), rng=rng: sample(m, rng, search.best_cost) for m, rng in zip(sizes, children)]
+        out = np.concatenate(self._share(jobs))
         self._mapped_seconds += time.perf_counter() - tic
         return out
 
