@@ -54,6 +54,7 @@ def run_ours(planner: str, map_name: str, seed: int, budget: float, clearance: f
         "RRT*": lambda: planning.RRTStar(seed=seed),
         "Informed RRT*": lambda: planning.InformedRRTStar(seed=seed),
     }[planner]
+    _load_compiled_loops(problem)
     result = make().plan(problem, budget=budget)
     path = result.path
     valid = bool(len(path) > 1 and problem.grid.segments_free(path[:-1], path[1:], clearance).all())
@@ -64,6 +65,17 @@ def run_ours(planner: str, map_name: str, seed: int, budget: float, clearance: f
         "cost_1s": float(result.cost_at(1.0)),
         "cost_end": float(result.cost_at(budget)),
     }
+
+
+def _load_compiled_loops(problem) -> None:
+    """Load our numba loops (segment check, current integral) from their on-disk cache, ~0.2 s, before the
+    clock starts: OMPL's compiled code, too, is loaded before its clock starts."""
+    from rivernav.energy import EnergyCost
+    from rivernav.flow import FlowField
+
+    here = np.array([problem.start])
+    problem.grid.segments_free(here, here + 1.0)
+    EnergyCost(FlowField.from_map(problem.grid)).segment_costs(here, here + 1.0)
 
 
 def run_ompl(planner: str, map_name: str, seed: int, budget: float, clearance: float) -> dict:
