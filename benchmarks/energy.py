@@ -44,6 +44,7 @@ def main() -> None:
     a = grid.sample_free(args.segments, rng)
     angle = rng.uniform(0, 2 * np.pi, args.segments)
     short = a + 150.0 * np.column_stack((np.cos(angle), np.sin(angle)))  # planner-edge sized, ~6 cells
+    cost.segment_costs(a[:300], short[:300])  # load the compiled integral (numba's cache) before timing
     for name, b in (("long random", grid.sample_free(args.segments, rng)), ("150 m", short)):
         looped_n = max(1, args.segments // 10)  # the loop is slow: time a tenth, compare per segment
         vector = cpu_seconds(lambda: cost.segment_costs(a, b)) / args.segments  # noqa: B023
