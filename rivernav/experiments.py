@@ -161,7 +161,8 @@ def navigators(agent, planner_factory=None, env=None) -> dict:
     return {
         "hybrid": HybridNavigator.from_agent(agent, planner_factory=planner_factory, env=env),
         "planner-only": HybridNavigator(follow, planner_factory, env),
-        "DQN-only": HybridNavigator.from_agent(agent, planner_factory=planner_factory, env=env, use_path=False),
+        "DQN-only": HybridNavigator.from_agent(agent, fuse=False, planner_factory=planner_factory, env=env,
+                                               use_path=False),
     }
 
 
@@ -208,4 +209,32 @@ def run_navigation_comparison(agent, profile_name="quick", scenarios=None, map_n
         traffic = encounter_traffic(scenario, plans[seed], grid, env.speed, other_speed)  # None: dense
         record = navs[name].navigate(grid, start, goal, traffic=traffic, seed=seed, route=plans[seed])
         rows.append({"scenario": scenario, "navigator": name, **record.summary()})
+    return pd.DataFrame(rows)
+
+
+def tune_fusion(agent, margins, land_stops, episodes: int = 100, map_name: str = "achao",
+                progress: bool = True) -> pd.DataFrame:
+    """The hybrid in dense traffic for each (q_margin, land_stop), on the DQN's validation seeds only.
+
+    How `NavigatorConfig.q_margin` and `land_stop` were chosen: the evaluation seeds of
+    `run_navigation_comparison` stay unseen until the one final measurement. One plan per episode,
+    shared by every setting. One row per (setting, episode).
+    """
+    from dataclasses import replace
+
+    from rivernav.dqn import validation_seeds
+    from rivernav.env import RiverEnv
+    from rivernav.hybrid import HybridNavigator
+
+    env, grid = RiverEnv(), load_map(map_name)
+    routes = episode_routes(grid, validation_seeds(episodes), env)
+    base = HybridNavigator.from_agent(agent, env=env)
+    plans = {seed: base.plan(grid, start, goal, base.config.planner_budget)
+             for seed, start, goal in tqdm(routes, desc="global plans", disable=not progress)}
+    rows = []
+    jobs = [(m, stop, r) for m in margins for stop in land_stops for r in routes if plans[r[0]] is not None]
+    for margin, stop, (seed, start, goal) in tqdm(jobs, desc="settings", disable=not progress):
+        nav = HybridNavigator.from_agent(agent, env=env, config=replace(base.config, q_margin=margin, land_stop=stop))
+        record = nav.navigate(grid, start, goal, seed=seed, route=plans[seed])
+        rows.append({"q_margin": margin, "land_stop": stop, **record.summary()})
     return pd.DataFrame(rows)

@@ -3,8 +3,12 @@
 "Globally informed, locally refined" (the paper's hybrid strategy), as a loop over `RiverEnv` steps:
 
 1. MEO-BIT* plans on the static map with the energy cost (current, resistance, turning).
-2. Each step the DQN maps the 36-number state (which carries the next five waypoints of that route)
-   to one of five heading changes.
+2. Each step the DQN scores the five heading changes from the 36-number state (which carries the next
+   five waypoints of that route), and `RouteFusion` picks one: among the actions the DQN rates within
+   `q_margin` of its best, the one that steers closest to the route's next waypoint. So the route
+   decides where the DQN is indifferent (open water: no zig-zag, no drift toward a bank) and the DQN
+   decides where it has a clear preference (traffic, land close by). A land shield first drops the
+   actions whose tentacle range to land in the new heading is under `land_stop`.
 3. MEO-BIT* replans from the vessel's pose when the vessel has strayed beyond `replan_deviation`
    from the route (after a long evasion, say), or when traffic, predicted ahead at its current
    velocity, sits on the route ahead (`blocked`): then the obstacles' predicted discs count as land
@@ -24,7 +28,9 @@ import numpy as np
 
 from rivernav.energy import EnergyCost, LengthCost
 from rivernav.env import RiverEnv
+from rivernav.env.observation import SLICES, TENTACLE_NAMES
 from rivernav.env.physics import flow_for
+from rivernav.env.policies import ACTION_TURNS, WaypointFollower
 from rivernav.errors import RivernavError
 from rivernav.maps import GridMap
 from rivernav.planning import PlanningProblem
@@ -45,6 +51,17 @@ class NavigatorConfig:
     min_replan_interval: int = 6  # steps between replans, so one slow vessel cannot trigger a storm
     max_replans: int = 30  # per episode
     energy_cost: bool = True  # plan with EnergyCost (MEO-BIT*'s objective); False: length
+    # Action fusion (RouteFusion). Our choice; the paper says only "globally informed, locally refined".
+    # Q is in reward units: one step of progress is worth 1.5, a collision 20 steps ahead -50 * 0.9**20 = -6,
+    # so a margin below ~1 lets any threat the DQN sees within ~25 steps keep its say, and ignores Q gaps
+    # the size of its noise between near-equal headings (median best-to-second gap ~0.07 on the shipped agent).
+    # Tuned with experiments.tune_fusion on 100 validation episodes (seeds 1e9+i), never on the evaluation
+    # ones: success 95 % greedy (2 land, 3 vessel), 97-98 % for every margin in 0.25-2 with or without the
+    # shield (0 land contacts); 0.5 is mid-plateau, and halves the summed heading changes (61 -> 24 rad).
+    q_margin: float = 0.5
+    # m: shield off headings with land nearer than this (4 steps; turning away takes ~2-3). On validation it
+    # alone took the greedy DQN from 2 land contacts to 0; with the fusion it is a safety net.
+    land_stop: float = 60.0
 
 
 @dataclass
@@ -92,9 +109,16 @@ class HybridNavigator:
         self.use_path, self.replan = use_path, replan
 
     @classmethod
-    def from_agent(cls, agent, **kw) -> HybridNavigator:
-        """A navigator acting greedily with a trained `DQNAgent`."""
-        return cls(lambda obs: agent.act(obs, greedy=True), **kw)
+    def from_agent(cls, agent, fuse: bool = True, **kw) -> HybridNavigator:
+        """A navigator acting with a trained `DQNAgent`: fused with the route (`RouteFusion`), or plain greedy.
+
+        DQN-only passes `fuse=False` (with `use_path=False` the "route" is the straight line to the goal).
+        """
+        nav = cls(lambda obs: agent.act(obs, greedy=True), **kw)
+        if fuse:
+            nav.policy = RouteFusion(agent.q_values, nav.env.config.heading_step, nav.env.config.sensor_range,
+                                     nav.config.q_margin, nav.config.land_stop)
+        return nav
 
     # ----- planning --------------------------------------------------------------------------
     def _cost(self, grid: GridMap):
@@ -213,6 +237,52 @@ class HybridNavigator:
             latencies=np.array(latencies),
             traffic=traffic,
         )
+
+
+class RouteFusion:
+    """The hybrid's action: the DQN's near-best actions, ranked by how closely they follow the route.
+
+    1. Shield (standard safe-RL shielding): drop actions whose new heading has land nearer than `land_stop`
+       on the tentacles (see `land_range`).
+       If every action is shielded, none is dropped: the DQN's own judgement is all that is left.
+    2. Among the rest, keep those with Q within `margin` of the best of them.
+    3. Take the one turning closest to the next waypoint's bearing (the `WaypointFollower`'s measure);
+       ties go to the higher Q.
+    `margin=0` is the greedy DQN (shield aside); a huge margin is the waypoint follower.
+    """
+
+    def __init__(self, q_values: Callable[[np.ndarray], np.ndarray], heading_step: float, sensor_range: float,
+                 margin: float, land_stop: float = 0.0):
+        if margin < 0 or land_stop < 0:
+            raise RivernavError(f"q_margin and land_stop must be >= 0, got {margin} and {land_stop}")
+        self.q_values, self.margin, self.land_stop = q_values, float(margin), float(land_stop)
+        self.sensor_range = float(sensor_range)
+        self.follower = WaypointFollower(heading_step)
+        turns = np.rad2deg(ACTION_TURNS * heading_step)
+        if np.abs(turns).max() > 45:
+            raise RivernavError(f"the land shield reads the 0 and +-45 deg rays; turns reach {turns.max():.0f} deg")
+        # Each action's new heading lies between the front tentacle and front-45 (right) or front+45 (left).
+        front = SLICES["tentacles"].start
+        self.side = np.where(turns < 0, front + TENTACLE_NAMES.index("front-45"),
+                             front + TENTACLE_NAMES.index("front+45"))
+        self.front, self.weight = front, np.abs(turns) / 45.0  # share of the side ray, by angle
+
+    def land_range(self, obs: np.ndarray) -> np.ndarray:
+        """Metres to land along each action's new heading: the two bracketing tentacles' ranges,
+        interpolated by angle as a weighted harmonic mean (the shorter ray weighs more: errs toward caution)."""
+        rays = (np.asarray(obs, float)[[self.front, *self.side]] + 1.0) * self.sensor_range / 2.0
+        inverse = (1.0 - self.weight) / np.maximum(rays[0], 1e-9) + self.weight / np.maximum(rays[1:], 1e-9)
+        return 1.0 / inverse
+
+    def __call__(self, obs: np.ndarray) -> int:
+        q = np.asarray(self.q_values(obs), float)
+        safe = self.land_range(obs) >= self.land_stop
+        if not safe.any():
+            safe[:] = True
+        near_best = safe & (q >= q[safe].max() - self.margin)
+        errors = np.where(near_best, self.follower.turn_errors(obs), np.inf)
+        ties = np.flatnonzero(np.isclose(errors, errors.min()))
+        return int(ties[np.argmax(q[ties])])
 
 
 def _default_planner():

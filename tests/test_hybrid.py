@@ -6,7 +6,8 @@ import pytest
 from rivernav import RivernavError, load_map
 from rivernav.env import EnvConfig, RiverEnv
 from rivernav.env.policies import WaypointFollower
-from rivernav.hybrid import HybridNavigator, NavigatorConfig
+from rivernav.experiments import navigators
+from rivernav.hybrid import HybridNavigator, NavigatorConfig, RouteFusion
 from rivernav.planning import AStar
 from rivernav.scenarios import encounter_traffic
 
@@ -112,3 +113,80 @@ def test_dqn_only_sees_no_route(grid, env):
     record = nav.navigate(grid, grid.default_start, grid.default_goal, seed=5)
     assert len(env.guide.points) == 2  # the straight line start -> goal, all that DQN-only is shown
     assert record.replans == 0
+
+
+# ----- RouteFusion: the hybrid's action selection ------------------------------------------------
+STEP = np.deg2rad(15.0)
+RANGE = 500.0
+
+
+def fusion_obs(bearing_deg: float, rays=None) -> np.ndarray:
+    """An observation with the next waypoint at `bearing_deg` (CCW from the bow) and the given tentacles."""
+    obs = np.zeros(36, dtype=np.float32)
+    b = np.deg2rad(bearing_deg)
+    obs[6:8] = 0.2 * np.cos(b), 0.2 * np.sin(b)
+    obs[28:36] = 1.0 if rays is None else 2 * np.asarray(rays) / RANGE - 1  # +1: no land within range
+    return obs
+
+
+def fusion(q, margin=0.5, land_stop=60.0):
+    return RouteFusion(lambda obs: np.asarray(q, float), STEP, RANGE, margin, land_stop)
+
+
+@pytest.mark.parametrize("bearing, route_action", [(-40.0, 0), (-12.0, 1), (3.0, 2), (20.0, 3), (90.0, 4)])
+def test_an_indifferent_dqn_leaves_the_choice_to_the_route(bearing, route_action):
+    obs = fusion_obs(bearing)
+    assert WaypointFollower(STEP)(obs) == route_action
+    rng = np.random.default_rng(7)
+    for _ in range(20):  # any Q whose spread is inside the margin
+        q = 10.0 + rng.uniform(0.0, 0.4, 5)
+        assert fusion(q)(obs) == route_action
+
+
+def test_a_clear_preference_of_the_dqn_overrides_the_route():
+    obs = fusion_obs(0.0)  # the route says straight on
+    assert fusion([10.0, 10.0, 8.0, 10.0, 13.0])(obs) == 4  # the DQN says hard to port, by 3 reward units
+    # Inside the margin of the best the route decides among the near-best: here +d over +2d.
+    assert fusion([10.0, 10.0, 8.0, 12.7, 13.0])(obs) == 3
+    # A zero margin is the greedy DQN.
+    assert fusion([10.0, 10.1, 10.05, 10.0, 10.0], margin=0.0)(obs) == 1
+
+
+def test_the_shield_reads_each_heading_between_its_tentacles():
+    # A straight bank 100 m ahead, square to the bow: the rays at 0 and +-45 deg read 100 and 141 m.
+    obs = fusion_obs(0.0, [100.0, 100 * np.sqrt(2), 500.0, 500.0, 500.0, 500.0, 500.0, 100 * np.sqrt(2)])
+    got = fusion([0.0] * 5).land_range(obs)
+    true = 100.0 / np.cos(np.deg2rad([30.0, 15.0, 0.0, 15.0, 30.0]))
+    np.testing.assert_allclose(got[2], 100.0, rtol=1e-5)
+    assert np.all(got >= true * (1 - 1e-5)) and np.all(got <= 1.1 * true)  # within 10 % of the bank's true range
+
+
+def test_the_shield_never_steers_into_land_ahead_while_another_heading_is_open():
+    # Land 50 m ahead and 30 m front-right, open front-left: route and DQN both favour straight/starboard.
+    obs = fusion_obs(-20.0, [50.0, 30.0, 200.0, 500.0, 500.0, 500.0, 500.0, 500.0])
+    ranges = fusion([0.0] * 5).land_range(obs)
+    assert np.all(ranges[:3] < 60.0) and np.all(ranges[3:] >= 60.0)
+    assert fusion([10.0, 20.0, 20.0, 9.0, 9.0])(obs) in (3, 4)
+    assert fusion([10.0, 20.0, 20.0, 9.0, 9.0], land_stop=0.0)(obs) == 1  # unshielded: the DQN's starboard
+    rng = np.random.default_rng(3)
+    for _ in range(50):  # whatever the Q-values and the route say
+        assert fusion(rng.normal(10.0, 5.0, 5), margin=rng.uniform(0.0, 3.0))(obs) in (3, 4)
+    # Land close everywhere ahead: the shield stands aside and the fused choice is taken as usual.
+    closed = fusion_obs(0.0, [20.0] * 8)
+    assert fusion([0.0, 0.0, 0.0, 0.0, 5.0])(closed) == 4
+    assert fusion([0.0, 0.0, 0.3, 0.0, 0.0])(closed) == 2
+
+
+def test_the_hybrid_fuses_and_dqn_only_stays_greedy():
+    class FakeAgent:
+        def q_values(self, obs):
+            return np.array([10.0, 10.2, 10.1, 10.0, 10.0])
+
+        def act(self, obs, greedy=False):
+            return int(np.argmax(self.q_values(obs)))
+
+    navs = navigators(FakeAgent(), planner_factory=AStar, env=RiverEnv(CONFIG))
+    obs = fusion_obs(30.0)
+    assert isinstance(navs["hybrid"].policy, RouteFusion) and navs["hybrid"].policy(obs) == 4
+    assert navs["DQN-only"].policy(obs) == 1  # plain argmax Q
+    assert navs["planner-only"].policy(obs) == 4

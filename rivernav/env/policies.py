@@ -28,11 +28,15 @@ class WaypointFollower:
         self.heading_step = float(heading_step)
 
     def __call__(self, obs: np.ndarray) -> int:
+        return int(np.argmin(self.turn_errors(obs)))
+
+    def turn_errors(self, obs: np.ndarray) -> np.ndarray:
+        """|heading change of each action - bearing of the next waypoint|, radians (the hybrid ranks by it)."""
         target = obs[SLICES["waypoints"]][:2]
         if not target.any():  # no waypoint left: head for the goal
             target = obs[SLICES["goal"]][:2]
         bearing = float(np.arctan2(target[1], target[0]))  # body frame: CCW from the bow
-        return int(np.argmin(np.abs(ACTION_TURNS * self.heading_step - bearing)))
+        return np.abs(ACTION_TURNS * self.heading_step - bearing)
 
 
 def run_episode(env, policy, seed: int, options: dict | None = None, max_steps: int | None = None) -> dict:
