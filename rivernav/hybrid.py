@@ -40,10 +40,10 @@ Policy = Callable[[np.ndarray], int]
 
 @dataclass(frozen=True)
 class NavigatorConfig:
-    """When and how the navigator replans; every value is our choice (the paper gives none)."""
+    """When the navigator replans and how it fuses DQN and route; every value is our choice (the paper gives none)."""
 
-    planner_budget: float = 1.0  # CPU s for the first plan; MEO-BIT* has a good route well before
-    replan_budget: float = 0.3  # CPU s per replan: the vessel keeps sailing meanwhile
+    planner_budget: float = 1.0  # s (planner's clock: wall by default) for the first plan; MEO-BIT* is good by then
+    replan_budget: float = 0.3  # s per replan: the vessel keeps sailing meanwhile
     replan_deviation: float = 150.0  # m off the route before replanning: 3 safe radii, 10 steps of evasion
     lookahead: float = 600.0  # m of route ahead checked for traffic: ~ the sensor range
     horizon: float = 60.0  # s of straight-line traffic prediction for the blocked check
