@@ -5,8 +5,8 @@
 
 Executed notebooks go to <out>/notebooks/, figures and tables (each notebook's `report_dir`) to
 <out>/report/, an HTML rendering of each executed notebook and an index page to <out>/report/html/.
-A notebook that already ran with the same source and parameters is skipped, so an interrupted run
-resumes where it stopped (`--force` reruns everything).
+A notebook that already ran with the same source, parameters, library code and data is skipped, so an
+interrupted run resumes where it stopped (`--force` reruns everything).
 """
 
 from __future__ import annotations
@@ -37,8 +37,22 @@ def profile_parameters(profile: str, stem: str) -> dict:
 
 
 def fingerprint(notebook: Path, parameters: dict) -> str:
+    """What a notebook's output depends on: its source, its parameters, and the kit (code, data, pins)."""
     digest = hashlib.sha256(notebook.read_bytes())
     digest.update(json.dumps(parameters, sort_keys=True).encode())
+    digest.update(kit_digest().encode())
+    return digest.hexdigest()
+
+
+def kit_digest() -> str:
+    """SHA-256 over the package's Python files, the shipped data and environment.txt: a change to any of
+    them makes every notebook run again, so no report mixes outputs of two versions of the kit."""
+    files = sorted([*(ROOT / "rivernav").rglob("*.py"), *(ROOT / "data").rglob("*"), ROOT / "environment.txt"])
+    digest = hashlib.sha256()
+    for path in files:
+        if path.is_file():
+            digest.update(str(path.relative_to(ROOT)).encode())
+            digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
@@ -49,7 +63,7 @@ def run_notebook(notebook: Path, out_dir: Path, parameters: dict, force: bool) -
     stamp = output.with_suffix(".done")
     key = fingerprint(notebook, parameters)
     if not force and stamp.is_file() and stamp.read_text() == key and output.is_file():
-        return "skipped (already ran with these parameters)", 0.0
+        return "skipped (already ran with this kit and these parameters)", 0.0
     output.parent.mkdir(parents=True, exist_ok=True)
     stamp.unlink(missing_ok=True)
     start = time.perf_counter()

@@ -31,3 +31,14 @@ def test_plan_writes_a_collision_free_path_and_never_overwrites(tmp_path, capsys
 def test_bad_input_is_a_clear_error_and_exit_code_2(argv, message, capsys):
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+
+
+def test_a_change_to_the_kit_reruns_every_notebook(monkeypatch):
+    from rivernav import reproduce
+
+    notebook = reproduce.NOTEBOOKS / "00_quickstart.ipynb"
+    before = reproduce.fingerprint(notebook, {"seed": 0})
+    assert reproduce.fingerprint(notebook, {"seed": 0}) == before  # stable: an unchanged run is skipped
+    assert reproduce.fingerprint(notebook, {"seed": 1}) != before
+    monkeypatch.setattr(reproduce, "kit_digest", lambda: "another version of the package")
+    assert reproduce.fingerprint(notebook, {"seed": 0}) != before
