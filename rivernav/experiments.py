@@ -52,7 +52,8 @@ def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, flo
     p = successes / n
     centre = (p + z**2 / (2 * n)) / (1 + z**2 / n)
     half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / (1 + z**2 / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    # Clamped to contain p: at 0 % and 100 % the exact bound is p itself, which rounding can miss by 1 ulp.
+    return (min(max(0.0, centre - half), p), max(min(1.0, centre + half), p))
 
 
 def success_rates(table: pd.DataFrame, by: list[str]) -> pd.DataFrame:

@@ -13,6 +13,8 @@ def test_wilson_interval_matches_the_closed_form_at_the_extremes():
     assert lo == 0.0 and hi == pytest.approx(z2 / (10 + z2))
     lo, hi = wilson_interval(10, 10)
     assert hi == 1.0 and lo == pytest.approx(10 / (10 + z2))
+    for n in (1, 7, 30, 100, 1000):  # the interval always holds the rate itself (error bars never negative)
+        assert wilson_interval(n, n)[1] == 1.0 and wilson_interval(0, n)[0] == 0.0
     lo, hi = wilson_interval(47, 100)
     assert lo < 0.47 < hi and hi - lo == pytest.approx(0.19, abs=0.01)  # ~ 2 x 1.96 x sqrt(p q / n)
 
