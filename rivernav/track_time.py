@@ -10,9 +10,9 @@ g <= 0 makes the whole segment impossible: infinite time.
 This is the planners' hot path (a BIT* batch on an 800 x 800 map asks for ~10^4 segments and ~10^5
 current samples), so it is a compiled loop (`numba`, `nogil`): one segment at a time, one sample at a
 time, no temporaries, and no GIL for the whole call, so MEO-BIT*'s worker threads run it on two cores
-at once. (An earlier NumPy version laid the samples of many segments out flat and took ~35 vectorised
-steps per pass; each step's GIL hand-off cost as much as the step on our 2-core VM, and two threads ran
-it no faster than one.) `times_both` prices a segment in both directions from one pass (the current at
+at once. (An earlier NumPy version laid the samples of many segments out flat and took ~35 short
+vectorised steps per pass, each giving the GIL up and taking it back; on one core it was 3-5x slower.)
+`times_both` prices a segment in both directions from one pass (the current at
 the samples is shared). Each segment's time depends only on its own end points, so it is bit-for-bit the
 same however segments are grouped into calls or split across threads (what makes MEO-BIT* with 1 and 2
 workers give the same result).
