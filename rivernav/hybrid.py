@@ -55,7 +55,8 @@ class NavigatorConfig:
     # Q is in reward units: one step of progress is worth 1.5, a collision 20 steps ahead -50 * 0.9**20 = -6,
     # so a margin below ~1 lets any threat the DQN sees within ~25 steps keep its say, and ignores Q gaps
     # the size of its noise between near-equal headings (median best-to-second gap ~0.07 on the shipped agent).
-    # Tuned with experiments.tune_fusion on 100 validation episodes (seeds 1e9+i), never on the evaluation
+    # Tuned with experiments.tune_fusion on 100 validation episodes (seeds 1e9+i; the table is in
+    # benchmarks/results/fusion_tuning.md), never on the evaluation
     # ones: success 95 % greedy (2 land, 3 vessel), 97-98 % for every margin in 0.25-2 with or without the
     # shield (0 land contacts); 0.5 is mid-plateau, and halves the summed heading changes (61 -> 24 rad).
     q_margin: float = 0.5
