@@ -68,14 +68,10 @@ def run_ours(planner: str, map_name: str, seed: int, budget: float, clearance: f
 
 
 def _load_compiled_loops(problem) -> None:
-    """Load our numba loops (segment check, current integral) from their on-disk cache, ~0.2 s, before the
-    clock starts: OMPL's compiled code, too, is loaded before its clock starts."""
-    from rivernav.energy import EnergyCost
-    from rivernav.flow import FlowField
-
+    """Load our numba segment check from its on-disk cache (~0.2 s) before the clock starts, as OMPL's
+    compiled code is loaded before its clock starts. (These problems use LengthCost: no current integral.)"""
     here = np.array([problem.start])
     problem.grid.segments_free(here, here + 1.0)
-    EnergyCost(FlowField.from_map(problem.grid)).segment_costs(here, here + 1.0)
 
 
 def run_ompl(planner: str, map_name: str, seed: int, budget: float, clearance: float) -> dict:

@@ -115,9 +115,10 @@ def _track_times(uv, land, h, w, resolution, speed, spacing, a, b, both):
             cu = cv = 0.0  # still water on land (the bilinear blend would reach a little way into it)
             if not land[int(py) * stride + int(px)]:
                 px, py = px - 0.5, py - 0.5  # cell centres at integers
-                i00 = int(py) * stride + int(px)
-                cu = _bilinear(uv, 0, i00, stride, px - int(px), py - int(py))
-                cv = _bilinear(uv, 1, i00, stride, px - int(px), py - int(py))
+                jx, jy = int(px), int(py)
+                i00 = jy * stride + jx
+                cu = _bilinear(uv, 0, i00, stride, px - jx, py - jy)
+                cv = _bilinear(uv, 1, i00, stride, px - jx, py - jy)
             along, across = cu * tx + cv * ty, cu * ty - cv * tx
             slack = speed * speed - across * across  # the same both ways: |c x t| does not change sign
             crab = math.sqrt(max(slack, 0.0))

@@ -52,7 +52,7 @@ def segments_clear(blocked: PaddedGrid, a: np.ndarray, b: np.ndarray) -> np.ndar
 
 
 # The planners' hottest loop, compiled and run without the GIL (`nogil`): one call checks a whole chunk of
-# segments, so MEO-BIT*'s threads can run it on two cores (the NumPy version took ~50 short calls per
+# segments, so MEO-BIT*'s threads can run it on two cores (the NumPy version took dozens of short calls per
 # chunk, each giving the GIL up and back, and was ~5x slower on one core). One segment at a time, it stops
 # at the first blocked cell.
 @njit(nogil=True, cache=True)

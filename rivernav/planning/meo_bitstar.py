@@ -21,7 +21,7 @@ thread to wake.
 
 What we measured (`benchmarks/meo_threads.py`, Achao, energy cost): ~77 % of the 1-worker batch stage
 is inside the parallel jobs (Amdahl: <= 1.6x on two cores), yet two threads run the batch stage only
-~1.0-1.15x faster than one, and the jobs themselves ~1.05-1.2x (~1.4x with 2000-sample batches). The
+1.03-1.17x faster than one, and the jobs themselves 1.05-1.2x (1.34-1.38x over a 40-batch plan). The
 same compiled integral run as one long loop per thread scales 1.7-2.1x, so the kernels are not the
 limit: a 200-sample batch is ~8 parallel jobs of 1-5 ms with serial glue between them, and on this VM
 each hand-off, and each chunk run beside another, costs a good part of what it saves.
