@@ -199,7 +199,7 @@ def run_navigation_comparison(agent, profile_name="quick", scenarios=None, map_n
     count = {sc: prof.episodes if sc == "dense" else prof.encounter_episodes for sc in SCENARIOS}
     other_speed = env.config.obstacle_speed_ratio * env.speed
     planner = next(iter(navs.values()))
-    plans = {seed: planner.plan(grid, start, goal, planner.config.planner_budget)
+    plans = {seed: planner.plan(grid, start, goal)  # the config's work budget: the same plans under any load
              for seed, start, goal in tqdm(routes, desc="global plans", disable=not progress)}
     rows = []
     jobs = [(sc, name, r) for sc in (scenarios or SCENARIOS) for name in navs for r in routes[: count[sc]]]
@@ -230,7 +230,7 @@ def tune_fusion(agent, margins, land_stops, episodes: int = 100, map_name: str =
     env, grid = RiverEnv(), load_map(map_name)
     routes = episode_routes(grid, validation_seeds(episodes), env)
     base = HybridNavigator.from_agent(agent, env=env)
-    plans = {seed: base.plan(grid, start, goal, base.config.planner_budget)
+    plans = {seed: base.plan(grid, start, goal)
              for seed, start, goal in tqdm(routes, desc="global plans", disable=not progress)}
     rows = []
     jobs = [(m, stop, r) for m in margins for stop in land_stops for r in routes if plans[r[0]] is not None]

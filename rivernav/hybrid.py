@@ -42,8 +42,17 @@ Policy = Callable[[np.ndarray], int]
 class NavigatorConfig:
     """When the navigator replans and how it fuses DQN and route; every value is our choice (the paper gives none)."""
 
-    planner_budget: float = 1.0  # s (planner's clock: wall by default) for the first plan; MEO-BIT* is good by then
-    replan_budget: float = 0.3  # s per replan: the vessel keeps sailing meanwhile
+    # Planning work is counted in MEO-BIT* batches (200 samples each), not seconds, so that an episode is the
+    # same on an idle and a loaded machine (a wall budget makes the plan, and so the episode, depend on load).
+    # Our choice: the batches the former wall budgets (1.0 s first plan, 0.3 s per replan) gave on Achao, on an
+    # idle 2-core box, over the hybrid's 20 first plans and 24 replans on validation seeds 1e9+0..19: 18-23
+    # (median 21, the last one cut short) and 8-13 (median 11). MEO-BIT* is good by 20 (notebook 04).
+    plan_batches: int = 20  # batches for the first plan (~1 s here)
+    replan_batches: int = 10  # batches per replan (~0.3 s here): the vessel keeps sailing meanwhile
+    # Wall seconds, only a safety cap (~20x the batches' time here), so a stalled planner cannot hang an
+    # episode; if a cap binds, the plan depends on load again. A custom `planner_factory` gets only these.
+    planner_budget: float = 20.0
+    replan_budget: float = 6.0
     replan_deviation: float = 150.0  # m off the route before replanning: 3 safe radii, 10 steps of evasion
     lookahead: float = 600.0  # m of route ahead checked for traffic: ~ the sensor range
     horizon: float = 60.0  # s of straight-line traffic prediction for the blocked check
@@ -104,7 +113,7 @@ class HybridNavigator:
     def __init__(self, policy: Policy, planner_factory=None, env: RiverEnv | None = None,
                  config: NavigatorConfig | None = None, use_path: bool = True, replan: bool = True):
         self.policy = policy
-        self.planner_factory = planner_factory or _default_planner
+        self.planner_factory = planner_factory  # None: MEO-BIT* with the config's batch counts
         self.env = env or RiverEnv()
         self.config = config or NavigatorConfig()
         self.use_path, self.replan = use_path, replan
@@ -128,8 +137,22 @@ class HybridNavigator:
             return LengthCost()
         return EnergyCost(flow_for(grid, self.env.config.mean_current))
 
-    def plan(self, grid: GridMap, start, goal, budget: float, extra_land: np.ndarray | None = None):
-        """A route start -> goal, or None. `extra_land` (HxW bool) marks cells to avoid for this plan."""
+    def planner(self, batches: int):
+        """A fresh planner: `planner_factory()` if one was given, else MEO-BIT* stopping after `batches` batches."""
+        if self.planner_factory is not None:
+            return self.planner_factory()
+        from rivernav.planning import MEOBITStar
+
+        return MEOBITStar(seed=0, max_batches=batches)
+
+    def plan(self, grid: GridMap, start, goal, budget: float | None = None, extra_land: np.ndarray | None = None,
+             batches: int | None = None):
+        """A route start -> goal, or None. `extra_land` (HxW bool) marks cells to avoid for this plan.
+
+        budget (wall seconds, a cap) and batches (the work) default to the config's first-plan values.
+        """
+        budget = self.config.planner_budget if budget is None else budget
+        batches = self.config.plan_batches if batches is None else batches
         clearance = self.env.config.clearance
         plan_grid = grid
         if extra_land is not None and extra_land.any():
@@ -138,7 +161,7 @@ class HybridNavigator:
             problem = PlanningProblem(plan_grid, tuple(start), tuple(goal), cost=self._cost(grid), clearance=clearance)
         except ValueError:
             return None  # start or goal inside a predicted obstacle or the clearance band: keep the old route
-        result = self.planner_factory().plan(problem, budget=budget)
+        result = self.planner(batches).plan(problem, budget=budget)
         return result.path if result.solved else None
 
     # ----- the episode loop ------------------------------------------------------------------
@@ -151,7 +174,7 @@ class HybridNavigator:
         """
         env, cfg = self.env, self.config
         if route is None:
-            route = self.plan(grid, start, goal, cfg.planner_budget)
+            route = self.plan(grid, start, goal)
         if route is None:
             raise RivernavError(f"no route from {tuple(start)} to {tuple(goal)} on {grid.name!r}")
         if callable(traffic):
@@ -177,7 +200,8 @@ class HybridNavigator:
                 gaps.append(float(np.hypot(*(env.traffic.positions - env.position).T).min()))
             due = env.steps - last_replan >= cfg.min_replan_interval and replans < cfg.max_replans
             if not done and self.replan and self.use_path and due and self._needs_replan(info):
-                new = self.plan(grid, env.position, goal, cfg.replan_budget, self._traffic_discs(grid))
+                new = self.plan(grid, env.position, goal, cfg.replan_budget, self._traffic_discs(grid),
+                                cfg.replan_batches)
                 if new is not None:
                     obs = env.set_path(new)
                     route, replans, last_replan = new, replans + 1, env.steps
@@ -284,9 +308,3 @@ class RouteFusion:
         errors = np.where(near_best, self.follower.turn_errors(obs), np.inf)
         ties = np.flatnonzero(np.isclose(errors, errors.min()))
         return int(ties[np.argmax(q[ties])])
-
-
-def _default_planner():
-    from rivernav.planning import MEOBITStar
-
-    return MEOBITStar(seed=0)

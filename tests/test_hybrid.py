@@ -1,5 +1,9 @@
 """HybridNavigator, the Table-2 encounter scenarios, and the env hooks they use (placed traffic, set_path)."""
 
+import subprocess
+import sys
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -105,6 +109,36 @@ def test_straying_from_the_route_triggers_a_replan(grid, env):
         grid, grid.default_start, grid.default_goal, seed=4)
     assert record.replans >= 1
     assert record.success
+
+
+def test_navigator_plans_are_counted_in_batches_not_seconds(grid):
+    """Same seed, same episode: on a loaded machine and with another wall cap (the cap only guards a stall)."""
+    traffic_env = RiverEnv(replace(CONFIG, n_obstacles=6))
+
+    def sail(**caps):
+        config = NavigatorConfig(energy_cost=False, plan_batches=4, replan_batches=2, **caps)
+        nav = HybridNavigator(follower(traffic_env), env=traffic_env, config=config)  # the default MEO-BIT*
+        return nav.navigate(grid, grid.default_start, grid.default_goal, seed=1)
+
+    quiet = sail()
+    assert quiet.replans >= 3  # traffic blocks the route: the replans are under test too
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]  # both cores busy
+    try:
+        busy = sail(planner_budget=60.0, replan_budget=30.0)
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
+    np.testing.assert_array_equal(busy.trajectory, quiet.trajectory)
+    np.testing.assert_array_equal(busy.planned_path, quiet.planned_path)
+    assert busy.replans == quiet.replans
+
+
+def test_the_default_planner_stops_at_the_configured_batches(grid, env):
+    nav = HybridNavigator(follower(env), env=env, config=NavigatorConfig(energy_cost=False))
+    assert nav.planner(7).config.max_batches == 7
+    assert NavigatorConfig().plan_batches > NavigatorConfig().replan_batches >= 1
+    assert isinstance(navigator(env).planner(7), AStar)  # a custom planner_factory is used as given
 
 
 def test_dqn_only_sees_no_route(grid, env):
