@@ -10,9 +10,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rivernav import GridMap, RivernavError, load_map
-from rivernav.energy import LengthCost
+from rivernav.energy import EnergyCost, LengthCost
+from rivernav.flow import FlowField
 from rivernav.planning import BITStar, InformedSampler, PlanningProblem, Status, reference_optimum
-from rivernav.planning.bitstar_batch import EdgeCache, cost_traits, neighbour_count, turn_angle
+from rivernav.planning.batch_edges import _find
+from rivernav.planning.bitstar_batch import EdgeCache, _Batch, cost_traits, neighbour_count, turn_angle
 
 
 @pytest.fixture(scope="module")
@@ -88,20 +90,59 @@ def test_informed_sampler_is_exact_and_its_prefilter_loses_no_cell(bend, factor,
 
 @settings(max_examples=30, deadline=None)
 @given(st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 10**6), st.booleans()), min_size=1, max_size=60))
-def test_edge_cache_returns_what_was_stored(entries):
+def test_edge_cache_stays_sorted_and_the_edge_pass_finds_what_was_stored(entries):
     cache = EdgeCache()
     a = np.array([e[0] for e in entries])
     b = np.array([e[1] for e in entries])
     keys = cache.key(a, b)
     _, first = np.unique(keys, return_index=True)
     half = first[: len(first) // 2 + 1]
-    cache.add(keys[half], np.array([entries[i][2] for i in half]))
-    known, free = cache.lookup(cache.key(b, a))  # undirected: (b, a) is the edge (a, b)
+    for part in np.array_split(half, 2):  # two merges: the second inserts among the first's keys
+        cache.add(keys[part], np.array([entries[i][2] for i in part], dtype=bool))
+    assert np.all(np.diff(cache.keys) > 0)
     stored = dict(zip(keys[half].tolist(), [entries[i][2] for i in half]))
-    for k, kn, fr in zip(keys.tolist(), known, free):
-        assert kn == (k in stored)
-        if kn:
-            assert fr == stored[k]
+    for k in cache.key(b, a).tolist():  # undirected: (b, a) is the edge (a, b)
+        at = _find(cache.keys, k)
+        assert (at >= 0) == (k in stored)
+        if at >= 0:
+            assert cache.values[at] == stored[k]
+
+
+@pytest.mark.parametrize("energy", [False, True])
+@pytest.mark.parametrize("warm", [False, True])
+def test_batch_tables_match_an_edge_by_edge_reference(bend, energy, warm):
+    """The compiled edge pass (ownership of pairs, caches, pricing) against the plain definitions: in a
+    first batch (no solution: every edge could help, both directions of most pairs) and a third one."""
+    cost = EnergyCost(FlowField.from_map(bend, mean_speed=1.0)) if energy else LengthCost()
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal, cost=cost, clearance=10.0)
+    planner = BITStar(seed=4, max_batches=2, batch_size=150)
+    if warm:
+        assert planner.plan(problem, budget=60.0).solved  # a finite c_best, and caches holding earlier batches
+        search = planner._search
+    else:
+        search = planner._new_search(problem)
+        planner._add_samples(search, planner._draw(search, 150))
+    batch = _Batch.build(planner, search)
+    X, n = search.X, len(search.X)
+    u, j = np.indices(batch._idx.shape).reshape(2, -1)
+    v = batch._idx.ravel()
+    valid = (v < n) & (v != u) & (v != 0) & (u != 1)
+    np.testing.assert_array_equal(batch.knn.ravel(), np.where(valid, v, 0))
+    c_hat = cost.lower_bound(X[u[valid]], X[v[valid]])
+    np.testing.assert_allclose(batch.c_hat.ravel()[valid], c_hat, rtol=1e-12)
+    assert np.isinf(batch.c_hat.ravel()[~valid]).all()
+    g_hat = cost.lower_bound(np.repeat(X[:1], n, 0), X)
+    useful = np.zeros(len(u), bool)
+    useful[valid] = g_hat[u[valid]] + c_hat + batch.h_hat[v[valid]] < search.best_cost
+    assert 0 < useful.sum() < valid.sum() if warm else useful.sum() == valid.sum()
+    np.testing.assert_array_equal(batch.useful.ravel(), useful)
+    free = np.zeros(len(u), bool)
+    free[useful] = bend.segments_free(X[u[useful]], X[v[useful]], problem.clearance)
+    np.testing.assert_array_equal(batch.free.ravel(), free)
+    if energy:
+        priced = batch.base_cost.ravel()
+        np.testing.assert_allclose(priced[free], cost.segment_costs(X[u[free]], X[v[free]]), rtol=1e-9)
+        assert np.isinf(priced[~free]).all()
 
 
 def test_turn_angle_and_cost_traits():

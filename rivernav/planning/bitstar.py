@@ -36,7 +36,7 @@ from scipy.spatial import cKDTree
 
 from rivernav.errors import RivernavError
 from rivernav.planning.base import Budget, PlanningProblem, PlanResult, Status
-from rivernav.planning.bitstar_batch import HEAVY_ROWS, EdgeCache, _Batch
+from rivernav.planning.bitstar_batch import EDGE_ROWS, EdgeCache, _Batch
 from rivernav.planning.sampling import InformedSampler
 
 
@@ -101,6 +101,7 @@ class _Search:
     edge_base: np.ndarray  # the same edge's cost without the turn (to re-cost it cheaply when the parent moves)
     ids: np.ndarray  # stable id of each state, for the cross-batch collision cache
     expanded_before: np.ndarray  # expanded in an earlier batch (BIT*'s V_old: no new rewiring edges)
+    children: list[set]  # the tree's children of each state (kept up to date, rebuilt only when pruning)
     next_id: int = 2
     cache: EdgeCache = field(default_factory=EdgeCache)  # collision results, per undirected edge
     cost_cache: EdgeCache = field(default_factory=lambda: EdgeCache(float, directed=True))  # turn-free costs
@@ -152,7 +153,8 @@ class BITStar:
     # ----- setup ----------------------------------------------------------------------------------
     def _new_search(self, problem: PlanningProblem) -> _Search:
         rng = self.seed if isinstance(self.seed, np.random.Generator) else np.random.default_rng(self.seed)
-        sampler = InformedSampler(problem.grid, problem.clearance, problem.cost, problem.start, problem.goal, rng)
+        sampler = InformedSampler(problem.grid, problem.clearance, problem.cost, problem.start, problem.goal, rng,
+                                  mapper=self._map)
         X = np.array([problem.start, problem.goal], dtype=float)
         return _Search(
             problem=problem,
@@ -165,6 +167,7 @@ class BITStar:
             edge_base=np.zeros(2),
             ids=np.array([0, 1]),
             expanded_before=np.zeros(2, dtype=bool),
+            children=[set(), set()],
         )
 
     def _trivial(self, problem: PlanningProblem) -> PlanResult:
@@ -178,12 +181,18 @@ class BITStar:
         return {"reason": "start and goal lie in different bodies of water at this clearance"}
 
     # ----- hooks MEO-BIT* overrides to spread the batch work over threads ---------------------------
-    def _map(self, fn, *arrays, min_rows: int | None = None) -> np.ndarray:
-        """fn(*arrays) over aligned arrays; BIT* runs it in this thread, MEO-BIT* in chunks on an executor.
-
-        fn must treat rows independently. min_rows: the fewest rows worth a chunk of their own (a hint).
+    def _blocks(self, fn, n: int, min_rows: int | None = None) -> list:
+        """[fn(lo, hi), ...] over consecutive blocks of rows 0..n, in order; BIT* runs one block in this
+        thread, MEO-BIT* several on an executor. min_rows: the fewest rows worth a block of their own (a hint).
         """
-        return fn(*arrays)
+        return [fn(0, n)]
+
+    def _map(self, fn, *arrays, min_rows: int | None = None):
+        """fn(*arrays) over aligned arrays, by blocks of rows (fn must treat rows independently)."""
+        parts = self._blocks(lambda lo, hi: fn(*(a[lo:hi] for a in arrays)), len(arrays[0]), min_rows)
+        if len(parts) == 1:
+            return parts[0]
+        return tuple(np.concatenate(p) for p in zip(*parts)) if isinstance(parts[0], tuple) else np.concatenate(parts)
 
     def _draw(self, search: _Search, n: int) -> np.ndarray:
         return search.sampler.sample(n, search.rng, search.best_cost)
@@ -191,7 +200,7 @@ class BITStar:
     def _knn(self, points: np.ndarray, k: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
         tree = cKDTree(points)
         upper = radius if np.isfinite(radius) else np.inf
-        return self._map(lambda q: tree.query(q, k=k + 1, distance_upper_bound=upper), points, min_rows=HEAVY_ROWS)
+        return self._map(lambda q: tree.query(q, k=k + 1, distance_upper_bound=upper), points, min_rows=EDGE_ROWS)
 
     # ----- batches ---------------------------------------------------------------------------------
     def _run(self, search: _Search, clock: Budget) -> None:
@@ -227,6 +236,7 @@ class BITStar:
         search.edge_base = np.concatenate((search.edge_base, np.zeros(m)))
         search.ids = np.concatenate((search.ids, np.arange(search.next_id, search.next_id + m)))
         search.expanded_before = np.concatenate((search.expanded_before, np.zeros(m, dtype=bool)))
+        search.children.extend(set() for _ in range(m))
         search.next_id += m
         search.samples += m
 
@@ -257,6 +267,9 @@ class BITStar:
         search.edge_cost = np.where(vertex, search.edge_cost[order], 0.0)
         search.edge_base = np.where(vertex, search.edge_base[order], 0.0)
         search.expanded_before = search.expanded_before[order] & vertex
+        search.children = [set() for _ in range(len(order))]
+        for c in np.flatnonzero(search.parent >= 0).tolist():
+            search.children[search.parent[c]].add(c)
 
     # ----- the search within a batch -----------------------------------------------------------
     def _search_batch(self, search: _Search, batch: _Batch, clock: Budget) -> bool:
@@ -290,9 +303,9 @@ class BITStar:
         search.edge_cost[v] = c_true
         search.edge_base[v] = batch.base_cost[u, j]
         g[v] = g[u] + c_true
-        batch.children[u].add(v)
+        search.children[u].add(v)
         if was_vertex:
-            batch.children[old_parent].discard(v)
+            search.children[old_parent].discard(v)
             batch.propagate(v)
         batch.push_vertex(v)
         # Relative 1e-12: g(goal) and the settled path_cost of the same path may differ by rounding only.

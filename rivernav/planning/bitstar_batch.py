@@ -10,43 +10,39 @@ import math
 import numpy as np
 
 from rivernav.energy import LengthCost
+from rivernav.planning.batch_edges import BACKWARD, BOTH, ID_BITS, edge_pass
 
-# Rows of heavy batch work (an energy edge cost integrates ~20 current samples, a collision check walks
-# ~20 cells, a k-NN query visits ~40 neighbours) worth a parallel chunk of their own: ~0.3-1 ms of GIL-free
-# work against ~0.1 ms to hand a chunk to a worker. Our choice, from those figures.
-HEAVY_ROWS = 512
+# Rows of heavy batch work worth a parallel block of their own: a k-NN query visits ~40 neighbours, a row of
+# the edge pass checks and prices up to ~20 edges (each check walks ~20 cells, each price integrates ~20
+# current samples), so 256 rows are ~0.3-1 ms of GIL-free work against ~0.1 ms to hand a block to a worker.
+# Our choice, from those figures.
+EDGE_ROWS = 128
 
 
 class EdgeCache:
-    """Values (collision results, edge costs) of edges already computed, keyed by their end states' stable ids."""
+    """Values (collision results, edge costs) of edges already computed, keyed by their end states' stable ids.
+
+    Kept as one sorted array of keys beside their values, which `batch_edges.edge_pass` binary-searches
+    without the GIL; undirected keys put the lower id first.
+    """
 
     def __init__(self, dtype=bool, directed: bool = False):
         self.keys = np.empty(0, dtype=np.int64)
-        self.free = np.empty(0, dtype=dtype)
+        self.values = np.empty(0, dtype=dtype)
         self.directed = directed
 
     def key(self, ids_a: np.ndarray, ids_b: np.ndarray) -> np.ndarray:
+        ids_a, ids_b = np.asarray(ids_a, np.int64), np.asarray(ids_b, np.int64)
         if not self.directed:
             ids_a, ids_b = np.minimum(ids_a, ids_b), np.maximum(ids_a, ids_b)
-        return ids_a.astype(np.int64) << 31 | ids_b.astype(np.int64)
+        return ids_a << ID_BITS | ids_b
 
-    def lookup(self, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(known, free) for each key; `free` is meaningful only where known."""
-        known, free = np.zeros(len(keys), bool), np.zeros(len(keys), self.free.dtype)
-        if len(self.keys) == 0 or len(keys) == 0:
-            return known, free
-        order = np.argsort(keys)  # sorted needles make searchsorted several times faster
-        pos = np.minimum(np.searchsorted(self.keys, keys[order]), len(self.keys) - 1)
-        known[order] = self.keys[pos] == keys[order]
-        free[order] = self.free[pos]
-        return known, np.where(known, free, 0).astype(self.free.dtype)
-
-    def add(self, keys: np.ndarray, free: np.ndarray) -> None:
+    def add(self, keys: np.ndarray, values: np.ndarray) -> None:
         """Merge new (unseen) keys into the sorted store: sort only the new ones, O(n) insert for the rest."""
         order = np.argsort(keys, kind="stable")
-        keys, free = keys[order], np.asarray(free, dtype=self.free.dtype)[order]
+        keys, values = keys[order], np.asarray(values, dtype=self.values.dtype)[order]
         at = np.searchsorted(self.keys, keys)
-        self.keys, self.free = np.insert(self.keys, at, keys), np.insert(self.free, at, free)
+        self.keys, self.values = np.insert(self.keys, at, keys), np.insert(self.values, at, values)
 
 
 def cost_traits(cost, probe_points: np.ndarray) -> tuple[bool, bool, float | None]:
@@ -83,6 +79,15 @@ def turn_angle(prev, a, b) -> float:
     return abs(math.atan2(ix * oy - iy * ox, ix * ox + iy * oy))
 
 
+def interleaved(n: int, stride: int = 16) -> np.ndarray:
+    """0..n-1 as rows 0, 16, 32, ..., then 1, 17, ...: any contiguous block of it samples the whole range.
+
+    A batch's new samples sit at the end of the state arrays and carry most of the unchecked edges, so
+    blocks of consecutive rows would leave one thread with most of the work.
+    """
+    return np.argsort(np.arange(n) % stride, kind="stable")
+
+
 def neighbour_count(n: int, rewire_factor: float) -> int:
     """k-nearest RGG constant in 2-D: k = ceil(rf (e + e/d) log n) (Karaman and Frazzoli 2011; OMPL)."""
     return int(math.ceil(rewire_factor * (math.e + math.e / 2) * math.log(max(n, 2))))
@@ -108,9 +113,6 @@ class _Batch:
         self.first_queue = np.empty((0, 2, 2))
         self.new_samples = np.empty((0, 2))
         self.record = planner.observer is not None
-        self.children: list[set] = [set() for _ in range(n)]
-        for c in np.flatnonzero(search.parent >= 0):
-            self.children[search.parent[c]].add(int(c))
 
     @classmethod
     def build(cls, planner, search) -> _Batch:
@@ -119,7 +121,7 @@ class _Batch:
         batch._edge_tables()
         return batch
 
-    # ----- precomputation: one vectorised pass over the batch's states ---------------------------------
+    # ----- precomputation: one pass over the batch's states and their neighbour edges ------------------
     def _neighbours(self) -> None:
         search, cfg = self.search, self.planner.config
         X, n = search.X, len(search.X)
@@ -129,94 +131,73 @@ class _Batch:
             k = min(cfg.max_radius_neighbours, n - 1)
             radius = neighbour_radius(n, cfg.rewire_factor, search.sampler.informed_area(search.best_cost))
         dist, idx = self.planner._knn(X, k, radius)
-        dist, idx = dist.reshape(n, -1), idx.reshape(n, -1)
-        rows = np.arange(n)[:, None]
-        valid = (idx < n) & (idx != rows) & (idx != 0)  # no edge back into the start
-        valid[1] = False  # the goal ends paths; edges out of it cannot help a solution
-        self.knn = np.where(valid, idx, 0)
-        self.valid = valid
-        self._dist = dist
+        self._dist, self._idx = dist.reshape(n, -1), idx.reshape(n, -1).astype(np.int64)
 
     def _edge_tables(self) -> None:
+        """The n x k tables (knn, c_hat, useful, free, c_plus_h, base_cost) from `batch_edges.edge_pass`, by
+        blocks of rows (on MEO-BIT*'s threads), each block also pricing the edge costs it found missing."""
         search, planner = self.search, self.planner
         problem, X, n = search.problem, search.X, len(search.X)
         cost = problem.cost
         exact, self.turning, self.turn_rate = cost_traits(cost, X[:2])
-        goal = np.repeat(X[1:2], n, 0)
-        self.h_hat = planner._map(cost.lower_bound, X, goal)
+        self.h_hat = planner._map(cost.lower_bound, X, np.repeat(X[1:2], n, 0))
         g_hat = planner._map(cost.lower_bound, np.repeat(X[0:1], n, 0), X)
-        u_idx, j_idx = np.nonzero(self.valid)
-        v_idx = self.knn[u_idx, j_idx]
         # A bound proportional to straight-line length (LengthCost's, EnergyCost's) comes from the lengths the
         # k-d tree already measured: no pass over the ~10^5 edges.
         per_metre = 1.0 if type(cost) is LengthCost else getattr(cost, "lower_bound_per_metre", None)
-        if per_metre is not None:
-            c_hat_flat = per_metre * self._dist[u_idx, j_idx]
-        else:
-            c_hat_flat = planner._map(cost.lower_bound, X[u_idx], X[v_idx])
-        self.c_hat = np.full(self.knn.shape, np.inf)
-        self.c_hat[u_idx, j_idx] = c_hat_flat
-        # Edges that could still improve the solution: g(u) >= g^(u), so others never pass the first test.
-        useful = g_hat[u_idx] + c_hat_flat + self.h_hat[v_idx] < search.best_cost
-        u_idx, j_idx, v_idx = u_idx[useful], j_idx[useful], v_idx[useful]
-        self.useful = np.zeros(self.knn.shape, dtype=bool)
-        self.useful[u_idx, j_idx] = True
-        self.free = np.zeros(self.knn.shape, dtype=bool)
-        self.free[u_idx, j_idx] = self._collision_free(X, u_idx, v_idx)
-        # c^(u, v) + h^(v) per useful edge (inf elsewhere): expansion adds g(u) and compares with c_best.
-        self.c_plus_h = np.full(self.knn.shape, np.inf)
-        self.c_plus_h[u_idx, j_idx] = c_hat_flat[useful] + self.h_hat[v_idx]
+        c_hat_in = self._dist if per_metre is not None else self._lower_bounds(X)
+        shape = self._idx.shape
+        self.knn, self.useful, self.free = np.zeros(shape, np.int64), np.zeros(shape, bool), np.zeros(shape, bool)
+        self.c_hat, self.c_plus_h, self.base_cost = (np.full(shape, np.inf) for _ in range(3))
+        blocked = problem.grid.padded_south_up(problem.clearance)
+        cells = problem.grid.to_cell_coords(X)
+        collisions, costs, ids = search.cache, search.cost_cache, search.ids.astype(np.int64)
+
+        rows = interleaved(n)
+
+        def block(lo: int, hi: int):
+            new_keys, new_free, jobs = edge_pass(
+                rows[lo:hi], self._idx, self._dist, c_hat_in, per_metre or 0.0, g_hat, self.h_hat, search.best_cost,
+                ids, cells, blocked.flat, blocked.h, blocked.w, collisions.keys, collisions.values, costs.keys,
+                costs.values, not exact, self.knn, self.c_hat, self.useful, self.free, self.c_plus_h, self.base_cost)
+            return new_keys, new_free, *self._price(X, ids, jobs)
+
+        parts = planner._blocks(block, n, min_rows=EDGE_ROWS)
+        new_keys, new_free, cost_keys, cost_values = (np.concatenate(p) for p in zip(*parts))
+        collisions.add(new_keys, new_free)
+        costs.add(cost_keys, cost_values)
+        search.edges_checked += len(new_keys)
         if exact:
             self.base_cost = self.c_hat
-        else:
-            # Only edges that are collision-free need a true cost: the expensive part for an energy cost.
-            self.base_cost = np.full(self.knn.shape, np.inf)
-            free = self.free[u_idx, j_idx]
-            self.base_cost[u_idx[free], j_idx[free]] = self._base_costs(X, u_idx[free], v_idx[free])
 
-    def _base_costs(self, X: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """True cost of each edge u[i] -> v[i] without turning, computed once per directed edge, in one batch."""
-        search, cost = self.search, self.search.problem.cost
-        keys = search.cost_cache.key(search.ids[u], search.ids[v])
-        known, value = self.planner._map(search.cost_cache.lookup, keys)  # sorts and searches: GIL-free, by rows
-        todo = np.flatnonzero(~known)
-        if len(todo) == 0:
-            return value
-        ids, cache, run = search.ids, search.cost_cache, self.planner._map
-        # Most edges to cost come with their reverse (k-nearest neighbourhoods overlap). A cost that prices
-        # both directions from one pass over the segment (EnergyCost.segment_costs_both: about the price of
-        # one direction, measured) gets each such pair once, from its lower-id end.
+    def _lower_bounds(self, X: np.ndarray) -> np.ndarray:
+        """c^ of every neighbour edge through the cost's `lower_bound` (for costs not proportional to length)."""
+        rows = np.repeat(np.arange(len(X)), self._idx.shape[1])
+        cols = np.minimum(self._idx.ravel(), len(X) - 1)  # k-d tree misses (index n) are invalid slots anyway
+        return self.planner._map(self.search.problem.cost.lower_bound, X[rows], X[cols]).reshape(self._idx.shape)
+
+    def _price(self, X: np.ndarray, ids: np.ndarray, jobs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Turn-free costs of the edges `edge_pass` found unpriced, written into base_cost; (keys, costs).
+
+        A cost that prices both directions from one pass over the segment (EnergyCost.segment_costs_both:
+        about the price of one direction, measured) gets each pair in one call; its forward half is exactly
+        `segment_costs`, so one-direction jobs use it too, from the end that needs pricing.
+        """
+        u, j, v, jr, kind = jobs.T
+        cost = self.search.problem.cost
+        back, pair = kind == BACKWARD, kind == BOTH
+        src, dst = np.where(back, v, u), np.where(back, u, v)
         both = getattr(cost, "segment_costs_both", None)
-        paired = np.zeros(len(todo), bool)
-        if both is not None:
-            paired = np.isin(cache.key(ids[v[todo]], ids[u[todo]]), keys[todo])
-        pairs, singles = todo[paired & (ids[u[todo]] < ids[v[todo]])], todo[~paired]
         with np.errstate(invalid="ignore"):
-            fresh_keys = [keys[singles]]
-            fresh = [run(cost.segment_costs, X[u[singles]], X[v[singles]], min_rows=HEAVY_ROWS)]
-            if len(pairs):
-                forward, backward = run(both, X[u[pairs]], X[v[pairs]], min_rows=HEAVY_ROWS)
-                fresh_keys += [keys[pairs], cache.key(ids[v[pairs]], ids[u[pairs]])]
-                fresh += [forward, backward]
-        cache.add(np.concatenate(fresh_keys), np.concatenate(fresh))
-        value[todo] = run(cache.lookup, keys[todo])[1]
-        return value
-
-    def _collision_free(self, X: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Collision result of each edge u[i] -> v[i], checking each unseen undirected edge once, in one batch."""
-        search = self.search
-        keys = search.cache.key(search.ids[u], search.ids[v])
-        known, free = self.planner._map(search.cache.lookup, keys)
-        new_keys, first, inverse = np.unique(keys[~known], return_index=True, return_inverse=True)
-        if len(new_keys):
-            todo = np.flatnonzero(~known)[first]
-            grid, clearance = search.problem.grid, search.problem.clearance
-            check = lambda a, b: grid.segments_free(a, b, clearance)  # noqa: E731
-            result = self.planner._map(check, X[u[todo]], X[v[todo]], min_rows=HEAVY_ROWS)
-            search.edges_checked += len(new_keys)
-            search.cache.add(new_keys, result)
-            free[~known] = result[inverse.ravel()]
-        return free
+            if both is not None:
+                forward, backward = both(X[src], X[dst])
+            else:
+                forward, backward = cost.segment_costs(X[src], X[dst]), np.full(len(jobs), np.nan)
+                backward[pair] = cost.segment_costs(X[dst[pair]], X[src[pair]])
+        self.base_cost[np.where(back, v, u), np.where(back, jr, j)] = forward
+        self.base_cost[v[pair], jr[pair]] = backward[pair]
+        keys = np.concatenate((ids[src] << ID_BITS | ids[dst], ids[v[pair]] << ID_BITS | ids[u[pair]]))
+        return keys, np.concatenate((forward, backward[pair]))
 
     # ----- the queues ------------------------------------------------------------------------------------
     def push_vertex(self, v: int) -> None:
@@ -297,7 +278,7 @@ class _Batch:
         """v was rewired: re-cost the edges to its children (turning at v) and pass the change down the subtree."""
         search = self.search
         g, X, parent = search.g, search.X, search.parent
-        kids = sorted(self.children[v])
+        kids = sorted(search.children[v])
         p = parent[v]
         if kids and self.turning and self.turn_rate is not None:  # base + rate x angle, as `true_cost` adds it
             for c in kids:
@@ -311,7 +292,7 @@ class _Batch:
         while frontier:
             nxt = []
             for p in frontier:
-                kids = list(self.children[p])
+                kids = list(search.children[p])
                 if not kids:
                     continue
                 g[kids] = g[p] + search.edge_cost[kids]

@@ -52,11 +52,9 @@ from rivernav.scheduler import submit
 # measured: a chunk of cheap rows, e.g. lower bounds, needs ~10^4 rows before the GIL-free kernel time
 # dominates the overhead). Heavy rows (edge energies, collision checks, k-NN) pass a smaller `min_rows`.
 MIN_PARALLEL_ROWS = 8192
-# Sampling is split into this many chunks regardless of the worker count, so results do not depend on it.
-SAMPLING_CHUNKS = 4
 # A vectorised job is cut into this many chunks per thread (each at least its `min_rows`), so that threads
 # which start late or run slow still share the work evenly. Our choice; results never depend on it.
-CHUNKS_PER_WORKER = 4
+CHUNKS_PER_WORKER = 8
 
 
 class MEOBITStar(BITStar):
@@ -86,21 +84,17 @@ class MEOBITStar(BITStar):
         if self._owned:
             weakref.finalize(self, self.executor.shutdown, wait=False)
 
-    def _map(self, fn, *arrays, min_rows: int | None = None):
+    def _blocks(self, fn, n: int, min_rows: int | None = None) -> list:
         tic = time.perf_counter()
-        n = len(arrays[0])
         rows = MIN_PARALLEL_ROWS if min_rows is None else min(min_rows, MIN_PARALLEL_ROWS)
         if self.workers == 1 or n < rows:
-            out = fn(*arrays)
+            parts = [fn(0, n)]
         else:
-            chunks = int(np.clip(n // rows, self.workers, CHUNKS_PER_WORKER * self.workers))
-            bounds = np.linspace(0, n, chunks + 1).astype(int)
-            parts = self._share([lambda lo=lo, hi=hi: fn(*(a[lo:hi] for a in arrays))
-                                 for lo, hi in zip(bounds[:-1], bounds[1:])])
-            tupled = isinstance(parts[0], tuple)
-            out = tuple(np.concatenate(p) for p in zip(*parts)) if tupled else np.concatenate(parts)
+            count = int(np.clip(n // rows, self.workers, CHUNKS_PER_WORKER * self.workers))
+            bounds = np.linspace(0, n, count + 1).astype(int).tolist()
+            parts = self._share([lambda lo=lo, hi=hi: fn(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:])])
         self._mapped_seconds += time.perf_counter() - tic
-        return out
+        return parts
 
     def _share(self, jobs: list) -> list:
         """Run `jobs` (callables) on this thread and `workers - 1` executor tasks; results in job order.
@@ -126,17 +120,6 @@ class MEOBITStar(BITStar):
         for f in helpers:
             f.result()  # re-raises a worker's exception
         return results
-
-    def _draw(self, search, n: int) -> np.ndarray:
-        tic = time.perf_counter()
-        search.sampler.candidates(search.best_cost)  # fill the shared cache before the threads read it
-        children = search.rng.spawn(SAMPLING_CHUNKS)
-        sizes = np.diff(np.linspace(0, n, SAMPLING_CHUNKS + 1).astype(int))
-        sample = search.sampler.sample
-        jobs = [lambda m=int(m), rng=rng: sample(m, rng, search.best_cost) for m, rng in zip(sizes, children)]
-        out = np.concatenate(self._share(jobs))
-        self._mapped_seconds += time.perf_counter() - tic
-        return out
 
     def _new_search(self, problem):
         self._mapped_seconds = 0.0

@@ -43,7 +43,7 @@ class InformedSampler:
     `lower_bound` is the cost's admissible bound; the start and goal are the informed set's foci.
     """
 
-    def __init__(self, grid: GridMap, clearance: float, cost, start, goal, rng: np.random.Generator):
+    def __init__(self, grid: GridMap, clearance: float, cost, start, goal, rng: np.random.Generator, mapper=None):
         self.grid = grid
         self.clearance = clearance
         self.cost = cost
@@ -52,11 +52,14 @@ class InformedSampler:
         self.cells = grid.free_cells(clearance)
         if len(self.cells) == 0:
             raise RivernavError(f"no water is farther than clearance={clearance} m from land on {grid.name!r}")
+        # mapper(fn, *arrays) runs a row-wise function over aligned arrays: a planner's `_map`, so MEO-BIT*
+        # builds the prefilter (one bound per free cell, ~10^5 of them) on its threads.
+        self.mapper = mapper or (lambda fn, *arrays: fn(*arrays))
         # The prefilter (focal sum at every free cell's centre) is only needed once a solution exists:
         # it is built on first use, so planning to a first solution never pays for it. The probe cells
         # are drawn now, so the generator's stream does not depend on when that happens.
         self._probe_cells = self.cells[rng.choice(len(self.cells), size=min(32, len(self.cells)), replace=False)]
-        self._prefilter: tuple[np.ndarray, float] | None = None
+        self._prefilter: np.ndarray | None = None
         self._candidates = self.cells
         self._candidates_for = np.inf
 
@@ -64,14 +67,14 @@ class InformedSampler:
         rows, cols = np.divmod(cells, self.grid.shape[1])
         return self.grid.cell_to_world(np.column_stack((rows, cols)))
 
-    def prefilter(self) -> tuple[np.ndarray, float]:
-        """(focal sum at each free cell's centre, slack covering every point of a cell), built once."""
+    def prefilter(self) -> np.ndarray:
+        """The least focal sum any point of each free cell can have: its centre's, minus a slack. Built once."""
         if self._prefilter is None:
             # Any point of a cell lies within half a diagonal of its centre; each of the two bounds moves by
             # at most L per metre, so the focal sum by 2 L per metre.
             half_diagonal = self.grid.resolution * np.sqrt(0.5)
             slack = 2.0 * cost_lipschitz(self.cost, self.grid, self._centres(self._probe_cells)) * half_diagonal
-            self._prefilter = (self.focal_sum(self._centres(self.cells)), slack)
+            self._prefilter = self.mapper(lambda cells: self.focal_sum(self._centres(cells)), self.cells) - slack
         return self._prefilter
 
     def focal_sum(self, points: np.ndarray) -> np.ndarray:
@@ -84,11 +87,7 @@ class InformedSampler:
     def candidates(self, c_best: float) -> np.ndarray:
         """Free cells that may hold informed points (all free cells while no solution exists)."""
         if c_best != self._candidates_for:
-            if np.isfinite(c_best):
-                f_centre, slack = self.prefilter()
-                self._candidates = self.cells[f_centre - slack < c_best]
-            else:
-                self._candidates = self.cells
+            self._candidates = self.cells[self.prefilter() < c_best] if np.isfinite(c_best) else self.cells
             self._candidates_for = c_best
         return self._candidates
 
