@@ -54,7 +54,6 @@ def run_ours(planner: str, map_name: str, seed: int, budget: float, clearance: f
         "RRT*": lambda: planning.RRTStar(seed=seed),
         "Informed RRT*": lambda: planning.InformedRRTStar(seed=seed),
     }[planner]
-    _load_compiled_loops(problem)
     result = make().plan(problem, budget=budget)
     path = result.path
     valid = bool(len(path) > 1 and problem.grid.segments_free(path[:-1], path[1:], clearance).all())
@@ -65,13 +64,6 @@ def run_ours(planner: str, map_name: str, seed: int, budget: float, clearance: f
         "cost_1s": float(result.cost_at(1.0)),
         "cost_end": float(result.cost_at(budget)),
     }
-
-
-def _load_compiled_loops(problem) -> None:
-    """Load our numba segment check from its on-disk cache (~0.2 s) before the clock starts, as OMPL's
-    compiled code is loaded before its clock starts. (These problems use LengthCost: no current integral.)"""
-    here = np.array([problem.start])
-    problem.grid.segments_free(here, here + 1.0)
 
 
 def run_ompl(planner: str, map_name: str, seed: int, budget: float, clearance: float) -> dict:

@@ -13,8 +13,8 @@ from rivernav import GridMap, RivernavError, load_map
 from rivernav.energy import EnergyCost, LengthCost
 from rivernav.flow import FlowField
 from rivernav.planning import BITStar, InformedSampler, PlanningProblem, Status, reference_optimum
-from rivernav.planning.batch_edges import _find
-from rivernav.planning.bitstar_batch import EdgeCache, _Batch, cost_traits, neighbour_count, turn_angle
+from rivernav.planning.bitstar_batch import _Batch, cost_traits, neighbour_count, turn_angle
+from rivernav.planning.edge_cache import EdgeCache, find
 
 
 @pytest.fixture(scope="module")
@@ -90,22 +90,26 @@ def test_informed_sampler_is_exact_and_its_prefilter_loses_no_cell(bend, factor,
 
 @settings(max_examples=30, deadline=None)
 @given(st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 10**6), st.booleans()), min_size=1, max_size=60))
-def test_edge_cache_stays_sorted_and_the_edge_pass_finds_what_was_stored(entries):
+def test_edge_cache_finds_what_was_stored_and_nothing_else(entries):
     cache = EdgeCache()
+    cache.keys, cache.values = np.full(4, -1), np.full((4, 3), np.nan)  # tiny: the adds below grow it several times
     a = np.array([e[0] for e in entries])
     b = np.array([e[1] for e in entries])
     keys = cache.key(a, b)
     _, first = np.unique(keys, return_index=True)
     half = first[: len(first) // 2 + 1]
-    for part in np.array_split(half, 2):  # two merges: the second inserts among the first's keys
-        cache.add(keys[part], np.array([entries[i][2] for i in part], dtype=bool))
-    assert np.all(np.diff(cache.keys) > 0)
-    stored = dict(zip(keys[half].tolist(), [entries[i][2] for i in half]))
+    for part in np.array_split(half, 3):
+        cache.add_checked(keys[part], np.array([entries[i][2] for i in part], dtype=bool))
+    cache.set_costs(keys[half], cache.column(a[half], b[half]), a[half] + 0.5)  # each edge priced one way
+    assert len(cache) == len(half) == (cache.keys >= 0).sum() <= len(cache.keys) // 2
+    stored = {k: (entries[i][2], cache.column(a[i], b[i]), a[i] + 0.5) for k, i in zip(keys[half].tolist(), half)}
     for k in cache.key(b, a).tolist():  # undirected: (b, a) is the edge (a, b)
-        at = _find(cache.keys, k)
+        at = find(cache.keys, k)
         assert (at >= 0) == (k in stored)
         if at >= 0:
-            assert cache.values[at] == stored[k]
+            free, column, cost = stored[k]
+            assert cache.values[at, 0] == free and cache.values[at, column] == cost
+            assert np.isnan(cache.values[at, 3 - column])  # the other direction stays unpriced
 
 
 @pytest.mark.parametrize("energy", [False, True])
@@ -136,6 +140,9 @@ def test_batch_tables_match_an_edge_by_edge_reference(bend, energy, warm):
     useful[valid] = g_hat[u[valid]] + c_hat + batch.h_hat[v[valid]] < search.best_cost
     assert 0 < useful.sum() < valid.sum() if warm else useful.sum() == valid.sum()
     np.testing.assert_array_equal(batch.useful.ravel(), useful)
+    c_plus_h = np.full(len(u), np.inf)
+    c_plus_h[useful] = batch.c_hat.ravel()[useful] + batch.h_hat[v[useful]]
+    np.testing.assert_array_equal(batch.c_plus_h.ravel(), c_plus_h)
     free = np.zeros(len(u), bool)
     free[useful] = bend.segments_free(X[u[useful]], X[v[useful]], problem.clearance)
     np.testing.assert_array_equal(batch.free.ravel(), free)
@@ -143,6 +150,8 @@ def test_batch_tables_match_an_edge_by_edge_reference(bend, energy, warm):
         priced = batch.base_cost.ravel()
         np.testing.assert_allclose(priced[free], cost.segment_costs(X[u[free]], X[v[free]]), rtol=1e-9)
         assert np.isinf(priced[~free]).all()
+    else:
+        assert batch.base_cost is batch.c_hat
 
 
 def test_turn_angle_and_cost_traits():

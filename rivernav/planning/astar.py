@@ -33,7 +33,7 @@ from scipy.sparse.csgraph import dijkstra
 from rivernav.energy import LengthCost
 from rivernav.errors import RivernavError
 from rivernav.maps import GridMap
-from rivernav.planning.base import Budget, PlanningProblem, PlanResult, Status
+from rivernav.planning.base import Budget, PlanningProblem, PlanResult, Status, load_compiled_loops
 from rivernav.planning.smoothing import LOOKAHEAD_WINDOW, shortcut_path
 
 # The 8 moves as (d_row, d_col); diagonals need both side cells free too (no corner cutting).
@@ -146,6 +146,7 @@ class AStar:
         return self._graphs[key][2]
 
     def plan(self, problem: PlanningProblem, budget: float = 5.0) -> PlanResult:
+        load_compiled_loops()  # once per process, before the clock: JIT compilation is not planning
         clock = Budget(budget)
         done = self._done.get(id(problem))
         if done is not None and done[0] is problem:

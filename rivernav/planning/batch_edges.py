@@ -3,14 +3,15 @@
 For each state u in a block of rows and each of its k nearest neighbours v, one loop without the GIL
 fills the batch tables: the edge's validity, its heuristic cost c^(u, v), whether it could still improve
 the solution (g^(u) + c^(u, v) + h^(v) < c_best), its collision result (from the cross-batch cache, or
-checked exactly now) and its turn-free true cost where the cost cache knows it. Edge costs still to
+checked exactly now) and its turn-free true cost where the cache knows it. Edge costs still to
 compute come back as jobs, for the cost's own vectorised functions (`bitstar_batch` runs them).
 
-Each undirected edge is handled once. When both u -> v and v -> u could help, the end with the lower
-stable id *owns* the pair: it checks the segment once, fills both slots of the tables, and asks for both
-directions' costs in one job (`BOTH`, for `segment_costs_both`). Both ends take that decision from the
-same inputs, so exactly one block writes each slot: blocks can run on several threads at once, and the
-tables do not depend on how the rows were blocked.
+Each row fills its own slots from the cache: one lookup for an edge seen before. Work on an unseen
+edge is done once: when both u -> v and v -> u could help, the end with the lower stable id *owns* the
+pair; it checks the segment once and fills both slots, and prices both directions in one job (`BOTH`,
+for `segment_costs_both`) when neither is priced. Both ends take that decision from the same inputs, so
+exactly one block writes each slot: blocks can run on several threads at once, and the tables do not
+depend on how the rows were blocked.
 """
 
 from __future__ import annotations
@@ -19,21 +20,22 @@ import numpy as np
 from numba import njit
 
 from rivernav.maps.raster import _segment_clear
+from rivernav.planning.edge_cache import FREE, HIGH_TO_LOW, ID_BITS, LOW_TO_HIGH, find
 
-# Cost jobs: (u, j, v, j_reverse, kind), j_reverse = -1 when v -> u is not a slot of the tables.
-FORWARD, BACKWARD, BOTH = 0, 1, 2
-ID_BITS = 31  # an edge's key packs its two end states' stable ids: (first << ID_BITS) | second
+# Cost jobs: (u, j, v, j_reverse, kind): price u -> v into slot (u, j), and with BOTH also v -> u into (v, j_reverse).
+FORWARD, BOTH = 0, 1
 
 
 @njit(nogil=True, cache=True)
 def edge_pass(rows, idx, dist, c_hat_in, per_metre, g_hat, h_hat, best, ids, cells, flat, gh, gw,
-              col_keys, col_free, cost_keys, cost_values, need_cost, knn, c_hat, useful, free, c_plus_h, base_cost):
-    """Fill the given rows of the tables (knn, c_hat, useful, free, c_plus_h, base_cost; set to 0 / inf / False
-    by the caller) and, for owned pairs, the reverse slots in other rows.
+              cache_keys, cache_values, need_cost, knn, c_hat, useful, free, c_plus_h, base_cost):
+    """Fill the given rows of the tables (knn, c_hat, useful, free, c_plus_h and, if need_cost, base_cost) and,
+    for pairs they own, the reverse slots in other rows; slots left for cost jobs are priced by the caller.
+    Every slot is written by exactly one block, so the tables need no initialising (np.empty).
 
     idx, dist: the k-d tree's raw (n, k) answer (idx == n: no neighbour). c_hat is per_metre x dist when
     per_metre > 0, else read from c_hat_in. cells: the states in the grid's cell coordinates; flat, gh, gw:
-    the padded blocked grid (`raster.PaddedGrid`). Caches: sorted keys with their values.
+    the padded blocked grid (`raster.PaddedGrid`). cache_keys, cache_values: the `EdgeCache` table.
     Returns (new collision keys, their results, cost jobs (m, 5)).
     """
     n, k = idx.shape
@@ -44,43 +46,58 @@ def edge_pass(rows, idx, dist, c_hat_in, per_metre, g_hat, h_hat, best, ids, cel
     for u in rows:
         for j in range(k):
             v = idx[u, j]
-            if not _valid(u, v, n):
-                continue
-            knn[u, j] = v
-            c = _heuristic(u, j, dist, c_hat_in, per_metre)
+            valid = _valid(u, v, n)
+            knn[u, j] = v if valid else 0
+            c = _heuristic(u, j, dist, c_hat_in, per_metre) if valid else np.inf
             c_hat[u, j] = c
-            if not g_hat[u] + c + h_hat[v] < best:
+            useful[u, j] = valid and g_hat[u] + c + h_hat[v] < best
+            if not useful[u, j]:
+                c_plus_h[u, j], free[u, j] = np.inf, False
+                if need_cost:
+                    base_cost[u, j] = np.inf
                 continue
-            useful[u, j] = True
             c_plus_h[u, j] = c + h_hat[v]
-            jr = _reverse_slot(idx, dist, c_hat_in, per_metre, g_hat, h_hat, best, u, v, n)
-            if jr >= 0 and ids[v] < ids[u]:
-                continue  # v's row owns the pair and fills this slot
             key = min(ids[u], ids[v]) << ID_BITS | max(ids[u], ids[v])
-            at = _find(col_keys, key)
-            if at >= 0:
-                ok = col_free[at]
-            else:
+            at = find(cache_keys, key)
+            if at < 0:  # an unseen segment: checked once, by the pair's owner, which fills both slots
+                jr = _reverse_slot(idx, dist, c_hat_in, per_metre, g_hat, h_hat, best, u, v, n)
+                if jr >= 0 and ids[v] < ids[u]:
+                    continue
                 ok = _segment_clear(flat, gh, gw, cells[u, 0], cells[u, 1], cells[v, 0], cells[v, 1])
                 new_keys[n_new], new_free[n_new] = key, ok
                 n_new += 1
-            free[u, j] = ok
-            if jr >= 0:
-                free[v, jr] = ok
-            if not (need_cost and ok):
+                free[u, j] = ok
+                if jr >= 0:
+                    free[v, jr] = ok
+                if need_cost and ok:
+                    n_jobs = _job(jobs, n_jobs, u, j, v, jr, BOTH if jr >= 0 else FORWARD)
+                elif need_cost:
+                    base_cost[u, j] = np.inf
+                    if jr >= 0:
+                        base_cost[v, jr] = np.inf
                 continue
-            forward = _find(cost_keys, ids[u] << ID_BITS | ids[v])
-            if forward >= 0:
-                base_cost[u, j] = cost_values[forward]
-            backward = _find(cost_keys, ids[v] << ID_BITS | ids[u]) if jr >= 0 else 0
-            if backward >= 0 and jr >= 0:
-                base_cost[v, jr] = cost_values[backward]
-            if forward < 0 or backward < 0:
-                kind = BOTH if forward < 0 and backward < 0 else (FORWARD if forward < 0 else BACKWARD)
-                jobs[n_jobs, 0], jobs[n_jobs, 1], jobs[n_jobs, 2] = u, j, v
-                jobs[n_jobs, 3], jobs[n_jobs, 4] = jr, kind
-                n_jobs += 1
+            ok = cache_values[at, FREE] > 0.0
+            free[u, j] = ok
+            if not need_cost:
+                continue
+            forward, backward = (LOW_TO_HIGH, HIGH_TO_LOW) if ids[u] < ids[v] else (HIGH_TO_LOW, LOW_TO_HIGH)
+            if not ok or not np.isnan(cache_values[at, forward]):
+                base_cost[u, j] = cache_values[at, forward] if ok else np.inf
+                continue
+            # Unpriced: when v -> u could help and is unpriced too, the pair's owner prices both directions.
+            jr = _reverse_slot(idx, dist, c_hat_in, per_metre, g_hat, h_hat, best, u, v, n)
+            if jr >= 0 and np.isnan(cache_values[at, backward]):
+                if ids[u] < ids[v]:
+                    n_jobs = _job(jobs, n_jobs, u, j, v, jr, BOTH)
+            else:
+                n_jobs = _job(jobs, n_jobs, u, j, v, -1, FORWARD)
     return new_keys[:n_new], new_free[:n_new], jobs[:n_jobs]
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _job(jobs, count, u, j, v, jr, kind):
+    jobs[count, 0], jobs[count, 1], jobs[count, 2], jobs[count, 3], jobs[count, 4] = u, j, v, jr, kind
+    return count + 1
 
 
 @njit(nogil=True, cache=True, inline="always")
@@ -104,15 +121,3 @@ def _reverse_slot(idx, dist, c_hat_in, per_metre, g_hat, h_hat, best, u, v, n):
             return jr if g_hat[v] + _heuristic(v, jr, dist, c_hat_in, per_metre) + h_hat[u] < best else -1
     return -1
 
-
-@njit(nogil=True, cache=True)
-def _find(keys, key):
-    """Index of key in the sorted array keys, or -1."""
-    lo, hi = 0, len(keys)
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if keys[mid] < key:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo if lo < len(keys) and keys[lo] == key else -1

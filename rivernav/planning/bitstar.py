@@ -35,8 +35,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from rivernav.errors import RivernavError
-from rivernav.planning.base import Budget, PlanningProblem, PlanResult, Status
-from rivernav.planning.bitstar_batch import EDGE_ROWS, EdgeCache, _Batch
+from rivernav.planning.base import Budget, PlanningProblem, PlanResult, Status, load_compiled_loops
+from rivernav.planning.bitstar_batch import EDGE_ROWS, _Batch
+from rivernav.planning.edge_cache import EdgeCache
 from rivernav.planning.sampling import InformedSampler
 
 
@@ -103,8 +104,8 @@ class _Search:
     expanded_before: np.ndarray  # expanded in an earlier batch (BIT*'s V_old: no new rewiring edges)
     children: list[set]  # the tree's children of each state (kept up to date, rebuilt only when pruning)
     next_id: int = 2
-    cache: EdgeCache = field(default_factory=EdgeCache)  # collision results, per undirected edge
-    cost_cache: EdgeCache = field(default_factory=lambda: EdgeCache(float, directed=True))  # turn-free costs
+    cache: EdgeCache = field(default_factory=EdgeCache)  # collision results and turn-free costs, per edge
+    traits: tuple | None = None  # `cost_traits` of the problem's cost, probed once
     best_cost: float = np.inf
     best_path: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     best_settled: bool = True  # best_cost is cost.path_cost(best_path), not yet only the tree's g(goal)
@@ -137,6 +138,7 @@ class BITStar:
 
     # ----- protocol -------------------------------------------------------------------------------
     def plan(self, problem: PlanningProblem, budget: float = 5.0) -> PlanResult:
+        load_compiled_loops()  # once per process, before the clock: JIT compilation is not planning
         clock = Budget(budget, self.config.clock)
         search = self._search
         if search is None or search.problem is not problem:

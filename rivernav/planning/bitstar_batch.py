@@ -10,39 +10,13 @@ import math
 import numpy as np
 
 from rivernav.energy import LengthCost
-from rivernav.planning.batch_edges import BACKWARD, BOTH, ID_BITS, edge_pass
+from rivernav.planning.batch_edges import BOTH, edge_pass
 
 # Rows of heavy batch work worth a parallel block of their own: a k-NN query visits ~40 neighbours, a row of
 # the edge pass checks and prices up to ~20 edges (each check walks ~20 cells, each price integrates ~20
 # current samples), so 256 rows are ~0.3-1 ms of GIL-free work against ~0.1 ms to hand a block to a worker.
 # Our choice, from those figures.
 EDGE_ROWS = 128
-
-
-class EdgeCache:
-    """Values (collision results, edge costs) of edges already computed, keyed by their end states' stable ids.
-
-    Kept as one sorted array of keys beside their values, which `batch_edges.edge_pass` binary-searches
-    without the GIL; undirected keys put the lower id first.
-    """
-
-    def __init__(self, dtype=bool, directed: bool = False):
-        self.keys = np.empty(0, dtype=np.int64)
-        self.values = np.empty(0, dtype=dtype)
-        self.directed = directed
-
-    def key(self, ids_a: np.ndarray, ids_b: np.ndarray) -> np.ndarray:
-        ids_a, ids_b = np.asarray(ids_a, np.int64), np.asarray(ids_b, np.int64)
-        if not self.directed:
-            ids_a, ids_b = np.minimum(ids_a, ids_b), np.maximum(ids_a, ids_b)
-        return ids_a << ID_BITS | ids_b
-
-    def add(self, keys: np.ndarray, values: np.ndarray) -> None:
-        """Merge new (unseen) keys into the sorted store: sort only the new ones, O(n) insert for the rest."""
-        order = np.argsort(keys, kind="stable")
-        keys, values = keys[order], np.asarray(values, dtype=self.values.dtype)[order]
-        at = np.searchsorted(self.keys, keys)
-        self.keys, self.values = np.insert(self.keys, at, keys), np.insert(self.values, at, values)
 
 
 def cost_traits(cost, probe_points: np.ndarray) -> tuple[bool, bool, float | None]:
@@ -139,7 +113,9 @@ class _Batch:
         search, planner = self.search, self.planner
         problem, X, n = search.problem, search.X, len(search.X)
         cost = problem.cost
-        exact, self.turning, self.turn_rate = cost_traits(cost, X[:2])
+        if search.traits is None:
+            search.traits = cost_traits(cost, X[:2])
+        exact, self.turning, self.turn_rate = search.traits
         self.h_hat = planner._map(cost.lower_bound, X, np.repeat(X[1:2], n, 0))
         g_hat = planner._map(cost.lower_bound, np.repeat(X[0:1], n, 0), X)
         # A bound proportional to straight-line length (LengthCost's, EnergyCost's) comes from the lengths the
@@ -147,25 +123,25 @@ class _Batch:
         per_metre = 1.0 if type(cost) is LengthCost else getattr(cost, "lower_bound_per_metre", None)
         c_hat_in = self._dist if per_metre is not None else self._lower_bounds(X)
         shape = self._idx.shape
-        self.knn, self.useful, self.free = np.zeros(shape, np.int64), np.zeros(shape, bool), np.zeros(shape, bool)
-        self.c_hat, self.c_plus_h, self.base_cost = (np.full(shape, np.inf) for _ in range(3))
+        self.knn, self.useful, self.free = np.empty(shape, np.int64), np.empty(shape, bool), np.empty(shape, bool)
+        self.c_hat, self.c_plus_h = np.empty(shape), np.empty(shape)
+        self.base_cost = np.empty((0, 0) if exact else shape)  # exact: the bound is the cost (set below)
         blocked = problem.grid.padded_south_up(problem.clearance)
         cells = problem.grid.to_cell_coords(X)
-        collisions, costs, ids = search.cache, search.cost_cache, search.ids.astype(np.int64)
-
+        cache, ids = search.cache, search.ids.astype(np.int64)
         rows = interleaved(n)
 
         def block(lo: int, hi: int):
             new_keys, new_free, jobs = edge_pass(
                 rows[lo:hi], self._idx, self._dist, c_hat_in, per_metre or 0.0, g_hat, self.h_hat, search.best_cost,
-                ids, cells, blocked.flat, blocked.h, blocked.w, collisions.keys, collisions.values, costs.keys,
-                costs.values, not exact, self.knn, self.c_hat, self.useful, self.free, self.c_plus_h, self.base_cost)
+                ids, cells, blocked.flat, blocked.h, blocked.w, cache.keys, cache.values, not exact,
+                self.knn, self.c_hat, self.useful, self.free, self.c_plus_h, self.base_cost)
             return new_keys, new_free, *self._price(X, ids, jobs)
 
         parts = planner._blocks(block, n, min_rows=EDGE_ROWS)
-        new_keys, new_free, cost_keys, cost_values = (np.concatenate(p) for p in zip(*parts))
-        collisions.add(new_keys, new_free)
-        costs.add(cost_keys, cost_values)
+        new_keys, new_free, priced, columns, costs = (np.concatenate(p) for p in zip(*parts))
+        cache.add_checked(new_keys, new_free)  # the table is read-only while blocks run; merged here, serially
+        cache.set_costs(priced, columns, costs)
         search.edges_checked += len(new_keys)
         if exact:
             self.base_cost = self.c_hat
@@ -177,27 +153,28 @@ class _Batch:
         return self.planner._map(self.search.problem.cost.lower_bound, X[rows], X[cols]).reshape(self._idx.shape)
 
     def _price(self, X: np.ndarray, ids: np.ndarray, jobs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Turn-free costs of the edges `edge_pass` found unpriced, written into base_cost; (keys, costs).
+        """Turn-free costs of the edges `edge_pass` found unpriced, written into base_cost; (keys, columns, costs)
+        for the cache.
 
         A cost that prices both directions from one pass over the segment (EnergyCost.segment_costs_both:
-        about the price of one direction, measured) gets each pair in one call; its forward half is exactly
-        `segment_costs`, so one-direction jobs use it too, from the end that needs pricing.
+        about the price of one direction, measured) gets all jobs in one call; its forward half is exactly
+        `segment_costs`.
         """
         u, j, v, jr, kind = jobs.T
-        cost = self.search.problem.cost
-        back, pair = kind == BACKWARD, kind == BOTH
-        src, dst = np.where(back, v, u), np.where(back, u, v)
+        cost, pair = self.search.problem.cost, kind == BOTH
         both = getattr(cost, "segment_costs_both", None)
         with np.errstate(invalid="ignore"):
             if both is not None:
-                forward, backward = both(X[src], X[dst])
+                forward, backward = both(X[u], X[v])
             else:
-                forward, backward = cost.segment_costs(X[src], X[dst]), np.full(len(jobs), np.nan)
-                backward[pair] = cost.segment_costs(X[dst[pair]], X[src[pair]])
-        self.base_cost[np.where(back, v, u), np.where(back, jr, j)] = forward
+                forward, backward = cost.segment_costs(X[u], X[v]), np.full(len(jobs), np.nan)
+                backward[pair] = cost.segment_costs(X[v[pair]], X[u[pair]])
+        self.base_cost[u, j] = forward
         self.base_cost[v[pair], jr[pair]] = backward[pair]
-        keys = np.concatenate((ids[src] << ID_BITS | ids[dst], ids[v[pair]] << ID_BITS | ids[u[pair]]))
-        return keys, np.concatenate((forward, backward[pair]))
+        cache = self.search.cache
+        keys = cache.key(ids[u], ids[v])
+        columns = np.concatenate((cache.column(ids[u], ids[v]), cache.column(ids[v[pair]], ids[u[pair]])))
+        return np.concatenate((keys, keys[pair])), columns, np.concatenate((forward, backward[pair]))
 
     # ----- the queues ------------------------------------------------------------------------------------
     def push_vertex(self, v: int) -> None:

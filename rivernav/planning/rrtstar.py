@@ -29,7 +29,7 @@ from scipy.spatial import cKDTree
 
 from rivernav.energy import LengthCost
 from rivernav.errors import RivernavError
-from rivernav.planning.base import Budget, PlanningProblem, PlanResult, Status
+from rivernav.planning.base import Budget, PlanningProblem, PlanResult, Status, load_compiled_loops
 from rivernav.planning.sampling import InformedSampler
 
 
@@ -153,6 +153,7 @@ class RRTStar:
 
     # ----- protocol ---------------------------------------------------------------------------
     def plan(self, problem: PlanningProblem, budget: float = 5.0) -> PlanResult:
+        load_compiled_loops()  # once per process, before the clock: JIT compilation is not planning
         clock = Budget(budget)
         if problem.trivial:
             return self._result_trivial(problem, clock)
