@@ -214,12 +214,14 @@ def run_navigation_comparison(agent, profile_name="quick", scenarios=None, map_n
 
 
 def tune_fusion(agent, margins, land_stops, episodes: int = 100, map_name: str = "achao",
-                progress: bool = True) -> pd.DataFrame:
-    """The hybrid in dense traffic for each (q_margin, land_stop), on the DQN's validation seeds only.
+                progress: bool = True, vessel_stops=None, vessel_horizons=None) -> pd.DataFrame:
+    """The hybrid in dense traffic for each (q_margin, land_stop, vessel_stop, vessel_horizon), on the DQN's
+    validation seeds only.
 
-    How `NavigatorConfig.q_margin` and `land_stop` were chosen: the evaluation seeds of
-    `run_navigation_comparison` stay unseen until the one final measurement. One plan per episode,
-    shared by every setting. One row per (setting, episode).
+    How `NavigatorConfig.q_margin`, `land_stop` and the vessel shield's `vessel_stop` and `vessel_horizon`
+    were chosen: the evaluation seeds of `run_navigation_comparison` stay unseen until the one final
+    measurement. One plan per episode, shared by every setting; vessel settings default to the config's.
+    One row per (setting, episode).
     """
     from dataclasses import replace
 
@@ -232,10 +234,14 @@ def tune_fusion(agent, margins, land_stops, episodes: int = 100, map_name: str =
     base = HybridNavigator.from_agent(agent, env=env)
     plans = {seed: base.plan(grid, start, goal)
              for seed, start, goal in tqdm(routes, desc="global plans", disable=not progress)}
+    vessel = [(stop, horizon) for stop in (vessel_stops or [base.config.vessel_stop])
+              for horizon in (vessel_horizons or [base.config.vessel_horizon])]
+    settings = [dict(q_margin=m, land_stop=land, vessel_stop=stop, vessel_horizon=horizon)
+                for m in margins for land in land_stops for stop, horizon in vessel]
     rows = []
-    jobs = [(m, stop, r) for m in margins for stop in land_stops for r in routes if plans[r[0]] is not None]
-    for margin, stop, (seed, start, goal) in tqdm(jobs, desc="settings", disable=not progress):
-        nav = HybridNavigator.from_agent(agent, env=env, config=replace(base.config, q_margin=margin, land_stop=stop))
+    jobs = [(setting, r) for setting in settings for r in routes if plans[r[0]] is not None]
+    for setting, (seed, start, goal) in tqdm(jobs, desc="settings", disable=not progress):
+        nav = HybridNavigator.from_agent(agent, env=env, config=replace(base.config, **setting))
         record = nav.navigate(grid, start, goal, seed=seed, route=plans[seed])
-        rows.append({"q_margin": margin, "land_stop": stop, **record.summary()})
+        rows.append({**setting, **record.summary()})
     return pd.DataFrame(rows)

@@ -2,13 +2,16 @@
 
 "Globally informed, locally refined" (the paper's hybrid strategy), as a loop over `RiverEnv` steps:
 
-1. MEO-BIT* plans on the static map with the energy cost (current, resistance, turning).
+1. MEO-BIT* plans on the static map with the energy cost (current, resistance, turning), for a fixed
+   number of batches (`plan_batches`), so an episode does not depend on how busy the machine is.
 2. Each step the DQN scores the five heading changes from the 36-number state (which carries the next
    five waypoints of that route), and `RouteFusion` picks one: among the actions the DQN rates within
    `q_margin` of its best, the one that steers closest to the route's next waypoint. So the route
    decides where the DQN is indifferent (open water: no zig-zag, no drift toward a bank) and the DQN
    decides where it has a clear preference (traffic, land close by). A land shield first drops the
-   actions whose tentacle range to land in the new heading is under `land_stop`.
+   actions whose tentacle range to land in the new heading is under `land_stop`, then a vessel shield
+   (`VesselShield`) those whose closest approach to an observed vessel within `vessel_horizon` is under
+   `vessel_stop` safe radii.
 3. MEO-BIT* replans from the vessel's pose when the vessel has strayed beyond `replan_deviation`
    from the route (after a long evasion, say), or when traffic, predicted ahead at its current
    velocity, sits on the route ahead (`blocked`): then the obstacles' predicted discs count as land
@@ -72,6 +75,14 @@ class NavigatorConfig:
     # m: shield off headings with land nearer than this (4 steps; turning away takes ~2-3). On validation it
     # alone took the greedy DQN from 2 land contacts to 0; with the fusion it is a safety net.
     land_stop: float = 60.0
+    # Vessel shield (VesselShield): drop headings whose closest point of approach (CPA) to an observed vessel,
+    # holding that heading for `vessel_horizon` s, is under `vessel_stop` safe radii. 0 switches it off.
+    # Our choice, tuned with experiments.tune_fusion on the 100 validation episodes only (table in
+    # benchmarks/results/fusion_tuning.md): off 98 % (2 vessel); 1 radius 98-99 % (1-2 vessel); 1.5 radii
+    # 100 % at 30, 60 and 120 s; 2 radii 100 % at 30 and 60 s, 99 % at 120 s (1 land: a wide shield near a
+    # bank). 1.5 radii is the stop at which every horizon held, 60 s the middle horizon; closest pass 70 m.
+    vessel_stop: float = 1.5  # safe radii (env safe_radius, 50 m): 75 m
+    vessel_horizon: float = 60.0  # s: 12 steps, ~230 m of head-on closing at 3.9 m/s
 
 
 @dataclass
@@ -126,8 +137,10 @@ class HybridNavigator:
         """
         nav = cls(lambda obs: agent.act(obs, greedy=True), **kw)
         if fuse:
-            nav.policy = RouteFusion(agent.q_values, nav.env.config.heading_step, nav.env.config.sensor_range,
-                                     nav.config.q_margin, nav.config.land_stop)
+            env, cfg = nav.env, nav.config
+            vessel = VesselShield.for_env(env, cfg.vessel_stop, cfg.vessel_horizon) if cfg.vessel_stop > 0 else None
+            nav.policy = RouteFusion(agent.q_values, env.config.heading_step, env.config.sensor_range,
+                                     cfg.q_margin, cfg.land_stop, vessel)
         return nav
 
     # ----- planning --------------------------------------------------------------------------
@@ -270,6 +283,8 @@ class RouteFusion:
     1. Shield (standard safe-RL shielding): drop actions whose new heading has land nearer than `land_stop`
        on the tentacles (see `land_range`).
        If every action is shielded, none is dropped: the DQN's own judgement is all that is left.
+       Then, if a `VesselShield` is given, drop those of the rest that close on a vessel (it keeps the
+       least-bad if it would drop them all): land first, because land is certain and traffic a prediction.
     2. Among the rest, keep those with Q within `margin` of the best of them.
     3. Take the one turning closest to the next waypoint's bearing (the `WaypointFollower`'s measure);
        ties go to the higher Q.
@@ -277,10 +292,11 @@ class RouteFusion:
     """
 
     def __init__(self, q_values: Callable[[np.ndarray], np.ndarray], heading_step: float, sensor_range: float,
-                 margin: float, land_stop: float = 0.0):
+                 margin: float, land_stop: float = 0.0, vessel: VesselShield | None = None):
         if margin < 0 or land_stop < 0:
             raise RivernavError(f"q_margin and land_stop must be >= 0, got {margin} and {land_stop}")
         self.q_values, self.margin, self.land_stop = q_values, float(margin), float(land_stop)
+        self.vessel = vessel
         self.sensor_range = float(sensor_range)
         self.follower = WaypointFollower(heading_step)
         turns = np.rad2deg(ACTION_TURNS * heading_step)
@@ -304,7 +320,61 @@ class RouteFusion:
         safe = self.land_range(obs) >= self.land_stop
         if not safe.any():
             safe[:] = True
+        if self.vessel is not None:
+            safe = self.vessel.keep(obs, safe)
         near_best = safe & (q >= q[safe].max() - self.margin)
         errors = np.where(near_best, self.follower.turn_errors(obs), np.inf)
         ties = np.flatnonzero(np.isclose(errors, errors.min()))
         return int(ties[np.argmax(q[ties])])
+
+
+class VesselShield:
+    """Drop the actions whose new heading closes on an observed vessel: a CPA shield on the observation alone.
+
+    For each of the three nearest obstacles in the state (relative position and velocity, body frame) and
+    each action, the closest point of approach within `horizon` s if we held that action's new heading at
+    `speed` through water and the obstacle held its velocity. Changing heading changes our velocity by
+    speed * (cos t - 1, sin t) in the body frame; the current is in both velocities and cancels out of the
+    relative one, so no true state is needed. An action is unsafe if its CPA is under `stop` metres.
+    """
+
+    def __init__(self, speed: float, heading_step: float, sensor_range: float, velocity_scale: float,
+                 stop: float, horizon: float):
+        if stop < 0 or horizon < 0:
+            raise RivernavError(f"vessel shield stop and horizon must be >= 0, got {stop} and {horizon}")
+        turns = ACTION_TURNS * heading_step
+        self.own_change = speed * np.column_stack((np.cos(turns) - 1.0, np.sin(turns)))  # (5, 2) body frame
+        # The observation's scales (observation.py): positions in range are linear in sensor_range; relative
+        # speeds up to velocity_scale (2 x our speed) are linear, faster ones norm-clipped (read as that speed).
+        self.scale = np.array([sensor_range, sensor_range, velocity_scale, velocity_scale])
+        self.stop, self.horizon = float(stop), float(horizon)
+
+    @classmethod
+    def for_env(cls, env: RiverEnv, stop_radii: float, horizon: float) -> VesselShield:
+        """The shield for `env`'s vessel and sensors, unsafe under `stop_radii` x its safe radius."""
+        cfg = env.config
+        return cls(env.speed, cfg.heading_step, cfg.sensor_range, env.velocity_scale,
+                   stop_radii * cfg.safe_radius, horizon)
+
+    def cpa(self, obs: np.ndarray) -> np.ndarray:
+        """Metres: per action, the closest approach to any observed vessel within the horizon (inf: none seen)."""
+        block = np.asarray(obs, float)[SLICES["obstacles"]].reshape(3, 4)
+        block = block[block.any(axis=1)] * self.scale  # empty slots are all zeros
+        if not len(block):
+            return np.full(len(ACTION_TURNS), np.inf)
+        position, velocity = block[:, :2], block[:, 2:]
+        relative = velocity[None] - self.own_change[:, None]  # (action, obstacle, 2)
+        speed2 = np.einsum("aok,aok->ao", relative, relative)
+        closing = -np.einsum("ok,aok->ao", position, relative)
+        t = np.clip(closing / np.maximum(speed2, 1e-12), 0.0, self.horizon)
+        gap = position[None] + relative * t[..., None]
+        return np.sqrt(np.einsum("aok,aok->ao", gap, gap)).min(axis=1)
+
+    def keep(self, obs: np.ndarray, allowed: np.ndarray) -> np.ndarray:
+        """`allowed` minus the unsafe actions; if none would be left, the allowed ones with the largest CPA."""
+        cpa = self.cpa(obs)
+        safe = allowed & (cpa >= self.stop)
+        if safe.any():
+            return safe
+        best = cpa[allowed].max()
+        return allowed & (cpa >= best - 1e-6)  # ties (a vessel already receding under every heading) all stay

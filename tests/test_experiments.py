@@ -34,3 +34,18 @@ def test_success_rates_count_outcomes_per_group():
 def test_unknown_profile_names_the_known_ones():
     with pytest.raises(RivernavError, match="quick"):
         profile("huge")
+
+
+def test_tune_fusion_sails_every_setting_on_validation_seeds_only():
+    from rivernav.dqn import evaluation_seeds, validation_seeds
+    from rivernav.experiments import tune_fusion
+
+    class IndifferentAgent:  # every heading alike: the route and the shields decide
+        def q_values(self, obs):
+            return [0.0] * 5
+
+    table = tune_fusion(IndifferentAgent(), margins=[0.5], land_stops=[60.0], episodes=1, vessel_stops=[0.0, 1.5],
+                        vessel_horizons=[60.0], progress=False)
+    assert list(table.vessel_stop) == [0.0, 1.5] and set(table.vessel_horizon) == {60.0}
+    assert set(table.seed) == set(validation_seeds(1)) and not set(table.seed) & set(evaluation_seeds(100))
+    assert {"q_margin", "land_stop", "success", "outcome", "decision_latency"} <= set(table.columns)

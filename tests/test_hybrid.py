@@ -9,9 +9,10 @@ import pytest
 
 from rivernav import RivernavError, load_map
 from rivernav.env import EnvConfig, RiverEnv
-from rivernav.env.policies import WaypointFollower
+from rivernav.env.observation import observe
+from rivernav.env.policies import ACTION_TURNS, WaypointFollower
 from rivernav.experiments import navigators
-from rivernav.hybrid import HybridNavigator, NavigatorConfig, RouteFusion
+from rivernav.hybrid import HybridNavigator, NavigatorConfig, RouteFusion, VesselShield
 from rivernav.planning import AStar
 from rivernav.scenarios import encounter_traffic
 
@@ -224,3 +225,90 @@ def test_the_hybrid_fuses_and_dqn_only_stays_greedy():
     assert isinstance(navs["hybrid"].policy, RouteFusion) and navs["hybrid"].policy(obs) == 4
     assert navs["DQN-only"].policy(obs) == 1  # plain argmax Q
     assert navs["planner-only"].policy(obs) == 4
+
+
+# ----- VesselShield: the hybrid's CPA shield against traffic -------------------------------------
+SPEED, VSCALE, SAFE = 3.0, 6.0, 50.0
+
+
+def shield(stop=1.5 * SAFE, horizon=60.0):
+    return VesselShield(SPEED, STEP, RANGE, VSCALE, stop, horizon)
+
+
+def traffic_obs(*vessels) -> np.ndarray:
+    """An open-water observation with vessels given as (forward, left, v forward, v left): metres and m/s
+    relative to us, body frame (scaled here as observation.py scales them)."""
+    obs = fusion_obs(0.0)
+    for i, (fwd, left, vf, vl) in enumerate(vessels):
+        obs[16 + 4 * i : 20 + 4 * i] = fwd / RANGE, left / RANGE, vf / VSCALE, vl / VSCALE
+    return obs
+
+
+def test_a_head_on_vessel_shields_straight_ahead_and_the_small_turns():
+    obs = traffic_obs((200.0, 0.0, -SPEED - 0.9, 0.0))  # dead ahead, closing at both speeds: we meet in 51 s
+    cpa = shield().cpa(obs)
+    assert cpa[2] == pytest.approx(0.0, abs=1e-3)  # straight on: we meet
+    assert cpa[0] == pytest.approx(cpa[4]) and cpa[0] > cpa[1] > cpa[2]  # the harder the turn, the wider the pass
+    kept = shield(stop=cpa[1] + 1.0).keep(obs, np.ones(5, bool))
+    np.testing.assert_array_equal(kept, [True, False, False, False, True])
+
+
+def test_a_receding_or_far_vessel_shields_nothing():
+    behind = traffic_obs((-120.0, 10.0, -SPEED + 0.9, 0.0))  # astern, going our way slower than we do
+    passing = traffic_obs((400.0, 300.0, -SPEED, 0.0))  # far off to port, parallel course
+    for obs in (behind, passing, fusion_obs(0.0)):  # the last: no vessel in range (empty slots)
+        assert shield().keep(obs, np.ones(5, bool)).all()
+    assert np.all(shield().cpa(fusion_obs(0.0)) == np.inf)
+    np.testing.assert_allclose(shield().cpa(behind), np.hypot(120.0, 10.0), rtol=1e-5)  # closest is now
+
+
+def test_when_every_heading_is_unsafe_the_widest_pass_is_kept():
+    obs = traffic_obs((120.0, 20.0, -SPEED - 0.9, 0.0), (80.0, -60.0, -1.0, 0.5))  # a port and a starboard threat
+    s = shield(stop=10 * SAFE)  # nothing can pass that wide
+    cpa = s.cpa(obs)
+    assert np.all(cpa < s.stop)
+    np.testing.assert_array_equal(np.flatnonzero(s.keep(obs, np.ones(5, bool))), [np.argmax(cpa)])
+    allowed = np.array([False, False, True, True, False])  # the land shield left these two
+    assert np.flatnonzero(s.keep(obs, allowed)) == [2 + np.argmax(cpa[2:4])]
+
+
+def test_the_cpa_matches_sailing_it_out_in_the_world_frame_current_included(grid):
+    """The shield reads the real observation; it must agree with a brute-force sail-out in world coordinates."""
+    rng = np.random.default_rng(5)
+    current = np.array([0.4, -0.3])  # in our ground velocity and so in the observed relative velocity
+    position = np.array(grid.default_start, float)
+    for _ in range(20):
+        heading = rng.uniform(-np.pi, np.pi)
+        others = position + rng.uniform(-300.0, 300.0, (3, 2))
+        other_vel = 0.9 * np.column_stack((np.cos(a := rng.uniform(-np.pi, np.pi, 3)), np.sin(a)))
+        ground = SPEED * np.array([np.cos(heading), np.sin(heading)]) + current
+        obs, _ = observe(grid, position, heading, ground, position + 1000.0, np.empty((0, 2)), others, other_vel,
+                         RANGE, VSCALE)
+        t = np.linspace(0.0, 60.0, 6001)[:, None, None]
+        for action, turn in enumerate(ACTION_TURNS * STEP):
+            new = SPEED * np.array([np.cos(heading + turn), np.sin(heading + turn)]) + current
+            gaps = np.hypot(*((others + other_vel * t) - (position + new * t)).transpose(2, 0, 1))
+            assert shield().cpa(obs)[action] == pytest.approx(gaps.min(), abs=0.05)
+
+
+def test_the_fusion_steers_round_a_head_on_vessel_only_with_the_vessel_shield():
+    obs = traffic_obs((200.0, 0.0, -SPEED - 0.9, 0.0))  # the route says straight on, into the vessel
+    indifferent = [10.0, 10.1, 10.2, 10.1, 10.0]
+    plain = RouteFusion(lambda o: np.asarray(indifferent), STEP, RANGE, 0.5, 60.0)
+    shielded = RouteFusion(lambda o: np.asarray(indifferent), STEP, RANGE, 0.5, 60.0, shield(stop=100.0))
+    assert plain(obs) == 2
+    assert shielded(obs) in (0, 4)
+
+
+def test_from_agent_shields_with_the_env_s_own_numbers(env):
+    class FakeAgent:
+        def q_values(self, obs):
+            return np.zeros(5)
+
+    off = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(vessel_stop=0.0))
+    on = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(vessel_stop=2.0, vessel_horizon=45.0))
+    assert off.policy.vessel is None
+    assert on.policy.vessel.stop == 2.0 * env.config.safe_radius and on.policy.vessel.horizon == 45.0
+    np.testing.assert_allclose(on.policy.vessel.scale, [env.config.sensor_range] * 2 + [env.velocity_scale] * 2)
+    with pytest.raises(RivernavError, match="vessel shield"):
+        VesselShield(SPEED, STEP, RANGE, VSCALE, -1.0, 60.0)
