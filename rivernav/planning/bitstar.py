@@ -199,8 +199,13 @@ class BITStar:
     def _draw(self, search: _Search, n: int) -> np.ndarray:
         return search.sampler.sample(n, search.rng, search.best_cost)
 
-    def _knn(self, points: np.ndarray, k: int, radius: float) -> tuple[np.ndarray, np.ndarray]:
-        tree = cKDTree(points)
+    def _share(self, jobs: list) -> list:
+        """Run independent callables, results in order; BIT* one after another, MEO-BIT* on its threads."""
+        return [job() for job in jobs]
+
+    def _knn(self, points: np.ndarray, k: int, radius: float, also=None) -> tuple[np.ndarray, np.ndarray]:
+        """(distances, indices) of each point's k nearest others; `also` (a callable) runs beside the tree build."""
+        tree = self._share([lambda: cKDTree(points)] + ([also] if also else []))[0]
         upper = radius if np.isfinite(radius) else np.inf
         return self._map(lambda q: tree.query(q, k=k + 1, distance_upper_bound=upper), points, min_rows=EDGE_ROWS)
 

@@ -53,13 +53,23 @@ def turn_angle(prev, a, b) -> float:
     return abs(math.atan2(ix * oy - iy * ox, ix * ox + iy * oy))
 
 
-def interleaved(n: int, stride: int = 16) -> np.ndarray:
-    """0..n-1 as rows 0, 16, 32, ..., then 1, 17, ...: any contiguous block of it samples the whole range.
+def z_order(points: np.ndarray) -> np.ndarray:
+    """Indices of points along a Z-order (Morton) curve: consecutive ones are close in the plane.
 
-    A batch's new samples sit at the end of the state arrays and carry most of the unchecked edges, so
-    blocks of consecutive rows would leave one thread with most of the work.
+    Blocks of rows in this order are compact patches of the map: a block's neighbours are mostly its own
+    rows (cache-friendly), and every patch gets its share of a batch's new, uniformly spread samples, which
+    carry most of the unchecked edges (blocks in index order would leave those all to the last block).
     """
-    return np.argsort(np.arange(n) % stride, kind="stable")
+    lo, span = points.min(axis=0), np.ptp(points, axis=0).max() or 1.0
+    q = ((points - lo) / span * 65535).astype(np.uint64)
+    return np.argsort(_spread_bits(q[:, 0]) | _spread_bits(q[:, 1]) << np.uint64(1), kind="stable")
+
+
+def _spread_bits(x: np.ndarray) -> np.ndarray:
+    """The 16 low bits of x moved to the even bit positions (bit i -> bit 2i)."""
+    for shift, mask in ((8, 0x00FF00FF), (4, 0x0F0F0F0F), (2, 0x33333333), (1, 0x55555555)):
+        x = (x | (x << np.uint64(shift))) & np.uint64(mask)
+    return x
 
 
 def neighbour_count(n: int, rewire_factor: float) -> int:
@@ -104,7 +114,7 @@ class _Batch:
         else:
             k = min(cfg.max_radius_neighbours, n - 1)
             radius = neighbour_radius(n, cfg.rewire_factor, search.sampler.informed_area(search.best_cost))
-        dist, idx = self.planner._knn(X, k, radius)
+        dist, idx = self.planner._knn(X, k, radius, also=search.cache.flush)
         self._dist, self._idx = dist.reshape(n, -1), idx.reshape(n, -1).astype(np.int64)
 
     def _edge_tables(self) -> None:
@@ -129,7 +139,7 @@ class _Batch:
         blocked = problem.grid.padded_south_up(problem.clearance)
         cells = problem.grid.to_cell_coords(X)
         cache, ids = search.cache, search.ids.astype(np.int64)
-        rows = interleaved(n)
+        rows = z_order(X)
 
         def block(lo: int, hi: int):
             new_keys, new_free, jobs = edge_pass(
@@ -138,10 +148,10 @@ class _Batch:
                 self.knn, self.c_hat, self.useful, self.free, self.c_plus_h, self.base_cost)
             return new_keys, new_free, *self._price(X, ids, jobs)
 
+        assert not cache.pending, "the edge cache must be flushed before an edge pass reads it"
         parts = planner._blocks(block, n, min_rows=EDGE_ROWS)
         new_keys, new_free, priced, columns, costs = (np.concatenate(p) for p in zip(*parts))
-        cache.add_checked(new_keys, new_free)  # the table is read-only while blocks run; merged here, serially
-        cache.set_costs(priced, columns, costs)
+        cache.stage(new_keys, new_free, priced, columns, costs)  # read-only while blocks run; stored next batch
         search.edges_checked += len(new_keys)
         if exact:
             self.base_cost = self.c_hat

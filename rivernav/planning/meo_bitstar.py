@@ -54,7 +54,7 @@ from rivernav.scheduler import submit
 MIN_PARALLEL_ROWS = 8192
 # A vectorised job is cut into this many chunks per thread (each at least its `min_rows`), so that threads
 # which start late or run slow still share the work evenly. Our choice; results never depend on it.
-CHUNKS_PER_WORKER = 8
+CHUNKS_PER_WORKER = 4
 
 
 class MEOBITStar(BITStar):
@@ -85,16 +85,12 @@ class MEOBITStar(BITStar):
             weakref.finalize(self, self.executor.shutdown, wait=False)
 
     def _blocks(self, fn, n: int, min_rows: int | None = None) -> list:
-        tic = time.perf_counter()
         rows = MIN_PARALLEL_ROWS if min_rows is None else min(min_rows, MIN_PARALLEL_ROWS)
         if self.workers == 1 or n < rows:
-            parts = [fn(0, n)]
-        else:
-            count = int(np.clip(n // rows, self.workers, CHUNKS_PER_WORKER * self.workers))
-            bounds = np.linspace(0, n, count + 1).astype(int).tolist()
-            parts = self._share([lambda lo=lo, hi=hi: fn(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:])])
-        self._mapped_seconds += time.perf_counter() - tic
-        return parts
+            return [fn(0, n)]
+        count = int(np.clip(n // rows, self.workers, CHUNKS_PER_WORKER * self.workers))
+        bounds = np.linspace(0, n, count + 1).astype(int).tolist()
+        return self._share([lambda lo=lo, hi=hi: fn(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:])])
 
     def _share(self, jobs: list) -> list:
         """Run `jobs` (callables) on this thread and `workers - 1` executor tasks; results in job order.
@@ -103,6 +99,7 @@ class MEOBITStar(BITStar):
         pool thread woken from sleep joins late (waking an idle vCPU costs ~0.1-1 ms here, as much as a
         job), so no job waits for it, and a thread on a slow or busy core simply takes fewer jobs.
         """
+        tic = time.perf_counter()
         results = [None] * len(jobs)
         claim = itertools.count()  # next() on a count is atomic under the GIL: each job is claimed once
 
@@ -119,6 +116,7 @@ class MEOBITStar(BITStar):
             wait(helpers)  # never leave a worker writing into a batch that has moved on
         for f in helpers:
             f.result()  # re-raises a worker's exception
+        self._mapped_seconds += time.perf_counter() - tic
         return results
 
     def _new_search(self, problem):
