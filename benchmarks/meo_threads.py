@@ -57,37 +57,33 @@ def run(problem: PlanningProblem, workers: int, batches: int, batch_size: int | 
             "cost": result.cost, "path": result.path}
 
 
-def compare(name: str, problem: PlanningProblem, reps: int, batches: int, batch_size: int | None = None) -> float:
+def compare(name: str, problem: PlanningProblem, reps: int, batches: int, batch_size: int | None = None,
+            two_cores: float = 1.8) -> float:
     run(problem, 2, 1, batch_size), run(problem, 1, 1, batch_size)  # warm up: caches, thread start-up, page faults
-    times = {1: [], 2: []}
-    walls = {1: [], 2: []}
-    jobs = {1: [], 2: []}  # wall seconds inside the parallel jobs themselves
-    parallel_share = []  # of the 1-worker batch stage, the part inside chunked jobs
+    rows = []
     same = True
     for rep in range(reps):
         order = (1, 2) if rep % 2 == 0 else (2, 1)
+        before = calibrate(3)
         out = {w: run(problem, w, batches, batch_size) for w in order}
-        for w in order:
-            times[w].append(out[w]["batch"])
-            walls[w].append(out[w]["wall"])
-            jobs[w].append(out[w]["mapped"])
-        parallel_share.append(out[1]["mapped"] / out[1]["batch"])
+        box = min(before, calibrate(3))  # what the box gave a perfectly parallel loop around this pair
+        rows.append({"box": box, **{f"{key}{w}": out[w][key] for w in (1, 2) for key in ("batch", "mapped", "wall")}})
         same &= out[1]["cost"] == out[2]["cost"] and np.array_equal(out[1]["path"], out[2]["path"])
-    ratios = [a / b for a, b in zip(times[1], times[2], strict=True)]
-    wall_ratios = [a / b for a, b in zip(walls[1], walls[2], strict=True)]
-    job_ratios = [a / b for a, b in zip(jobs[1], jobs[2], strict=True)]
     med = statistics.median
-    print(
-        f"  {name:4s}: batch stage 1 worker {med(times[1]):.3f} s, 2 workers {med(times[2]):.3f} s, "
-        f"ratio {med(ratios):.2f}x (min {min(ratios):.2f}, max {max(ratios):.2f}); whole plan() "
-        f"{med(walls[1]):.2f} s vs {med(walls[2]):.2f} s, ratio {med(wall_ratios):.2f}x; "
-        f"same path and cost for 1 and 2 workers: {same}"
-    )
-    share = med(parallel_share)
-    print(f"        {share:.0%} of the 1-worker batch stage runs in chunked (GIL-free) jobs; Amdahl's bound for "
-          f"2 free cores: {1 / (1 - share + share / 2):.2f}x; the jobs alone: {med(jobs[1]):.3f} s vs "
-          f"{med(jobs[2]):.3f} s, ratio {med(job_ratios):.2f}x")
-    return med(ratios)
+    ratio = [r["batch1"] / r["batch2"] for r in rows]
+    quiet = [x for x, r in zip(ratio, rows) if r["box"] >= two_cores]
+    batch1, batch2 = med(r["batch1"] for r in rows), med(r["batch2"] for r in rows)
+    print(f"  {name:4s}: batch stage 1 worker {batch1:.3f} s, 2 workers {batch2:.3f} s, ratio {med(ratio):.2f}x "
+          f"(min {min(ratio):.2f}, max {max(ratio):.2f}); whole plan() ratio "
+          f"{med(r['wall1'] / r['wall2'] for r in rows):.2f}x; same path and cost for 1 and 2 workers: {same}")
+    share, jobs = med(r["mapped1"] / r["batch1"] for r in rows), med(r["mapped1"] / r["mapped2"] for r in rows)
+    print(f"        {share:.0%} of the 1-worker batch stage runs in parallel jobs; Amdahl's bound for 2 free cores: "
+          f"{1 / (1 - share + share / 2):.2f}x; the jobs alone: ratio {jobs:.2f}x")
+    boxes = ", ".join(f"{r['box']:.2f}" for r in rows)
+    tail = f", their ratio {med(quiet):.2f}x (min {min(quiet):.2f})" if quiet else ""
+    print(f"        the box around each pair (1 vs 2 threads on a perfectly parallel loop): {boxes}; pairs it gave "
+          f"two cores (>= {two_cores}x): {len(quiet)} of {reps}{tail}")
+    return med(quiet) if quiet else float("nan")
 
 
 def calibrate(reps: int) -> float:
@@ -128,14 +124,15 @@ def main() -> None:
     print(f"MEO-BIT* batch stage, 1 vs 2 worker threads: {args.map}, EnergyCost, clearance {args.clearance:g} m, "
           f"{args.batches} batches per run, {args.reps} paired reps; load average {load[0]:.1f} "
           f"on {os.cpu_count()} CPUs")
-    print(f"  calibration: a perfectly parallel NumPy loop runs {calibrate(args.reps):.2f}x faster on 2 threads "
-          "than on 1 right now (2.0x on two free cores)")
     chosen = ("down", "up") if args.direction == "both" else (args.direction,)
     ratios = [compare(name, problem, args.reps, args.batches, args.batch_size)
               for name, problem in problems(args.map, args.clearance).items() if name in chosen]
+    if any(np.isnan(ratios)):
+        print("  the box never gave this process two free cores around a pair: no verdict (rerun when it is idle)")
+        return
     verdict = "meets" if min(ratios) >= 1.5 else "misses"
-    print(f"  speed-up of the batch stage (median of paired ratios): {', '.join(f'{r:.2f}x' for r in ratios)}; "
-          f"{verdict} the 1.5x target; calibration after the runs: {calibrate(args.reps):.2f}x")
+    shown = ", ".join(f"{r:.2f}x" for r in ratios)
+    print(f"  speed-up of the batch stage, pairs with two free cores (median): {shown}; {verdict} the 1.5x target")
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ for a whole chunk; `cKDTree.query` and the edge-cache sorts and searches release
 NumPy; sampling is small NumPy work that mostly holds it. Serial: building the k-d tree, the set
 operations on edge keys (`np.unique`, `np.isin`), scattering results into the batch tables, and the
 search itself (queue pops, rewiring: sequential by nature). Each job is cut into up to
-`CHUNKS_PER_WORKER` chunks per thread; the calling thread claims chunks too, so none waits for a pool
+chunks of decreasing size (`guided_bounds`); the calling thread claims chunks too, so none waits for a pool
 thread to wake.
 
 What we measured (`benchmarks/meo_threads.py`, Achao, energy cost): ~77 % of the 1-worker batch stage
@@ -52,9 +52,6 @@ from rivernav.scheduler import submit
 # measured: a chunk of cheap rows, e.g. lower bounds, needs ~10^4 rows before the GIL-free kernel time
 # dominates the overhead). Heavy rows (edge energies, collision checks, k-NN) pass a smaller `min_rows`.
 MIN_PARALLEL_ROWS = 8192
-# A vectorised job is cut into this many chunks per thread (each at least its `min_rows`), so that threads
-# which start late or run slow still share the work evenly. Our choice; results never depend on it.
-CHUNKS_PER_WORKER = 4
 
 
 class MEOBITStar(BITStar):
@@ -87,9 +84,8 @@ class MEOBITStar(BITStar):
     def _blocks(self, fn, n: int, min_rows: int | None = None) -> list:
         rows = MIN_PARALLEL_ROWS if min_rows is None else min(min_rows, MIN_PARALLEL_ROWS)
         if self.workers == 1 or n < rows:
-            return [fn(0, n)]
-        count = int(np.clip(n // rows, self.workers, CHUNKS_PER_WORKER * self.workers))
-        bounds = np.linspace(0, n, count + 1).astype(int).tolist()
+            return self._share([lambda: fn(0, n)])  # one job: no helper is woken (timed with the rest)
+        bounds = guided_bounds(n, self.workers, rows)
         return self._share([lambda lo=lo, hi=hi: fn(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:])])
 
     def _share(self, jobs: list) -> list:
@@ -109,7 +105,7 @@ class MEOBITStar(BITStar):
                     return
                 results[i] = jobs[i]()
 
-        helpers = [submit(self.executor, work, kind="compute") for _ in range(self.workers - 1)]
+        helpers = [submit(self.executor, work, kind="compute") for _ in range(min(self.workers, len(jobs)) - 1)]
         try:
             work()
         finally:
@@ -128,3 +124,17 @@ class MEOBITStar(BITStar):
         # Wall seconds inside the chunked (parallelisable) jobs; batch_seconds minus this is the serial glue.
         result.extra["mapped_seconds"] = self._mapped_seconds
         return result
+
+
+def guided_bounds(n: int, workers: int, min_rows: int) -> list[int]:
+    """Chunk boundaries over n rows, each chunk 1 / (2 workers) of the rows left (at least min_rows).
+
+    OpenMP's "guided" schedule: big chunks first (few hand-offs), small ones last, so the thread that
+    finishes its last chunk first waits little for the other (equal chunks left it ~half a chunk).
+    Results never depend on the chunking.
+    """
+    bounds = [0]
+    while bounds[-1] < n:
+        left = n - bounds[-1]
+        bounds.append(bounds[-1] + min(left, max(min_rows, -(-left // (2 * workers)))))
+    return bounds
