@@ -12,11 +12,12 @@ are pruned to the informed set (only when >= 5 % can go, as OMPL does).
 Where this kit differs from OMPL, and why:
 
 * **Batched work.** Within a batch the set of states is fixed, so all k-nearest neighbourhoods come
-  from one `cKDTree` query, all heuristic edge costs from one vectorised `cost.lower_bound` call, and
-  the collision result of every neighbour edge that could still help (g^(u) + c^(u,v) + h^(v) < c_best)
-  from one vectorised `grid.segments_free` call, cached across batches. A single-edge check costs
-  ~300 us of NumPy overhead against ~1-2 us per edge in a batch, so precomputing is faster than lazy
-  checking even though some edges are never popped. The cheap tests still run, in order, at pop time.
+  from one `cKDTree` query, and one compiled pass over the n x k neighbour table (`batch_edges`)
+  gives every edge its heuristic cost, whether it could still help (g^(u) + c^(u,v) + h^(v) < c_best),
+  and for those its collision result and turn-free true cost: looked up in a cache kept across batches
+  (`edge_cache`), or checked exactly and priced now, once per undirected edge. Precomputing is faster
+  than lazy checking even though some edges are never popped (a single-edge check through NumPy cost
+  ~300 us, against ~0.1 us per edge in the pass). The cheap tests still run, in order, at pop time.
 * **Samples come from water cells directly** (`sampling.InformedSampler`), and the r-disc radius uses
   the informed water's area, not the map's.
 * **Turning costs.** With a cost that charges for turning, c(u, v) depends on u's parent (the `prev`

@@ -3,32 +3,30 @@
 The search is BIT*'s (`bitstar.py`), unchanged: it minimises whatever `problem.cost` is, and with an
 `EnergyCost` (current, hull resistance, turning) its heuristic and informed set come from the cost's
 admissible `lower_bound`, so the informed set stays correct for energy. What MEO-BIT* adds is *where*
-the batch work runs: at each batch start the sampling, the k-d tree queries, the heuristic and true
-edge costs and the exact edge collision checks are split into large contiguous chunks and run on a
-`concurrent.futures.Executor` (default: a `ThreadPoolExecutor` of `workers - 1` threads beside the
-calling one, `workers=2`; the core-affinity `rivernav.scheduler.AffinityExecutor` plugs in, receiving
-the work as `kind="compute"` tasks).
+the batch work runs: at each batch start the k-d tree queries, the compiled edge pass (validity,
+heuristic costs, the useful test, cached or exact collision checks: `batch_edges.edge_pass`), the true
+edge costs and the informed-set prefilter run in chunks of rows on a `concurrent.futures.Executor`
+(default: a `ThreadPoolExecutor` of `workers - 1` threads beside the calling one, `workers=2`; the
+core-affinity `rivernav.scheduler.AffinityExecutor` plugs in, receiving the work as `kind="compute"`
+tasks), and the previous batch's cache update runs beside the k-d tree build.
 
-What runs in parallel and what the GIL keeps serial: the exact edge collision checks
-(`raster.segments_clear`) and the along-track current integral behind the energy edge costs
-(`rivernav.track_time`, both directions of an edge from one pass) are compiled loops that hold no GIL
-for a whole chunk; `cKDTree.query` and the edge-cache sorts and searches release it inside SciPy and
-NumPy; sampling is small NumPy work that mostly holds it. Serial: building the k-d tree, the set
-operations on edge keys (`np.unique`, `np.isin`), scattering results into the batch tables, and the
-search itself (queue pops, rewiring: sequential by nature). Each job is cut into up to
-chunks of decreasing size (`guided_bounds`); the calling thread claims chunks too, so none waits for a pool
-thread to wake.
+What runs in parallel and what the GIL keeps serial: the edge pass, the collision checks inside it and
+the along-track current integral behind the energy costs (`rivernav.track_time`) are compiled loops that
+hold no GIL for a whole chunk, and `cKDTree.query` releases it inside SciPy. Serial: sampling (small
+NumPy work that holds the GIL: split over threads it ran 0.7-0.95x), the k-d tree build, the lower
+bounds of the start and goal, and the search itself (queue pops, rewiring: sequential by nature). Chunks
+shrink as the work runs out (`guided_bounds`) and the calling thread claims them too, so no thread waits
+long for another.
 
-What we measured (`benchmarks/meo_threads.py`, Achao, energy cost): ~77 % of the 1-worker batch stage
-is inside the parallel jobs (Amdahl: <= 1.6x on two cores), yet two threads run the batch stage only
-1.03-1.17x faster than one, and the jobs themselves 1.05-1.2x (1.34-1.38x over a 40-batch plan). The
-same compiled integral run as one long loop per thread scales 1.7-2.1x, so the kernels are not the
-limit: a 200-sample batch is ~8 parallel jobs of 1-5 ms with serial glue between them, and on this VM
-each hand-off, and each chunk run beside another, costs a good part of what it saves.
+What we measured (`benchmarks/meo_threads.py`, Achao, energy cost, 2 vCPUs shared with other tenants):
+two threads run the batch stage 1.44-1.61x faster than one (median of 7-9 alternating pairs, 6- and
+40-batch plans), 1.54-1.72x over the pairs around which the box ran a perfectly parallel loop >= 1.8x
+faster; ~94 % of the 1-thread stage is inside the parallel jobs. Getting there took the glue out of
+Python: the first version (NumPy key sets, sorted caches, ~8 short jobs per batch) ran 1.03-1.17x, and
+the same work is now also 1.2-1.8x faster on one thread.
 
-Determinism: every row of a job depends only on its own inputs and chunks are concatenated in order,
-and sampling is always cut into `SAMPLING_CHUNKS` pieces, each with its own generator spawned from the
-planner's, so 1 and 2 workers give the same path for the same seed.
+Determinism: every row of a job depends only on its own inputs and each slot of the batch tables is
+written by exactly one chunk, so 1 and 2 workers give the same path for the same seed.
 
 Clock: the default budget clock is **wall time**. CPU time (`time.process_time`) sums all threads, so a
 2-thread run would be charged twice for parallel work and could never show a speed-up; wall time is the
