@@ -40,8 +40,6 @@ import time
 import weakref
 from concurrent.futures import Executor, ThreadPoolExecutor, wait
 
-import numpy as np
-
 from rivernav.errors import RivernavError
 from rivernav.planning.bitstar import BITStar, BITStarConfig
 from rivernav.scheduler import submit
