@@ -127,9 +127,12 @@ def run_planner_comparison(profile_name="quick", mean_current: float = 0.5, clea
     return pd.DataFrame(rows)
 
 
-def run_thread_speedup(profile_name="quick", map_name: str = "achao", batches: int = 3, mean_current: float = 0.5,
+def run_thread_speedup(profile_name="quick", map_name: str = "achao", batches: int = 6, mean_current: float = 0.5,
                        executor_factory=None) -> pd.DataFrame:
     """Wall seconds of MEO-BIT*'s batch stage with 1 and 2 workers: fixed work, interleaved repetitions.
+
+    6 batches (~1100 states) by default, as `benchmarks/meo_threads.py` runs: the first batches hold few
+    states, so a shorter run measures mostly thread hand-offs.
 
     `executor_factory(workers)` gives the executor (default a plain thread pool; the core-affinity
     `AffinityExecutor` plugs in the same way). The search itself (queue pops, rewiring) is sequential.
