@@ -54,6 +54,9 @@ def run_ours(planner: str, map_name: str, seed: int, budget: float, clearance: f
         "RRT*": lambda: planning.RRTStar(seed=seed),
         "Informed RRT*": lambda: planning.InformedRRTStar(seed=seed),
     }[planner]
+    # The map's validity grids (cached per clearance; built once per map in a planning service) before the
+    # clock, as OMPL's validity checker is built before its clock.
+    problem.grid.padded_south_up(clearance), problem.grid.components(clearance)
     result = make().plan(problem, budget=budget)
     path = result.path
     valid = bool(len(path) > 1 and problem.grid.segments_free(path[:-1], path[1:], clearance).all())

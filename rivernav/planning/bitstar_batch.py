@@ -115,7 +115,7 @@ class _Batch:
             k = min(cfg.max_radius_neighbours, n - 1)
             radius = neighbour_radius(n, cfg.rewire_factor, search.sampler.informed_area(search.best_cost))
         dist, idx = self.planner._knn(X, k, radius, also=search.cache.flush)
-        self._dist, self._idx = dist.reshape(n, -1), idx.reshape(n, -1).astype(np.int64)
+        self._dist, self._idx = dist.reshape(n, -1), idx.reshape(n, -1).astype(np.int64, copy=False)
 
     def _edge_tables(self) -> None:
         """The n x k tables (knn, c_hat, useful, free, c_plus_h, base_cost) from `batch_edges.edge_pass`, by
@@ -162,7 +162,7 @@ class _Batch:
         cols = np.minimum(self._idx.ravel(), len(X) - 1)  # k-d tree misses (index n) are invalid slots anyway
         return self.planner._map(self.search.problem.cost.lower_bound, X[rows], X[cols]).reshape(self._idx.shape)
 
-    def _price(self, X: np.ndarray, ids: np.ndarray, jobs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _price(self, X: np.ndarray, ids: np.ndarray, jobs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Turn-free costs of the edges `edge_pass` found unpriced, written into base_cost; (keys, columns, costs)
         for the cache.
 
