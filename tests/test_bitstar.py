@@ -154,6 +154,25 @@ def test_batch_tables_match_an_edge_by_edge_reference(bend, energy, warm):
         assert batch.base_cost is batch.c_hat
 
 
+def test_a_zero_per_metre_bound_is_taken_as_zero(bend):
+    """A cost may declare lower_bound_per_metre = 0 (an admissible, useless bound): c^ must be 0, not the length."""
+
+    class ZeroBound(LengthCost):
+        lower_bound_per_metre = 0.0
+
+        def lower_bound(self, a, b):
+            return np.zeros(len(np.atleast_2d(a)))
+
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal, cost=ZeroBound())
+    planner = BITStar(seed=1, batch_size=60, max_batches=3)
+    search = planner._new_search(problem)
+    planner._add_samples(search, planner._draw(search, 60))
+    batch = _Batch.build(planner, search)
+    valid = np.isfinite(batch.c_hat)
+    assert valid.sum() > 100 and (batch.c_hat[valid] == 0.0).all()
+    assert planner.plan(problem, budget=5.0).solved  # and the search still works with it
+
+
 def test_turn_angle_and_cost_traits():
     assert turn_angle((0, 0), (1, 0), (2, 0)) == pytest.approx(0.0)
     assert turn_angle((0, 0), (1, 0), (1, 1)) == pytest.approx(math.pi / 2)

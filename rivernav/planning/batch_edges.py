@@ -34,8 +34,8 @@ def edge_pass(rows, idx, dist, c_hat_in, per_metre, g_hat, h_hat, best, ids, cel
     Every slot is written by exactly one block, so the tables need no initialising (np.empty).
 
     idx, dist: the k-d tree's raw (n, k) answer (idx == n: no neighbour). c_hat is per_metre x dist when
-    per_metre > 0, else read from c_hat_in. cells: the states in the grid's cell coordinates; flat, gh, gw:
-    the padded blocked grid (`raster.PaddedGrid`). cache_keys, cache_values: the `EdgeCache` table.
+    per_metre >= 0, else (pass -1) read from c_hat_in. cells: the states in the grid's cell coordinates;
+    flat, gh, gw: the padded blocked grid (`raster.PaddedGrid`). cache_keys, cache_values: the `EdgeCache` table.
     Returns (new collision keys, their results, cost jobs (m, 5)).
     """
     n, k = idx.shape
@@ -108,7 +108,7 @@ def _valid(u, v, n):
 
 @njit(nogil=True, cache=True, inline="always")
 def _heuristic(u, j, dist, c_hat_in, per_metre):
-    return per_metre * dist[u, j] if per_metre > 0.0 else c_hat_in[u, j]
+    return per_metre * dist[u, j] if per_metre >= 0.0 else c_hat_in[u, j]
 
 
 @njit(nogil=True, cache=True)

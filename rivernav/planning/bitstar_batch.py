@@ -132,6 +132,7 @@ class _Batch:
         # k-d tree already measured: no pass over the ~10^5 edges.
         per_metre = 1.0 if type(cost) is LengthCost else getattr(cost, "lower_bound_per_metre", None)
         c_hat_in = self._dist if per_metre is not None else self._lower_bounds(X)
+        scale = -1.0 if per_metre is None else float(per_metre)  # -1: read c_hat_in as it is
         shape = self._idx.shape
         self.knn, self.useful, self.free = np.empty(shape, np.int64), np.empty(shape, bool), np.empty(shape, bool)
         self.c_hat, self.c_plus_h = np.empty(shape), np.empty(shape)
@@ -143,7 +144,7 @@ class _Batch:
 
         def block(lo: int, hi: int):
             new_keys, new_free, jobs = edge_pass(
-                rows[lo:hi], self._idx, self._dist, c_hat_in, per_metre or 0.0, g_hat, self.h_hat, search.best_cost,
+                rows[lo:hi], self._idx, self._dist, c_hat_in, scale, g_hat, self.h_hat, search.best_cost,
                 ids, cells, blocked.flat, blocked.h, blocked.w, cache.keys, cache.values, not exact,
                 self.knn, self.c_hat, self.useful, self.free, self.c_plus_h, self.base_cost)
             return new_keys, new_free, *self._price(X, ids, jobs)
