@@ -19,9 +19,10 @@ shrink as the work runs out (`guided_bounds`) and the calling thread claims them
 long for another.
 
 What we measured (`benchmarks/meo_threads.py`, Achao, energy cost, 2 vCPUs shared with other tenants):
-two threads run the batch stage 1.44-1.61x faster than one (median of 7-9 alternating pairs, 6- and
-40-batch plans), 1.54-1.72x over the pairs around which the box ran a perfectly parallel loop >= 1.8x
-faster; ~94 % of the 1-thread stage is inside the parallel jobs. Getting there took the glue out of
+two threads run the batch stage 1.45-1.61x faster than one over 6-batch plans and 1.52-1.66x over
+40-batch (~4 s) plans (medians of 7-10 alternating pairs per run, six runs, notebook 09's included),
+1.47-1.91x over the pairs around which the box ran a perfectly parallel loop >= 1.8x faster; ~94 % of
+the 1-thread stage is inside the parallel jobs. Getting there took the glue out of
 Python: the first version (NumPy key sets, sorted caches, ~8 short jobs per batch) ran 1.03-1.17x, and
 the same work is now also 1.2-1.8x faster on one thread.
 
