@@ -224,15 +224,21 @@ class HybridNavigator:
     def _needs_replan(self, info) -> bool:
         return info["path_deviation"] > self.config.replan_deviation or self._route_blocked()
 
-    def _predicted_traffic(self) -> np.ndarray:
-        """Obstacle positions now and over the prediction horizon, straight ahead at their velocity."""
+    def _sensed(self) -> np.ndarray:
+        """Indices of the vessels within sensor range: all the navigator can know of (the DQN sees the
+        nearest three of them)."""
         env = self.env
+        return np.flatnonzero(np.hypot(*(env.traffic.positions - env.position).T) <= env.config.sensor_range)
+
+    def _predicted_traffic(self) -> np.ndarray:
+        """Sensed vessels' positions now and over the prediction horizon, straight ahead at their velocity."""
+        env, seen = self.env, self._sensed()
         times = np.linspace(0.0, self.config.horizon, 7)[:, None, None]
-        return (env.traffic.positions[None] + times * env.traffic.velocities[None]).reshape(-1, 2)
+        return (env.traffic.positions[seen][None] + times * env.traffic.velocities[seen][None]).reshape(-1, 2)
 
     def _route_blocked(self) -> bool:
         env = self.env
-        if not len(env.traffic.positions):
+        if not len(self._sensed()):
             return False
         ahead = env.guide.point_at(env.progress + np.arange(0.0, self.config.lookahead, env.grid.resolution))
         pred = self._predicted_traffic()

@@ -112,6 +112,21 @@ def test_straying_from_the_route_triggers_a_replan(grid, env):
     assert record.success
 
 
+def test_the_replanner_knows_only_the_vessels_its_sensors_see(grid, env):
+    nav = navigator(env)
+    route = nav.plan(grid, grid.default_start, grid.default_goal, budget=5.0)
+    options = {"map": grid, "start": grid.default_start, "goal": grid.default_goal, "path": route,
+               "traffic": {"positions": [route[-1]], "velocities": [[0.0, 0.0]]}}
+    env.reset(seed=0, options=options)
+    ahead = env.guide.point_at(env.progress + np.arange(0.0, nav.config.lookahead, 10.0))
+    beyond = ahead[np.hypot(*(ahead - env.position).T) > env.config.sensor_range + 20.0]
+    assert len(beyond)  # the lookahead reaches past the sensors on this route
+    env.traffic.place(beyond[:1], [[0.0, 0.0]])  # moored on the route, out of sight
+    assert not nav._route_blocked() and not nav._traffic_discs(grid).any()
+    env.traffic.place(ahead[20:21], [[0.0, 0.0]])  # 200 m ahead on the route: seen, and in the way
+    assert nav._route_blocked() and nav._traffic_discs(grid).any()
+
+
 def test_navigator_plans_are_counted_in_batches_not_seconds(grid):
     """Same seed, same episode: on a loaded machine and with another wall cap (the cap only guards a stall)."""
     traffic_env = RiverEnv(replace(CONFIG, n_obstacles=6))
