@@ -13,8 +13,8 @@
    (`VesselShield`) those whose closest approach to an observed vessel within `vessel_horizon` is under
    `vessel_stop` safe radii.
 3. MEO-BIT* replans from the vessel's pose when the vessel has strayed beyond `replan_deviation`
-   from the route (after a long evasion, say), or when traffic, predicted ahead at its current
-   velocity, sits on the route ahead (`blocked`): then the obstacles' predicted discs count as land
+   from the route (after a long evasion, say), or when traffic within sensor range, predicted ahead at
+   its current velocity, sits on the route ahead (`blocked`): then the obstacles' predicted discs count as land
    for that one plan.
 
 The same loop with a different local policy or no planner gives the paper's baselines: planner-only
