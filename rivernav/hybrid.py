@@ -50,8 +50,8 @@ class NavigatorConfig:
     # Our choice: the batches the former wall budgets (1.0 s first plan, 0.3 s per replan) gave on Achao, on an
     # idle 2-core box, over the hybrid's 20 first plans and 24 replans on validation seeds 1e9+0..19: 18-23
     # (median 21, the last one cut short) and 8-13 (median 11). MEO-BIT* is good by 20 (notebook 04).
-    plan_batches: int = 20  # batches for the first plan (~1 s here)
-    replan_batches: int = 10  # batches per replan (~0.3 s here): the vessel keeps sailing meanwhile
+    plan_batches: int = 20  # batches for the first plan (~0.7 s here with the current planner)
+    replan_batches: int = 10  # batches per replan (~0.4 s here): the vessel keeps sailing meanwhile
     # Wall seconds, only a safety cap (~20x the batches' time here), so a stalled planner cannot hang an
     # episode; if a cap binds, the plan depends on load again. A custom `planner_factory` gets only these.
     planner_budget: float = 20.0
@@ -237,11 +237,10 @@ class HybridNavigator:
         return (env.traffic.positions[seen][None] + times * env.traffic.velocities[seen][None]).reshape(-1, 2)
 
     def _route_blocked(self) -> bool:
-        env = self.env
-        if not len(self._sensed()):
+        env, pred = self.env, self._predicted_traffic()
+        if not len(pred):
             return False
         ahead = env.guide.point_at(env.progress + np.arange(0.0, self.config.lookahead, env.grid.resolution))
-        pred = self._predicted_traffic()
         radius = self.config.block_margin * env.config.safe_radius
         d = np.hypot(*(pred[:, None, :] - ahead[None, :, :]).transpose(2, 0, 1))
         return bool((d < radius).any())

@@ -150,7 +150,7 @@ _loaded = False
 
 
 def load_compiled_loops() -> None:
-    """Compile (first run on a machine: ~1.5 s) or load from numba's disk cache (~0.2 s) every loop the
+    """Compile (first run on a machine: ~1.5-2.5 s) or load from numba's disk cache (~0.2 s) every loop the
     planners run, once per process, so that a planning budget is spent planning.
 
     Each loop is called once on a tiny input of exactly the types the planners pass (another type would

@@ -17,7 +17,8 @@ Where this kit differs from OMPL, and why:
   and for those its collision result and turn-free true cost: looked up in a cache kept across batches
   (`edge_cache`), or checked exactly and priced now, once per undirected edge. Precomputing is faster
   than lazy checking even though some edges are never popped (a single-edge check through NumPy cost
-  ~300 us, against ~0.1 us per edge in the pass). The cheap tests still run, in order, at pop time.
+  ~300 us; the pass takes ~0.05 us per edge it finds in the cache: 15 ms for 3 x 10^5 edges). The cheap
+  tests still run, in order, at pop time.
 * **Samples come from water cells directly** (`sampling.InformedSampler`), and the r-disc radius uses
   the informed water's area, not the map's.
 * **Turning costs.** With a cost that charges for turning, c(u, v) depends on u's parent (the `prev`

@@ -12,10 +12,10 @@ import numpy as np
 from rivernav.energy import LengthCost
 from rivernav.planning.batch_edges import BOTH, edge_pass
 
-# Rows of heavy batch work worth a parallel block of their own: a k-NN query visits ~40 neighbours, a row of
-# the edge pass checks and prices up to ~20 edges (each check walks ~20 cells, each price integrates ~20
-# current samples), so 256 rows are ~0.3-1 ms of GIL-free work against ~0.1 ms to hand a block to a worker.
-# Our choice, from those figures.
+# Rows of heavy batch work worth a parallel block of their own: 128 rows of k-NN queries or of the edge pass
+# are ~0.4-0.5 ms of GIL-free work (a 40-batch plan on Achao, energy cost: ~15 ms of queries and ~20 ms of
+# edge pass and pricing per batch of ~5000 states on average), against ~0.1 ms for a pool thread to wake
+# and take a block (median measured). Our choice.
 EDGE_ROWS = 128
 
 
@@ -139,7 +139,7 @@ class _Batch:
         self.base_cost = np.empty((0, 0) if exact else shape)  # exact: the bound is the cost (set below)
         blocked = problem.grid.padded_south_up(problem.clearance)
         cells = problem.grid.to_cell_coords(X)
-        cache, ids = search.cache, search.ids.astype(np.int64)
+        cache, ids = search.cache, search.ids.astype(np.int64, copy=False)
         rows = z_order(X)
 
         def block(lo: int, hi: int):
