@@ -13,20 +13,18 @@ import time
 
 import nbformat
 import pytest
+from notebook_cells import drawing_cells
 
 # 00 is the first thing a student opens, 03 the algorithm (its batch stepper), 08 the richest widgets
 # (fusion margin and shields replayed, a step slider); 02 and 07 have sliders over plots.
 NOTEBOOKS = ["00_quickstart", "02_energy_model", "03_bitstar", "07_dqn_training", "08_hybrid_navigation"]
 WITH_SLIDER = {"02_energy_model", "03_bitstar", "07_dqn_training", "08_hybrid_navigation"}
 RUN_TIMEOUT = float(os.environ.get("RIVERNAV_BROWSER_TIMEOUT", 600))
-DRAWS = re.compile(r"plt\.show\(|display\(\s*fig")
 
 
 def expected_figures(path) -> int:
     """How many code cells draw a figure at top level (a widget's figures live in its own output)."""
-    nb = nbformat.read(path, as_version=4)
-    code = [c.source for c in nb.cells if c.cell_type == "code"]
-    return sum(bool(DRAWS.search(s)) and "interact" not in s and "observe(" not in s for s in code)
+    return len(drawing_cells(nbformat.read(path, as_version=4)))
 
 
 def wait_until(predicate, timeout: float, what: str, poll: float = 0.5):

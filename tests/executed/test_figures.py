@@ -10,22 +10,10 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from notebook_cells import drawing_cells
 
 SOURCE = Path(__file__).resolve().parents[2] / "notebooks"
-DRAWS = re.compile(r"plt\.show\(|display\(\s*fig")
 IMAGE_TYPES = ("image/png", "image/jpeg", "image/svg+xml")
-
-
-def drawing_cells(nb) -> list[int]:
-    """Indices of code cells that draw a figure at top level (not inside a widget callback)."""
-    cells = []
-    for i, cell in enumerate(nb.cells):
-        if cell.cell_type != "code" or not DRAWS.search(cell.source):
-            continue
-        if "interact" in cell.source or "observe(" in cell.source:
-            continue  # a widget's figure lives in the widget's own output area
-        cells.append(i)
-    return cells
 
 
 def images(cell) -> int:
