@@ -3,15 +3,16 @@ import pytest
 
 from rivernav.colregs import fairway_offsets
 from rivernav.env import EnvConfig, RiverEnv
+from rivernav.env.sensing import Sensing
 from rivernav.env.traffic import (
     FAIRWAY,
     FERRY,
-    Sensing,
     Traffic,
     TrafficModel,
     VesselTraffic,
     fairway_centreline,
     make_traffic,
+    observation_noise,
 )
 from rivernav.errors import RivernavError
 from rivernav.maps import load_map
@@ -33,7 +34,7 @@ def spawned(grid, model, n=10, seed=0):
 def test_default_config_keeps_the_papers_traffic(achao):
     env = RiverEnv(EnvConfig())
     assert type(env.traffic) is Traffic
-    positions, velocities = env.traffic.sense(np.random.default_rng(0))
+    positions, velocities = env.sensor.sense(env.traffic.positions, env.traffic.velocities)
     assert positions is env.traffic.positions and velocities is env.traffic.velocities  # nothing drawn
 
 
@@ -139,8 +140,8 @@ def test_env_sails_among_fairway_traffic_with_noisy_sensing():
 
 def test_make_traffic_paper_kind_reads_only_the_noise():
     cfg = EnvConfig(traffic=TrafficModel(kind="paper", observation_noise=0.1))
-    traffic = make_traffic(load_map("achao"), cfg, 3.0, 6.0)
-    assert type(traffic) is Traffic and traffic.sensing.sigma == 0.1
+    traffic = make_traffic(load_map("achao"), cfg, 3.0)
+    assert type(traffic) is Traffic and observation_noise(cfg) == 0.1
 
 
 def test_bad_model_is_one_clear_error():
@@ -182,7 +183,7 @@ def test_a_traffic_model_read_back_as_a_dict_still_works():
     from dataclasses import asdict
 
     cfg = EnvConfig(traffic=asdict(TrafficModel(ferries=1, observation_noise=0.1)))
-    traffic = make_traffic(load_map("achao"), cfg, 3.0, 6.0)
-    assert isinstance(traffic, VesselTraffic) and traffic.model.ferries == 1 and traffic.sensing.sigma == 0.1
+    traffic = make_traffic(load_map("achao"), cfg, 3.0)
+    assert isinstance(traffic, VesselTraffic) and traffic.model.ferries == 1 and observation_noise(cfg) == 0.1
     with pytest.raises(RivernavError, match="TrafficModel"):
-        make_traffic(load_map("achao"), EnvConfig(traffic="fairway"), 3.0, 6.0)
+        make_traffic(load_map("achao"), EnvConfig(traffic="fairway"), 3.0)

@@ -40,7 +40,8 @@ from rivernav.env.episode import LAND, RUNNING, SUCCESS, TIMEOUT, VESSEL
 from rivernav.env.guidance import PathGuide
 from rivernav.env.observation import OBS_DIM, ObservationView, decode, nearest_obstacles, observe, wrap_angle
 from rivernav.env.physics import PointCurrent, default_vessel, route_planner
-from rivernav.env.traffic import make_traffic
+from rivernav.env.sensing import Sensing, Sensor
+from rivernav.env.traffic import make_traffic, observation_noise
 from rivernav.errors import RivernavError, is_count
 from rivernav.flow import flow_for
 from rivernav.maps import as_points, load_map
@@ -143,6 +144,8 @@ class RiverEnv(gym.Env):
         self.speed = float(self.config.speed or self.vessel.service_speed)
         self.energy_per_step = float(self.vessel.power(self.speed)) * self.config.dt  # J
         self.velocity_scale = self.config.velocity_scale or 2.0 * self.speed
+        # What our vessel senses of the traffic (rivernav.env.sensing): exact unless the traffic model sets noise.
+        self.sensor = Sensor(Sensing(observation_noise(self.config), self.config.sensor_range, self.velocity_scale))
         self._set_map(self.config.map_name)
         self.guide: PathGuide | None = None
 
@@ -158,7 +161,7 @@ class RiverEnv(gym.Env):
         # Land is surely out of reach of a step that starts this far from it (see collision.tracks_clear).
         self.land_margin = self.config.land_clearance + math.sqrt(2.0) * grid.resolution
         cfg = self.config
-        self.traffic = make_traffic(grid, cfg, self.speed, self.velocity_scale)  # the paper's, unless cfg.traffic
+        self.traffic = make_traffic(grid, cfg, self.speed)  # the paper's, unless cfg.traffic
         self._background = None  # render cache
 
     def _route(self, options: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -237,6 +240,7 @@ class RiverEnv(gym.Env):
 
     def _reset(self, seed: int | None, options: dict):
         super().reset(seed=seed)
+        self.sensor = self.sensor.started(self.np_random)  # its own stream: the traffic's draws stay as they are
         if "map" in options:
             self._set_map(options["map"])
         cfg = self.config
@@ -322,7 +326,7 @@ class RiverEnv(gym.Env):
         path = np.vstack((self.position[None], as_points(path, "path")))
         self.guide = PathGuide(path, self.config.waypoint_spacing, self.guide.window)
         self.progress, self.deviation = self.guide.project(self.position, 0.0)
-        obs, self.last_parts = self._observe()
+        obs, self.last_parts = self._observe(fresh=False)  # the same step: the same sensed traffic
         return obs
 
     def _safe_term(self, nearest_gap: float) -> float:
@@ -356,10 +360,12 @@ class RiverEnv(gym.Env):
         res = self.grid.resolution
         return math.floor(self.grid.shape[0] - p[1] / res), math.floor(p[0] / res)
 
-    def _observe(self):
+    def _observe(self, fresh: bool = True):
+        if fresh:  # one sensing sample per step, shared by the observation and sensed_traffic()
+            self.sensor.sample(len(self.traffic.positions))
         waypoints = self.guide.next_waypoints(self.progress, self.config.n_waypoints)
         return observe(self.grid, self.position, self.heading, self.ground_velocity, self.goal, waypoints,
-                       *self.traffic.sense(self.np_random), self.config.sensor_range,
+                       *self.sensor.sense(self.traffic.positions, self.traffic.velocities), self.config.sensor_range,
                        self.velocity_scale)
 
     def _info(self, collision, terms) -> dict:
@@ -387,8 +393,11 @@ class RiverEnv(gym.Env):
         return self.traffic.positions.copy()
 
     def sensed_traffic(self) -> tuple[np.ndarray, np.ndarray]:
-        """(positions m, velocities m/s) of the vessels within sensor range: all a navigator can know of."""
-        positions, velocities = self.traffic.positions, self.traffic.velocities
+        """(positions m, velocities m/s) of the vessels sensed within sensor range: all a navigator can know of.
+
+        As sensed this step (`rivernav.env.sensing`): with observation noise, the same noisy sample as the
+        observation's, and "within range" judged on the sensed positions; without, the true values."""
+        positions, velocities = self.sensor.sense(self.traffic.positions, self.traffic.velocities)
         seen = np.flatnonzero(np.hypot(*(positions - self.position).T) <= self.config.sensor_range)
         return positions[seen], velocities[seen]
 
@@ -410,8 +419,9 @@ class RiverEnv(gym.Env):
 
     # ----- inspection and drawing ------------------------------------------------------------
     def nearest_obstacles(self) -> np.ndarray:
-        """Indices of the (up to three) obstacles in the current observation, nearest first."""
-        return nearest_obstacles(self.position, self.traffic.positions, 3, self.config.sensor_range)
+        """Indices of the (up to three) obstacles in the current observation, nearest first (as sensed)."""
+        positions, _ = self.sensor.sense(self.traffic.positions, self.traffic.velocities)
+        return nearest_obstacles(self.position, positions, 3, self.config.sensor_range)
 
     def render(self):
         if self.render_mode != "rgb_array":

@@ -10,9 +10,9 @@ Vessel-like traffic (`VesselTraffic`, chosen with `EnvConfig.traffic = TrafficMo
 vessels sail the fairway both ways on their starboard lane (Rule 9), at speeds drawn from a range of
 own ship's speed (so they can overtake us), give way to own ship as the rules say when they are the
 give-way vessel (a substantial alteration to starboard, held until the encounter has passed), except a
-set share that never does; some of them are ferries shuttling across the channel. Either model can
-blur what own ship senses (`TrafficModel.observation_noise`): Gaussian noise on the sensed positions
-and velocities, sigma a fraction of their observation scale (sensor range, velocity scale).
+set share that never does; some of them are ferries shuttling across the channel. With either model
+own ship may sense the traffic through noise (`TrafficModel.observation_noise`, sigma): the noise model
+lives in `rivernav.env.sensing`; the traffic here is always the true one.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from functools import lru_cache
 import numpy as np
 
 from rivernav.env.collision import tracks_clear
+from rivernav.env.sensing import checked_sigma
 from rivernav.errors import RivernavError
 from rivernav.maps import GridMap
 
@@ -45,10 +46,8 @@ def checked_placement(grid: GridMap, positions, velocities) -> tuple[np.ndarray,
 class Traffic:
     """`n` obstacles on `grid` at `speed` m/s; `positions` and `velocities` are (n, 2) arrays."""
 
-    def __init__(self, grid: GridMap, n: int, speed: float, noise_std: float, redraw_s: float,
-                 sensing: Sensing | None = None):
+    def __init__(self, grid: GridMap, n: int, speed: float, noise_std: float, redraw_s: float):
         self.grid, self.n = grid, int(n)
-        self.sensing = sensing or Sensing()
         self.n_random = self.n  # how many `spawn` places; `place` may set any other traffic
         self.speed, self.noise_std, self.redraw_s = float(speed), float(noise_std), float(redraw_s)
         self.positions = np.zeros((self.n, 2))
@@ -102,34 +101,8 @@ class Traffic:
         if blocked.any():
             self.velocities[blocked] = self._random_velocities(rng, int(blocked.sum()))
 
-    def sense(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """(positions, velocities) as own ship senses them now (`Sensing`; the true ones without noise)."""
-        return self.sensing.apply(self.positions, self.velocities, rng)
-
     def state(self) -> dict:
         return {"positions": self.positions.copy(), "velocities": self.velocities.copy(), "clock": self.clock}
-
-
-# ----- what own ship senses ------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Sensing:
-    """Gaussian noise on sensed traffic: std = `sigma` x `position_scale` m on positions and `sigma` x
-    `velocity_scale` m/s on velocities, i.e. sigma of the observation's own [-1, 1] scale (the Sci. Rep.
-    2025 study's sigma = 0, 0.1, 0.3). sigma = 0 draws nothing, so episodes stay as without it."""
-
-    sigma: float = 0.0
-    position_scale: float = 500.0  # m: EnvConfig.sensor_range
-    velocity_scale: float = 6.0  # m/s: the env's velocity scale (2 x own speed)
-
-    def __post_init__(self):
-        if not (np.isfinite(self.sigma) and self.sigma >= 0):
-            raise RivernavError(f"observation noise sigma must be a finite number >= 0, got {self.sigma}")
-
-    def apply(self, positions, velocities, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        if self.sigma == 0 or not len(positions):
-            return positions, velocities
-        noise = rng.normal(0.0, self.sigma, (2, *np.shape(positions)))
-        return positions + noise[0] * self.position_scale, velocities + noise[1] * self.velocity_scale
 
 
 # ----- vessel-like traffic -------------------------------------------------------------------------
@@ -156,7 +129,7 @@ class TrafficModel:
     risk_distance: float = 150.0  # m, DCPA under which a vessel sees a risk of collision with own ship
     risk_horizon: float = 180.0  # s, TCPA within which it acts
     detection_range: float = 500.0  # m, how far it looks for own ship
-    observation_noise: float = 0.0  # sigma, a share of the observation scale (see Sensing)
+    observation_noise: float = 0.0  # sigma, a share of the values' scale (rivernav.env.sensing); 0 = exact
 
     def __post_init__(self):
         if self.kind not in TRAFFIC_KINDS:
@@ -168,22 +141,32 @@ class TrafficModel:
             raise RivernavError(f"TrafficModel.non_yielding_share must be in [0, 1], got {self.non_yielding_share}")
         if self.ferries < 0 or self.ferry_speed <= 0 or not 0 <= self.lane_share < 1:
             raise RivernavError("TrafficModel needs ferries >= 0, ferry_speed > 0 and 0 <= lane_share < 1")
-        Sensing(self.observation_noise)  # checks sigma
+        checked_sigma(self.observation_noise, "TrafficModel.observation_noise")
 
 
-def make_traffic(grid: GridMap, config, speed: float, velocity_scale: float):
-    """The traffic of `config` (an EnvConfig) on `grid` for own ship at `speed` m/s."""
+def traffic_model(config) -> TrafficModel | None:
+    """`config.traffic` (an EnvConfig's) as a TrafficModel, or None for the paper's traffic."""
     model = getattr(config, "traffic", None)
     if isinstance(model, dict):  # a config read back from JSON or dataclasses.asdict
         model = TrafficModel(**{**model, "speed_range": tuple(model.get("speed_range", (0.3, 1.2)))})
     if model is not None and not isinstance(model, TrafficModel):
         raise RivernavError(f"EnvConfig.traffic must be None (the paper's traffic) or a TrafficModel, got {model!r}")
-    sigma = 0.0 if model is None else model.observation_noise
-    sensing = Sensing(sigma, config.sensor_range, velocity_scale)
+    return model
+
+
+def observation_noise(config) -> float:
+    """The sensing noise sigma of `config` (an EnvConfig): its traffic model's, 0 for the paper's traffic."""
+    model = traffic_model(config)
+    return 0.0 if model is None else model.observation_noise
+
+
+def make_traffic(grid: GridMap, config, speed: float):
+    """The traffic of `config` (an EnvConfig) on `grid` for own ship at `speed` m/s."""
+    model = traffic_model(config)
     if model is None or model.kind == "paper":
         return Traffic(grid, config.n_obstacles, config.obstacle_speed_ratio * speed, config.obstacle_noise,
-                       config.traffic_redraw_s, sensing)
-    return VesselTraffic(grid, config.n_obstacles, speed, model, sensing, config.clearance)
+                       config.traffic_redraw_s)
+    return VesselTraffic(grid, config.n_obstacles, speed, model, config.clearance)
 
 
 #: m between the centreline's points; cells averaged along it to smooth the staircase of grid steps.
@@ -273,7 +256,7 @@ LANE_RECOVERY = 0.05  # per step: a vessel pushed toward the centreline by land 
 class VesselTraffic:
     """Vessels that sail a fairway both ways, cross it as ferries, and give way to own ship (mostly).
 
-    Same interface as `Traffic` (spawn, place, step, sense, positions, velocities). Each step a vessel
+    Same interface as `Traffic` (spawn, place, step, positions, velocities). Each step a vessel
     steers for a point `lookahead` m ahead on its lane, the centreline offset toward its starboard bank
     (`lane_share` of the way to land); at the fairway's end it turns back. A ferry steers for the far
     bank of its crossing and turns back there. Placed (scripted) vessels hold their course. Any vessel
@@ -283,11 +266,9 @@ class VesselTraffic:
     that heading until its own course would pass clear (or the CPA is behind, or we are out of range).
     """
 
-    def __init__(self, grid: GridMap, n: int, own_speed: float, model: TrafficModel, sensing: Sensing | None = None,
-                 clearance: float = 50.0):
+    def __init__(self, grid: GridMap, n: int, own_speed: float, model: TrafficModel, clearance: float = 50.0):
         self.grid, self.n, self.n_random = grid, int(n), int(n)
         self.own_speed, self.model = float(own_speed), model
-        self.sensing = sensing or Sensing()
         self.clearance = float(clearance)
         self.fairway = Polyline(fairway_centreline(grid, self.clearance))
         # Lane offsets at the centreline's points, to each side: `lane_share` of the water out to the bank
@@ -452,10 +433,6 @@ class VesselTraffic:
         points, _, _ = self.fairway.frame(candidates)
         d = np.hypot(*(points - positions[:, None]).transpose(2, 0, 1))
         return candidates[np.arange(len(arc)), np.argmin(d, axis=1)]
-
-    def sense(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """(positions, velocities) as own ship senses them now (`Sensing`; the true ones without noise)."""
-        return self.sensing.apply(self.positions, self.velocities, rng)
 
     def state(self) -> dict:
         return {"positions": self.positions.copy(), "velocities": self.velocities.copy(), "clock": self.clock,
