@@ -112,3 +112,48 @@ def test_runner_scores_a_course_holding_ship_as_non_compliant():
 def test_designed_encounters_name_each_target():
     assert designed_encounters(imazu_case(2)) == {0: GIVE_WAY}
     assert designed_encounters(imazu_case(13)) == {0: HEAD_ON, 1: STAND_ON, 2: STAND_ON}
+
+
+# ----- the committed give-way manoeuvre -------------------------------------------------------------
+def test_manoeuvre_separations_sail_each_course_change_forward():
+    from rivernav.colregs_runs.navigation import manoeuvre_separations
+
+    ahead, closing = np.array([[450.0, 0.0]]), np.array([[-2 * SPEED, 0.0]])  # head-on, body frame
+    sep, crossed = manoeuvre_separations(ahead, closing, SPEED, [0.0, -np.pi / 2], np.deg2rad(30), 5.0, 180.0)
+    assert sep[0, 0] == pytest.approx(0.0, abs=1e-6)  # holding on: they meet
+    assert sep[1, 0] > 150.0  # a quarter turn to starboard opens the pass
+    assert not crossed.any()  # a head-on target's course line is never crossed ahead of it here
+
+
+def test_manoeuvre_separations_see_a_crossing_ahead_of_the_target():
+    from rivernav.colregs_runs.navigation import manoeuvre_separations
+
+    # A slow target 200 m to starboard, 100 m ahead, heading to our port side: holding course we pass its bow.
+    position, relative = np.array([[100.0, -200.0]]), np.array([[-SPEED, 0.5]])
+    _, crossed = manoeuvre_separations(position, relative, SPEED, [0.0, np.pi / 2], np.deg2rad(30), 5.0, 180.0)
+    assert crossed[0, 0] and not crossed[1, 0]  # turning to sail beside it never crosses its course line
+
+
+def test_give_way_commits_to_one_course_and_resumes_the_route_when_clear():
+    from rivernav.colregs_runs.navigation import MIN_HOLD_STEPS
+
+    policy = fusion()
+    head_on = observation([0.0, 450.0], [0.0, -SPEED])
+    assert policy(head_on) == HARD_STARBOARD and policy.last_rule == "give-way: manoeuvre"
+    course = policy.course
+    assert course < np.pi / 2 - np.deg2rad(29)  # at least 30 deg to starboard of north (CCW radians)
+    for _ in range(MIN_HOLD_STEPS - 1):  # the target still closing: the manoeuvre is held
+        policy(head_on)
+        assert policy.course == course
+    clear = observation([3000.0, 0.0], [0.0, 0.0])  # nothing in range any more
+    for _ in range(MIN_HOLD_STEPS):
+        policy(clear)
+    assert policy.course is None and policy.last_rule == "fusion"
+
+
+def test_a_head_on_target_never_gets_a_port_manoeuvre():
+    policy = fusion()
+    policy(observation([0.0, 450.0], [0.0, -SPEED]))
+    assert policy.course < np.pi / 2  # starboard of our north heading
+    policy.reset()
+    assert policy.course is None and policy.held == 0

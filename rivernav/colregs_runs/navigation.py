@@ -1,21 +1,28 @@
-"""A rule-aware hybrid: the hybrid's fusion, with the COLREG preference for starboard.
+"""A rule-aware hybrid: the hybrid's fusion, with COLREG manoeuvres for give-way and stand-on.
 
 `RuleAwareFusion` wraps the hybrid's `RouteFusion` (same DQN, same land and vessel shields). Each step it
-reads the three observed vessels from the state (relative position and velocity, body frame), classifies
-each one (`classify`, with the target's heading from its velocity over ground), and predicts per action
-the closest approach to each within `horizon` s if we held that action's new heading. Then:
+reads the three observed vessels from the state (relative position and velocity, body frame) and its
+own heading, and classifies each vessel (`classify`, with the target's heading from its velocity over
+ground). Then:
 
-- give-way (head-on, crossing with the target to starboard, overtaking; Rules 13-16): while holding
-  course would pass a closing give-way target closer than `risk_distance`, the hardest safe starboard
-  turn (30 deg a step: early and substantial, Rule 8(b) rather than a succession of small ones).
-  Afterwards actions that would bring a give-way target back within `risk_distance` stay dropped until
-  it has passed (Rule 8(d): pass at a safe distance,
-  Rule 15: do not cut back across its bow);
-- stand-on (crossing with the target to port; Rule 17(c)): no port turns while it is closing (however
-  far off its CPA); among the rest, the fusion's own choice (the vessel shield may still turn us
-  to starboard: Rule 17(b), the give-way vessel is not acting);
+- give-way (head-on, crossing with the target to starboard, overtaking; Rules 8, 13-16): when holding
+  course would pass a closing give-way target closer than `risk_distance` within `horizon` s, it picks
+  one manoeuvre and commits to it: a new course, the smallest alteration of at least
+  MIN_ALTERATION_DEG (Rule 8(b): substantial, not a succession of small ones) to starboard that passes
+  every observed vessel at `risk_distance` or more without crossing ahead of a crossing target
+  (Rules 14, 15), found by sailing each candidate course forward (`manoeuvre_separations`: own ship
+  turning at the env's fastest rate, the targets holding their velocities). A turn to port is a
+  candidate only when no vessel is head-on or on our port side as a stand-on encounter (Rules 14,
+  17(c)), and only after every starboard one. It holds that course (Rule 8(d), 16: until the
+  other is "finally past and clear") and hands back to the route's fusion once turning back toward
+  the route would itself pass every observed vessel at `risk_distance` (Rule 8(d)), at the earliest
+  after MIN_HOLD_STEPS steps;
+- stand-on (crossing with the target to port; Rule 17): no port turns while it is closing (however
+  far off its CPA); among the rest, the fusion's own choice (the vessel shield may still turn us to
+  starboard: Rule 17(b), the give-way vessel is not acting);
 - otherwise the fusion's choice (q-margin, then the route).
-The shields keep the last word: if the rule leaves no land- and vessel-safe action, the plain fusion acts.
+The land and vessel shields keep the last word on every step: a committed course is steered toward
+with the safe action nearest to it, and if the rule leaves no safe action, the plain fusion acts.
 """
 
 from __future__ import annotations
@@ -23,28 +30,79 @@ from __future__ import annotations
 import numpy as np
 
 from rivernav.colregs.cpa import cpa_tcpa
-from rivernav.colregs.encounters import ROLE, STAND_ON, classify, relative_bearing
+from rivernav.colregs.encounters import GIVE_WAY, HEAD_ON, ROLE, STAND_ON, classify, relative_bearing
 from rivernav.env import ACTION_TURNS
-from rivernav.env.observation import observed_obstacles
+from rivernav.env.observation import SLICES, TENTACLE_OFFSETS, decode, observed_obstacles, ray_ranges
 from rivernav.hybrid import HybridNavigator, action_approaches, heading_changes
 
 #: m. A pass closer than this counts as a risk to act on: 3 safe radii (the colregs module's RISK_DCPA_RADII).
 RULE_RISK_DISTANCE = 150.0
-#: s. How far ahead the rule looks: the hybrid's vessel shield horizon, twice over (120 s, 24 steps).
-RULE_HORIZON = 120.0
+#: s. How far ahead the rule looks: the hybrid's vessel shield horizon, three times over (180 s, 36 steps),
+#: so a crossing target entering the 500 m sensor range is judged over its whole approach.
+RULE_HORIZON = 180.0
+#: deg. The smallest alteration the give-way manoeuvre makes: the compliance check's "substantial"
+#: (rivernav.colregs.SUBSTANTIAL_CHANGE_DEG, Rule 8(b)).
+MIN_ALTERATION_DEG = 30.0
+#: deg. The largest: a turn of half a circle to starboard (a round turn's first half), or 90 deg to port.
+MAX_STARBOARD_DEG, MAX_PORT_DEG = 180.0, 90.0
+#: Steps a committed manoeuvre is held at least (30 s at the env's 5 s): long enough to be apparent.
+MIN_HOLD_STEPS = 6
+#: m. Land this near along a candidate course rules it out (the rays' range, 500 m, is the most it can be).
+LAND_CLEARANCE = 150.0
+
+
+def manoeuvre_separations(position, velocity, own_speed: float, changes, max_turn: float, dt: float,
+                          horizon: float) -> tuple[np.ndarray, np.ndarray]:
+    """Sail each candidate course change forward: (separations (C, K) m, crossed ahead (C, K) bool).
+
+    Body frame (own ship at the origin, bow along +x), observed vessels at `position` (K, 2) m with
+    relative `velocity` (K, 2) m/s (target minus own, own sailing `own_speed` along the bow). Own ship
+    turns toward each of `changes` (C,) rad (CCW positive) at most `max_turn` rad a step, then holds it,
+    each step `dt` s over `horizon` s; the targets hold their velocities. Separations are the closest
+    approach to each target; crossed ahead, whether own ship crossed a target's course line in front of
+    its bow (Rule 15).
+    """
+    changes = np.asarray(changes, dtype=float)
+    position, velocity = np.asarray(position, float), np.asarray(velocity, float)
+    n = max(int(np.ceil(horizon / dt)), 1)
+    steps = np.arange(1, n + 1)
+    heading = np.sign(changes)[:, None] * np.minimum(np.abs(changes)[:, None], steps[None] * max_turn)  # (C, n)
+    own = np.concatenate((np.zeros((len(changes), 1, 2)),
+                          np.cumsum(own_speed * dt * np.stack((np.cos(heading), np.sin(heading)), -1), axis=1)), 1)
+    ground = velocity + np.array([own_speed, 0.0])  # each target's own velocity
+    t = np.arange(n + 1) * dt
+    targets = position[None] + t[:, None, None] * ground[None]  # (n+1, K, 2)
+    rel = own[:, :, None, :] - targets[None]  # (C, n+1, K, 2): own ship seen from each target
+    separations = np.hypot(rel[..., 0], rel[..., 1]).min(axis=1)
+    course = ground / np.maximum(np.hypot(*ground.T), 1e-9)[:, None]  # (K, 2)
+    side = np.sign(course[:, 0] * rel[..., 1] - course[:, 1] * rel[..., 0])  # (C, n+1, K)
+    ahead = np.einsum("kj,cnkj->cnk", course, rel) > 0
+    flips = (side[:, 1:] != side[:, :-1]) & (side[:, 1:] != 0) & (side[:, :-1] != 0)
+    crossed = (flips & ahead[:, 1:] & ahead[:, :-1]).any(axis=1)
+    return separations, crossed
 
 
 class RuleAwareFusion:
-    """`base` (a RouteFusion) with the COLREG preferences above; `speed` m/s, `heading_step` rad."""
+    """`base` (a RouteFusion) with the COLREG manoeuvres above; `speed` m/s, `heading_step` rad, `dt` s."""
 
     def __init__(self, base, speed: float, heading_step: float, sensor_range: float, velocity_scale: float,
-                 risk_distance: float = RULE_RISK_DISTANCE, horizon: float = RULE_HORIZON):
+                 risk_distance: float = RULE_RISK_DISTANCE, horizon: float = RULE_HORIZON, dt: float = 5.0):
         self.base, self.speed = base, float(speed)
         self.turns = ACTION_TURNS * float(heading_step)  # rad, CCW positive: negative = starboard
+        self.max_turn = float(np.abs(self.turns).max())
         self.own_change = heading_changes(self.speed, float(heading_step))
         self.sensor_range, self.velocity_scale = float(sensor_range), float(velocity_scale)
-        self.risk_distance, self.horizon = float(risk_distance), float(horizon)
+        self.risk_distance, self.horizon, self.dt = float(risk_distance), float(horizon), float(dt)
+        step = float(heading_step)
+        self.starboard = -np.arange(np.deg2rad(MIN_ALTERATION_DEG), np.deg2rad(MAX_STARBOARD_DEG) + 1e-9, step)
+        self.port = np.arange(np.deg2rad(MIN_ALTERATION_DEG), np.deg2rad(MAX_PORT_DEG) + 1e-9, step)
+        self.course = None  # the committed manoeuvre's course (env heading, rad), None when following the route
+        self.held = 0  # steps the manoeuvre has been held
         self.last_rule = "none"  # which branch acted last: for tests and figures
+
+    def reset(self) -> None:
+        """Forget a committed manoeuvre (a new episode)."""
+        self.course, self.held = None, 0
 
     def encounters(self, obs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(classes (m,), per-action CPA (5, m) metres, TCPA now (m,) s) of the observed vessels."""
@@ -76,37 +134,96 @@ class RuleAwareFusion:
         ties = np.flatnonzero(np.isclose(errors, errors.min()))
         return int(ties[np.argmax(q[ties])])
 
+    # ----- the give-way manoeuvre ---------------------------------------------------------------
+    def clears(self, obs, kinds, changes) -> np.ndarray:
+        """(C,) bool: whether each course change passes every observed vessel at `risk_distance` or more
+        within the horizon, without crossing ahead of a crossing target it gives way to."""
+        position, velocity = observed_obstacles(obs, self.sensor_range, self.velocity_scale)
+        changes = np.atleast_1d(np.asarray(changes, dtype=float))
+        if not len(position):
+            return np.ones(len(changes), dtype=bool)
+        separation, crossed = manoeuvre_separations(position, velocity, self.speed, changes, self.max_turn, self.dt,
+                                                    self.horizon)
+        duty = np.array([k == GIVE_WAY for k in kinds], dtype=bool)
+        return (separation >= self.risk_distance).all(axis=1) & ~(crossed & duty).any(axis=1)
+
+    def land_free(self, obs, changes) -> np.ndarray:
+        """(C,) bool: no land within LAND_CLEARANCE along each course change (the nearest tentacle's range)."""
+        rays = ray_ranges(obs, self.sensor_range)
+        gap = np.abs(np.angle(np.exp(1j * (np.asarray(changes)[:, None] - TENTACLE_OFFSETS[None]))))
+        nearest = np.argsort(gap, axis=1)[:, :2]  # the two tentacles bracketing the course
+        return rays[nearest].min(axis=1) >= min(LAND_CLEARANCE, self.sensor_range)
+
+    def plan_manoeuvre(self, obs, kinds, closing) -> float | None:
+        """The give-way course change (rad, CCW positive): the smallest starboard alteration that clears,
+        then (if allowed) the smallest port one; None if none clears."""
+        port_allowed = not any(k in (HEAD_ON, STAND_ON) for k, c in zip(kinds, closing) if c)
+        candidates = np.concatenate((self.starboard, self.port if port_allowed else []))
+        ok = self.clears(obs, kinds, candidates) & self.land_free(obs, candidates)
+        return float(candidates[np.flatnonzero(ok)[0]]) if ok.any() else None
+
+    def steer(self, obs, heading: float, safe: np.ndarray) -> int:
+        """The safe action whose turn lands closest to the committed course."""
+        want = float(np.angle(np.exp(1j * (self.course - heading))))
+        miss = np.abs(self.turns - np.clip(want, -self.max_turn, self.max_turn))
+        return int(np.argmin(np.where(safe, miss, np.inf)))
+
     def __call__(self, obs) -> int:
         kinds, cpa, tcpa = self.encounters(obs)
         safe = self.safe_actions(obs)
+        heading = decode(obs, self.sensor_range, self.velocity_scale).heading
         closing = tcpa > 0
         give_way = closing & np.array([ROLE[k] == "give-way" for k in kinds], dtype=bool)
         stand_on = closing & np.array([k == STAND_ON for k in kinds], dtype=bool)
-        starboard_or_on = self.turns <= 0
-        hold = int(np.flatnonzero(self.turns == 0)[0])
+        if self.course is not None:
+            self.held += 1
+            back = self.route_bearing(obs)
+            if self.held >= MIN_HOLD_STEPS and self.clears(obs, kinds, [back])[0]:
+                self.reset()  # past and clear: back to the route
+            elif not self.clears(obs, kinds, [np.angle(np.exp(1j * (self.course - heading)))])[0]:
+                self.reset()  # the committed course no longer clears: choose again below
+        if self.course is None and give_way.any() and not self.clears(obs, kinds, [0.0])[0]:
+            change = self.plan_manoeuvre(obs, kinds, closing)
+            if change is not None:
+                self.course, self.held = heading + change, 0
+        if self.course is not None:
+            self.last_rule = "give-way: manoeuvre"
+            return self.steer(obs, heading, safe)
         if give_way.any():
             clears = cpa[:, give_way].min(axis=1) >= self.risk_distance
-            if not clears[hold]:  # holding on passes too close: alter to starboard, substantially
-                options = safe & (self.turns < 0)
-                if options.any():
-                    self.last_rule = "give-way: hardest safe starboard turn"
-                    return int(np.flatnonzero(options)[0])  # actions run from the hardest starboard turn
-            elif (safe & clears).any():
+            options = safe & clears
+            if options.any():
                 self.last_rule = "give-way: keep clear"
-                return self.choose(obs, safe & clears)
+                return self.choose(obs, options)
         if stand_on.any():
-            options = safe & starboard_or_on
+            options = safe & (self.turns <= 0)
             if options.any():
                 self.last_rule = "stand-on: no port turn"
                 return self.choose(obs, options)
         self.last_rule = "fusion"
         return self.base(obs)
 
+    def route_bearing(self, obs) -> float:
+        """Bearing (rad, CCW from the bow) of the point the route's fusion steers for: the next waypoint,
+        or the goal when none is left."""
+        target = np.asarray(obs, float)[SLICES["waypoints"]][:2]
+        if not target.any():
+            target = np.asarray(obs, float)[SLICES["goal"]][:2]
+        return float(np.arctan2(target[1], target[0]))
+
+
+class RuleAwareNavigator(HybridNavigator):
+    """The hybrid navigator whose policy, a `RuleAwareFusion`, forgets its manoeuvre at each new episode."""
+
+    def navigate(self, *args, **kw):
+        self.policy.reset()
+        return super().navigate(*args, **kw)
+
 
 def rule_aware_navigator(agent, env=None, **kw):
     """The hybrid (HybridNavigator.from_agent) with `RuleAwareFusion` as its policy."""
-    nav = HybridNavigator.from_agent(agent, env=env, **kw)
+    nav = RuleAwareNavigator.from_agent(agent, env=env, **kw)
     env = nav.env
     nav.policy = RuleAwareFusion(nav.policy, env.speed, env.config.heading_step, env.config.sensor_range,
-                                 env.velocity_scale)
+                                 env.velocity_scale, dt=env.config.dt)
     return nav
