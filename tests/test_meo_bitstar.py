@@ -106,3 +106,68 @@ def test_meo_bitstar_budgets_wall_time_by_default():
     assert MEOBITStar(config=BITStarConfig(clock="process")).clock == "process"
     with pytest.raises(ValueError, match="workers"):
         MEOBITStar(workers=0)
+
+
+@pytest.fixture(scope="module")
+def upstream_energy(bend, flow):
+    return PlanningProblem(bend, bend.default_goal, bend.default_start, cost=EnergyCost(flow), clearance=10.0)
+
+
+def lookahead_plan(problem, workers, budgets, batch_size=150):
+    planner = MEOBITStar(seed=3, workers=workers, lookahead=True, batch_size=batch_size)
+    for batches in budgets:
+        result = planner.plan(problem, Budget(batches=batches, seconds=120.0))
+    planner.executor.shutdown()
+    return result
+
+
+def test_lookahead_gives_the_same_route_on_one_and_two_workers_and_never_touches_land(upstream_energy, monkeypatch):
+    monkeypatch.setattr(meo, "MIN_PARALLEL_ROWS", 1)  # every chunked job through the executor, beside the search
+    one, two = (lookahead_plan(upstream_energy, w, [6]) for w in (1, 2))
+    assert one.solved and one.batches == two.batches == 6
+    np.testing.assert_array_equal(one.path, two.path)
+    assert one.cost == two.cost and one.edges_checked == two.edges_checked and one.samples == two.samples
+    assert one.cost_history[-1][1] == two.cost_history[-1][1]
+    path, grid = one.path, upstream_energy.grid
+    assert grid.segments_free(path[:-1], path[1:], upstream_energy.clearance).all()
+    assert one.cost == pytest.approx(upstream_energy.cost.path_cost(path), rel=1e-12)
+    assert one.extra["lookahead"] and one.extra["search_seconds"] > 0
+
+
+def test_a_lookahead_plan_resumed_in_three_calls_is_the_plan_of_one(upstream_energy):
+    whole, resumed = lookahead_plan(upstream_energy, 2, [6]), lookahead_plan(upstream_energy, 2, [2, 1, 3])
+    assert resumed.batches == 6
+    np.testing.assert_array_equal(whole.path, resumed.path)
+    assert whole.cost == resumed.cost and whole.edges_checked == resumed.edges_checked
+
+
+def test_a_prepared_batch_holds_the_tables_bit_star_builds_for_its_states(upstream_energy):
+    """The tables prepared before the search (from the states' positions and ids) are the ones BIT*'s
+    `NeighbourTables` builds from the tree once the batch is applied, and the prune really ran."""
+    planner = MEOBITStar(seed=3, workers=2, lookahead=True, batch_size=150)
+    planner.plan(upstream_energy, Budget(batches=4, seconds=120.0))
+    search = planner._search
+    prepared = planner._prepare(search)
+    assert np.isfinite(prepared.c_best) and prepared.c_best == search.batch_costs[-2]
+    before = len(search.tree)
+    meo.Lookahead.apply(search, prepared, planner.config)
+    rebuilt = meo.NeighbourTables(search.tree, upstream_energy, planner.config, search.sampler, search.cache,
+                                  search.edge_costs.traits, prepared.c_best, planner.work)
+    for name in ("knn", "c_hat", "useful", "free", "c_plus_h", "base_cost", "h_hat"):
+        np.testing.assert_array_equal(getattr(prepared.tables, name), getattr(rebuilt, name), err_msg=name)
+    assert rebuilt.checked == 0  # every edge the prepared pass checked was in the cache for the rebuild
+    if prepared.keep is not None:
+        assert len(search.tree) == prepared.keep.sum() + len(prepared.new_samples) < before + len(prepared.new_samples)
+
+
+def test_a_helper_queued_behind_a_busy_pool_thread_is_not_waited_for():
+    """While the lookahead's search holds the pool's only thread, a chunked job runs on the calling thread alone
+    and returns at once (its queued helper is cancelled, not waited for)."""
+    release = threading.Event()
+    with ThreadPoolExecutor(1) as pool:
+        busy = pool.submit(release.wait, 30.0)
+        work = meo.ThreadedWork(pool, 2)
+        tic = time.perf_counter()
+        assert work.share([lambda i=i: i for i in range(5)]) == list(range(5))
+        assert time.perf_counter() - tic < 5.0 and not busy.done()
+        release.set()

@@ -38,10 +38,15 @@ import itertools
 import time
 import weakref
 from concurrent.futures import Executor, ThreadPoolExecutor, wait
+from typing import NamedTuple
+
+import numpy as np
 
 from rivernav.errors import RivernavError
 from rivernav.planning.batch_work import SerialWork
-from rivernav.planning.bitstar import BITStar, BITStarConfig
+from rivernav.planning.bitstar import BITStar, BITStarConfig, _Batch
+from rivernav.planning.bitstar_batch import NeighbourTables
+from rivernav.planning.bitstar_queues import SearchQueues
 from rivernav.scheduler import submit
 
 # Fewer rows than this run in the calling thread: thread hand-off costs more than it saves (our choice: a
@@ -51,22 +56,26 @@ MIN_PARALLEL_ROWS = 8192
 
 
 class MEOBITStar(BITStar):
-    """BIT* with its batch work on an executor: `MEOBITStar(executor=None, workers=2, seed=0, ...)`.
+    """BIT* with its batch work on an executor: `MEOBITStar(executor=None, workers=2, seed=0, lookahead=False, ...)`.
 
     workers: threads working on each vectorised job, the calling thread included (`workers - 1` tasks go
     to the executor). executor: any `concurrent.futures.Executor`; None creates a `ThreadPoolExecutor` of
-    `workers - 1` threads owned by the planner.
+    `workers - 1` threads owned by the planner. lookahead: prepare each next batch while the search of the
+    current one runs (see `Lookahead`), so the search is the only serial part of the plan.
     """
 
     name = "MEO-BIT*"
     default_clock = "wall"  # CPU time would charge parallel work twice: see the module docstring
 
     def __init__(self, seed=0, executor: Executor | None = None, workers: int = 2, config: BITStarConfig | None = None,
-                 observer=None, **kw):
+                 observer=None, lookahead: bool = False, **kw):
         super().__init__(seed=seed, config=config, observer=observer, **kw)
         if int(workers) < 1:
             raise RivernavError(f"workers must be a positive number of threads, got {workers}")
+        if not isinstance(lookahead, (bool, np.bool_)):
+            raise RivernavError(f"lookahead must be True or False, got {lookahead!r}")
         self.workers = int(workers)
+        self.lookahead = bool(lookahead)
         owned = executor is None
         # The calling thread works on every job too, so an owned pool needs one thread fewer than `workers`.
         if executor is None:
@@ -75,16 +84,156 @@ class MEOBITStar(BITStar):
         if owned:
             weakref.finalize(self, self.executor.shutdown, wait=False)
         self.work = ThreadedWork(executor, self.workers)
+        self._prepared: PreparedBatch | None = None
+        self._last_batch = np.inf  # batches of the current call end here: no batch beyond it is prepared
+        self._search_seconds = 0.0
 
     def _new_search(self, problem):
         self.work.mapped_seconds = 0.0
+        self._prepared, self._search_seconds = None, 0.0
         return super()._new_search(problem)
 
     def _result(self, search):
         result = super()._result(search)
         # Wall seconds inside the chunked (parallelisable) jobs; batch_seconds minus this is the serial glue.
         result.extra["mapped_seconds"] = self.work.mapped_seconds
+        result.extra["search_seconds"] = self._search_seconds  # wall seconds in the batches' searches
+        result.extra["lookahead"] = self.lookahead
         return result
+
+    # ----- the lookahead: batch b + 1 prepared while batch b is searched ------------------------
+    def _run(self, search, clock, batches):
+        self._last_batch = np.inf if batches is None else search.batches + batches
+        super()._run(search, clock, batches)
+
+    def _start_batch(self, search):
+        if not self.lookahead:
+            return super()._start_batch(search)
+        prepared, self._prepared = self._prepared or self._prepare(search), None
+        tic = time.perf_counter()
+        Lookahead.apply(search, prepared, self.config)
+        search.samples += len(prepared.new_samples)
+        search.edges_checked += prepared.tables.checked
+        queues = self._batch_queues(search, prepared.tables)
+        search.batch_seconds += time.perf_counter() - tic
+        return _Batch(prepared.tables, queues, prepared.new_samples, prepared.c_best)
+
+    def _batch_queues(self, search, tables):
+        """The queues that search a batch's tables, made as BIT* makes them (its compiled loop where it runs one)."""
+        hook = getattr(self, "_queues", None)
+        if hook is not None:
+            return hook(search, tables)
+        compiled = getattr(self, "_compiled", None)
+        if compiled is not None and compiled(search):
+            from rivernav.planning.bitstar_search import CompiledQueues
+
+            traits = search.edge_costs.traits
+            return CompiledQueues(search.tree, tables, traits.turn_rate, traits.turning)
+        return SearchQueues(search.tree, tables, search.best, record=self.observer is not None)
+
+    def _search_batch(self, search, batch, clock):
+        if not self.lookahead or search.batches + 1 >= self._last_batch:
+            return self._timed_search(search, batch, clock)
+        if self.workers == 1:  # the same two steps, one after the other
+            finished = self._timed_search(search, batch, clock)
+            self._prepared = self._prepare(search, ahead=1)
+            return finished
+        # The search runs on a pool thread while this one prepares the next batch; a chunked job's helper task
+        # queues behind the search and joins the preparation as soon as the search is done.
+        searching = submit(self.executor, self._timed_search, search, batch, clock, kind="compute")
+        try:
+            self._prepared = self._prepare(search, ahead=1)
+        finally:
+            wait([searching])
+        return searching.result()
+
+    def _timed_search(self, search, batch, clock) -> bool:
+        tic = time.perf_counter()
+        try:
+            return super()._search_batch(search, batch, clock)
+        finally:
+            self._search_seconds += time.perf_counter() - tic
+
+    def _prepare(self, search, ahead: int = 0) -> PreparedBatch:
+        """Batch `search.batches + ahead`, prepared from what the search knew before the batch before it."""
+        tic = time.perf_counter()
+        prepared = Lookahead.prepare(search, search.batches + ahead, self.config, self.work)
+        search.batch_seconds += time.perf_counter() - tic
+        return prepared
+
+
+class StateSet(NamedTuple):
+    """The states a prepared batch's tables are built over (what `NeighbourTables` reads of a tree)."""
+
+    X: np.ndarray
+    ids: np.ndarray
+
+
+class PreparedBatch(NamedTuple):
+    """A batch prepared ahead: its prune mask, new samples, and neighbour tables over the states it makes."""
+
+    keep: np.ndarray | None  # states kept by the prune, over the tree's rows before the batch (None: no prune)
+    c_best: float  # the best cost the batch's informed set, prune and edge tests use
+    new_samples: np.ndarray
+    states: StateSet
+    tables: NeighbourTables
+
+
+class Lookahead:
+    """Batch b's sampling, prune and edge tables from c_best as it was after batch b - 2, not b - 1.
+
+    BIT* starts batch b from the best cost after batch b - 1, so batch b cannot be prepared before that
+    batch's search ends. One batch later, the best cost of the informed set is already known when batch
+    b - 1's search starts, and nothing else a batch's preparation reads depends on that search: the samples
+    (an rng stream no search touches), which states the prune keeps (their positions and the cost), and the
+    neighbour tables (positions, stable ids, lower bounds, the edge cache, which no search writes). So batch
+    b is prepared while batch b - 1 is searched. The informed set it samples is the previous batch's, a
+    superset of BIT*'s: its samples stay uniform over a set holding every better path, and the edges it
+    finds useful include all BIT*'s would (the search re-tests each edge against the current c_best). The
+    vertices the prune turns back into samples depend on the tree, so they are chosen when the batch is
+    applied, after the search. The prune runs when at least `prune_fraction` of the states can go (BIT*
+    also counts the vertices it would demote, which the lookahead cannot know in advance).
+
+    Everything is a function of the batch number and the search's state, never of the threads or of when
+    the preparation ran, so 1 and 2 workers give the same route and cost, and a plan resumed in several
+    calls gives the plan of one call.
+    """
+
+    @staticmethod
+    def prepare(search, b: int, config: BITStarConfig, work) -> PreparedBatch:
+        c = search.batch_costs[b - 2] if b >= 2 else np.inf
+        tree = search.tree
+        keep = None
+        if config.prune and np.isfinite(c) and c < search.pruned_for:
+            search.pruned_for = c
+            keep_state = search.sampler.focal_sum(tree.X) < c + _tolerance(c)
+            keep_state[:2] = True
+            if (~keep_state).sum() >= config.prune_fraction * len(tree):
+                keep = keep_state
+        new = search.sampler.sample(int(config.batch_size), search.rng, c)
+        kept_X, kept_ids = (tree.X, tree.ids) if keep is None else (tree.X[keep], tree.ids[keep])
+        states = StateSet(np.concatenate((kept_X, new)),
+                          np.concatenate((kept_ids, np.arange(tree.next_id, tree.next_id + len(new)))))
+        tables = NeighbourTables(states, search.problem, config, search.sampler, search.cache,
+                                 search.edge_costs.traits, c, work)
+        return PreparedBatch(keep, c, new, states, tables)
+
+    @staticmethod
+    def apply(search, prepared: PreparedBatch, config: BITStarConfig) -> None:
+        """Prune the tree as prepared (demoting the vertices it must now) and add the batch's samples."""
+        tree, c = search.tree, prepared.c_best
+        if prepared.keep is not None:
+            h_hat = search.problem.cost.lower_bound(tree.X, np.repeat(tree.X[1:2], len(tree), 0))
+            keep_vertex = tree.in_tree() & prepared.keep & (tree.g + h_hat <= c + _tolerance(c))
+            keep_vertex[0] = True
+            tree.prune(prepared.keep, keep_vertex)
+        tree.add_samples(prepared.new_samples)
+        if not (np.array_equal(tree.X, prepared.states.X) and np.array_equal(tree.ids, prepared.states.ids)):
+            raise RivernavError("a prepared batch does not match the tree it is applied to (a MEO-BIT* bug)")
+
+
+def _tolerance(c: float) -> float:
+    return 1e-9 * max(c, 1.0)  # BIT*'s prune tolerance (`BITStar._prune`)
 
 
 class ThreadedWork(SerialWork):
@@ -122,8 +271,12 @@ class ThreadedWork(SerialWork):
         try:
             work()
         finally:
-            wait(helpers)  # never leave a worker writing into a batch that has moved on
-        for f in helpers:
+            # A helper not started yet (its thread is busy, e.g. with the lookahead's search) has nothing left to
+            # claim: it is cancelled, not waited for (`wait` would wait for its thread to notice). A started one
+            # is waited for: never leave a worker writing into a batch that has moved on.
+            started = [f for f in helpers if not f.cancel()]
+            wait(started)
+        for f in started:
             f.result()  # re-raises a worker's exception
         self.mapped_seconds += time.perf_counter() - tic
         return results
