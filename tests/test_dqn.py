@@ -459,3 +459,46 @@ def test_the_agent_leaves_torchs_thread_setting_alone():
         assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(before)
+
+
+# --- the fast paths of training keep its answers ---
+
+def test_two_trainings_with_the_same_seed_end_with_identical_weights():
+    from rivernav.env import EnvConfig, RiverEnv
+
+    make_env = lambda: RiverEnv(EnvConfig(map_name="river_bend", n_obstacles=3))  # noqa: E731
+    config = DQNConfig(total_steps=300, learning_starts=50, train_freq=2, eval_interval=150, eval_episodes=2,
+                       target_sync_interval=20)
+    first, second = (train(make_env, config, seed=3, progress=False) for _ in range(2))
+    other = train(make_env, config, seed=4, progress=False)
+    for a, b in zip(first.agent.online.state_dict().values(), second.agent.online.state_dict().values(), strict=True):
+        assert torch.equal(a, b)
+    assert first.agent.gradient_steps == 126  # one per 2 steps from step 50 on: the learner did run
+    pd.testing.assert_frame_equal(first.episodes, second.episodes)
+    assert not torch.equal(first.agent.online.linears[0].weight, other.agent.online.linears[0].weight)
+
+
+def test_the_numpy_greedy_action_is_the_torch_argmax_on_the_live_weights():
+    agent = DQNAgent(36, 5, DQNConfig(init="he"), seed=0)
+    rng = np.random.default_rng(1)
+    obs = rng.uniform(-1, 1, (300, 36)).astype(np.float32)
+    for _ in range(2):  # before and after learning steps, which change the weights in place
+        q = agent.q_values(obs)
+        clear = np.sort(q, axis=1)[:, -1] - np.sort(q, axis=1)[:, -2] > 1e-4 * np.abs(q).max()
+        assert clear.sum() > 250
+        assert [agent.numpy_greedy(o) for o in obs[clear]] == list(np.argmax(q[clear], axis=1))
+        for i in range(64):
+            agent.observe(obs[i], i % 5, float(i % 3), obs[i + 1], False, False)
+        for _ in range(20):
+            agent.learn()
+    agent.epsilon = 0.0
+    assert agent.act(obs[0]) == agent.numpy_greedy(obs[0])
+
+
+def test_learning_leaves_denormals_as_they_were():
+    agent = DQNAgent(4, 5, DQNConfig(hidden_sizes=(8,), batch_size=2), seed=0)
+    for _ in range(4):
+        agent.observe(np.zeros(4, np.float32), 1, 1.0, np.zeros(4, np.float32), False, False)
+    agent.learn()
+    tiny = torch.tensor([1e-40], dtype=torch.float32)
+    assert float(tiny * 1.0) > 0  # outside learn(), denormals are kept (flushing is learn's own setting)

@@ -508,3 +508,45 @@ def test_the_navigator_surface_senses_only_traffic_within_range():
     seen[:] = 0.0  # a copy: the navigator cannot move the traffic
     assert env.traffic.positions[0, 1] == 750.0
     np.testing.assert_allclose(env.route_ahead(100.0, 50.0), [(1200.0, 500.0), (1200.0, 550.0)])
+
+
+# --- the compiled tentacles and the remembered routes ---
+
+def test_tentacles_equal_the_grids_ray_cast_to_the_last_bit():
+    from rivernav.env.observation import TENTACLE_OFFSETS, tentacle_ranges
+
+    grid = load_map("achao")
+    rng = np.random.default_rng(0)
+    points = np.column_stack((rng.uniform(-60, grid.width + 60, 400), rng.uniform(-60, grid.height + 60, 400)))
+    points[:100] = np.round(points[:100] / grid.resolution) * grid.resolution  # on grid lines and corners
+    points = np.vstack((points, grid.sample_free(400, rng)))
+    headings = rng.uniform(-math.pi, math.pi, len(points))
+    headings[:200] = rng.integers(-4, 5, 200) * math.pi / 4  # along and diagonal to the axes
+    for sensor_range in (500.0, 137.5):
+        for p, h in zip(points, headings, strict=True):
+            fast = tentacle_ranges(grid, p, h, sensor_range)
+            reference = grid.ray_distances(p[None], (h + TENTACLE_OFFSETS)[None], sensor_range)[0]
+            assert np.array_equal(fast, reference), (p, h)
+    assert (fast >= 0).all() and (fast <= sensor_range).all()
+
+
+def test_the_route_planner_answers_a_known_route_from_memory():
+    from rivernav.env.physics import RoutePlanner
+    from rivernav.planning import PlanningProblem
+
+    grid, planner = load_map("river_bend"), RoutePlanner()
+    start, goal = grid.sample_free(2, np.random.default_rng(2), 30.0)
+    first = planner.plan(PlanningProblem(grid, tuple(start), tuple(goal), clearance=30.0))
+    again = planner.plan(PlanningProblem(grid, tuple(start), tuple(goal), clearance=30.0))
+    assert again is first and first.solved and not first.path.flags.writeable
+    fresh = RoutePlanner().astar.plan(PlanningProblem(grid, tuple(start), tuple(goal), clearance=30.0))
+    assert np.array_equal(fresh.path, first.path)
+
+
+def test_a_replayed_episode_seed_gives_the_same_episode():
+    env = RiverEnv(EnvConfig(map_name="river_bend"))
+    actions = [2, 3, 1, 2, 2, 4, 0, 2] * 5
+    first, again = rollout(env, 11, actions), rollout(env, 11, actions)  # the second one's route from memory
+    assert len(first) == len(again)
+    for (obs_a, *rest_a), (obs_b, *rest_b) in zip(first, again, strict=True):
+        assert np.array_equal(obs_a, obs_b) and rest_a == rest_b

@@ -58,10 +58,40 @@ class DQNAgent:
         return int(np.argmax(self.q_values(obs)))
 
     def act(self, obs: np.ndarray, greedy: bool = False) -> int:
-        """The greedy action, or with probability epsilon (unless `greedy`) a uniformly random one."""
-        if not greedy and self.rng.random() < self.epsilon:
+        """The greedy action, or with probability epsilon (unless `greedy`) a uniformly random one.
+
+        While exploring (`greedy=False`, the training loop) the exploiting action comes from
+        `numpy_greedy`, the same weights run through NumPy: one observation costs a few microseconds there
+        against tens through torch's dispatcher. `greedy=True` is exactly `self(obs)`, the torch forward
+        that evaluation and the navigators use.
+        """
+        if greedy:
+            return self(obs)
+        if self.rng.random() < self.epsilon:
             return int(self.rng.integers(self.n_actions))
-        return self(obs)
+        return self.numpy_greedy(obs)
+
+    def numpy_greedy(self, obs: np.ndarray) -> int:
+        """argmax of the online network's Q-values for one observation, computed in float32 NumPy on views
+        of the live torch weights (no copy: every optimiser step is seen at once). It equals `self(obs)`
+        except where two Q-values tie to float32 rounding (the two libraries sum in different orders)."""
+        x = np.asarray(obs, np.float32)
+        layers = self._numpy_layers()
+        for weight, bias in layers[:-1]:
+            x = weight @ x
+            x += bias
+            np.maximum(x, 0.0, out=x)
+        weight, bias = layers[-1]
+        return int(np.argmax(weight @ x + bias))
+
+    def _numpy_layers(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(weight, bias) NumPy views of the online network's Linear layers, rebuilt if a tensor was replaced."""
+        params = list(self.online.parameters())
+        key = tuple(p.data_ptr() for p in params)
+        if getattr(self, "_layer_key", None) != key:
+            views = [p.detach().numpy() for p in params]
+            self._layers, self._layer_key = list(zip(views[::2], views[1::2], strict=True)), key
+        return self._layers
 
     # --- experience and exploration ---
     def observe(self, obs, action: int, reward: float, next_obs, terminated: bool, truncated: bool) -> None:
@@ -93,7 +123,7 @@ class DQNAgent:
     def learn(self, batch: Batch | None = None) -> float:
         """One gradient step on `batch` (default: a minibatch from the buffer); returns the loss before it."""
         batch = batch if batch is not None else self.buffer.sample(self.config.batch_size, self.rng)
-        with torch_threads(self.config.torch_threads):
+        with torch_threads(self.config.torch_threads), flushed_denormals():
             loss = self.td_loss(batch)
             self.optimizer.zero_grad(set_to_none=True)
             loss.backward()
@@ -187,3 +217,19 @@ def torch_threads(n: int):
         yield
     finally:
         torch.set_num_threads(previous)
+
+
+@contextmanager
+def flushed_denormals():
+    """Denormal floats flushed to zero inside the block (torch.set_flush_denormal), off again after.
+
+    Adam's running moments of weights whose gradient is often exactly zero (inputs that are zero in most
+    states: empty obstacle and waypoint slots) decay geometrically through the denormal range, where
+    every CPU operation on them is many times slower; flushed, they are zero instead. The values below
+    1.2e-38 that this drops change no update that matters.
+    """
+    torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        torch.set_flush_denormal(False)

@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from rivernav.maps import GridMap
 
@@ -98,10 +99,69 @@ def observe(
     obs[6 : 6 + 2 * k] = scaled[1 : 1 + k].ravel()
     if m:
         obs[16 : 16 + 4 * m] = np.hstack((scaled[1 + k : 1 + k + m], scaled[1 + k + m :])).ravel()
-    rays = grid.ray_distances(position[None, :], (heading + TENTACLE_OFFSETS)[None, :], sensor_range)[0]
+    rays = tentacle_ranges(grid, position, heading, sensor_range)
     obs[28:36] = 2 * rays / sensor_range - 1
     obs = np.clip(obs, -1.0, 1.0).astype(np.float32)  # float32 of a value in [-1, 1] stays in [-1, 1]
     return obs, {"rays": rays, "seen": seen, "waypoints": waypoints}
+
+
+def tentacle_ranges(grid: GridMap, position: np.ndarray, heading: float, sensor_range: float) -> np.ndarray:
+    """Metres to land along the eight tentacles (`TENTACLE_NAMES` order), capped at `sensor_range`.
+
+    Equal, to the last bit, to `grid.ray_distances(position[None], (heading + TENTACLE_OFFSETS)[None],
+    sensor_range)[0]`: the same grid-line crossings and the same float arithmetic, compiled, walking each
+    axis's lines outwards and stopping at its first blocked cell instead of testing every line in range.
+    """
+    angles = heading + TENTACLE_OFFSETS
+    blocked = grid.padded_south_up(0.0)
+    origin = grid.to_cell_coords(position[None, :])[0]
+    steps = _ray_steps(blocked.flat, blocked.h, blocked.w, origin[0], origin[1], np.cos(angles), np.sin(angles),
+                       sensor_range / grid.resolution)
+    return steps * grid.resolution
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _ray_steps(flat, h, w, ou, ov, du, dv, max_steps):
+    """Cells from (ou, ov) along each unit direction (du[i], dv[i]) to the first blocked cell, at most max_steps.
+
+    Lines of constant u fix the entered column (the row is where the ray crosses the line), lines of constant
+    v the entered row; the nearest blocked crossing of either family ends the ray, and a blocked start cell
+    gives 0 (`rivernav.maps.raster.ray_cast`, written one ray and one line at a time).
+    """
+    lines = int(math.ceil(max_steps)) + 1
+    out = np.empty(len(du))
+    start_blocked = _blocked_at(flat, h, w, int(math.floor(ov)), int(math.floor(ou)))
+    for i in range(len(du)):
+        first = min(_first_crossing(flat, h, w, ou, ov, du[i], dv[i], lines, True),
+                    _first_crossing(flat, h, w, ov, ou, dv[i], du[i], lines, False))
+        out[i] = min(0.0 if start_blocked else first, max_steps)
+    return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _first_crossing(flat, h, w, o, o_across, d, d_across, lines, fixes_column):
+    """Ray parameter t of the first blocked cell entered across the lines of one axis (inf if none in range).
+
+    Along one axis t grows with every line, so the first blocked crossing is that axis's nearest one."""
+    forward = d > 0
+    base = math.floor(o)
+    for j in range(lines):
+        line = base + 1 + j if forward else base - j
+        t = (line - o) / d
+        if not math.isfinite(t):
+            return math.inf
+        entered = int(line - (0.0 if forward else 1.0))
+        across = int(math.floor(o_across + t * d_across))
+        row, col = (across, entered) if fixes_column else (entered, across)
+        if _blocked_at(flat, h, w, row, col):
+            return t
+    return math.inf
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _blocked_at(flat, h, w, row, col):
+    """`rivernav.maps.raster.PaddedGrid.at` for one cell: off the grid reads the blocked border."""
+    return flat[(min(max(row, -1), h) + 1) * (w + 2) + min(max(col, -1), w) + 1]
 
 
 def ray_ranges(obs: np.ndarray, sensor_range: float) -> np.ndarray:
