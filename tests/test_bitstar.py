@@ -14,6 +14,7 @@ from rivernav.energy import EnergyCost, LengthCost
 from rivernav.flow import FlowField
 from rivernav.planning import BITStar, Budget, InformedSampler, PlanningProblem, Status, reference_optimum
 from rivernav.planning.bitstar_batch import cost_traits, neighbour_count, turn_angle
+from rivernav.planning.bitstar_search import DONE, CompiledQueues
 from rivernav.planning.edge_cache import EdgeCache, find
 
 
@@ -115,6 +116,7 @@ def test_batch_tables_match_an_edge_by_edge_reference(bend, energy, warm):
     cost = EnergyCost(FlowField.from_map(bend, mean_current=1.0)) if energy else LengthCost()
     problem = PlanningProblem(bend, bend.default_start, bend.default_goal, cost=cost, clearance=10.0)
     planner = BITStar(seed=4, batch_size=150)
+    planner.lazy_until_solution = False  # every useful edge checked by the pass (lazy tables: the next test)
     if warm:
         # a finite c_best, and caches holding earlier batches
         assert planner.plan(problem, Budget(batches=2, seconds=60.0)).solved
@@ -148,6 +150,62 @@ def test_batch_tables_match_an_edge_by_edge_reference(bend, energy, warm):
         assert np.isinf(priced[~free]).all()
     else:
         assert batch.base_cost is batch.c_hat
+
+
+def test_lazy_tables_leave_unseen_edges_to_the_search_which_checks_them_exactly(bend):
+    """Before a solution exists the pass leaves the collision result of edges the cache does not hold to the
+    compiled search; what the pass fills and what the search checks both equal the exact segment check."""
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal, clearance=10.0)
+    planner = BITStar(seed=4, batch_size=150)
+    search = planner._new_search(problem)
+    planner._add_samples(search, planner._draw(search, 150))
+    batch = planner._tables(search)
+    X = search.tree.X
+    u, j = np.indices(batch.raw_idx.shape)
+    exact = np.zeros(batch.knn.shape, bool)
+    exact[batch.useful] = bend.segments_free(X[u[batch.useful]], X[batch.knn[batch.useful]], problem.clearance)
+    np.testing.assert_array_equal(batch.unchecked, batch.useful)  # a cold cache: every useful edge is unseen
+    assert not batch.free.any() and batch.checked == 0
+    queues = CompiledQueues(search.tree, batch, None, False)
+    while queues.run(search.best.cost) != DONE:
+        search.best.cost = float(search.tree.g[1])  # as BITStar._improve does
+    checked = batch.useful & ~batch.unchecked
+    assert 0 < checked.sum() < batch.useful.sum() / 3  # the search read a small share of the table
+    np.testing.assert_array_equal(batch.free[checked], exact[checked])
+    keys, free = queues.finish()
+    assert len(keys) == len(np.unique(keys))  # each undirected edge checked once
+    ids = search.tree.ids
+    pairs = {k: f for k, f in zip(EdgeCache.key(ids[u[checked]], ids[batch.knn[checked]]).tolist(),
+                                  exact[checked].tolist())}
+    assert dict(zip(keys.tolist(), free.tolist())) == pairs
+    assert np.isfinite(search.tree.g[1])  # and the search reached the goal
+
+
+def test_compiled_search_equals_the_python_search(bend):
+    """The compiled loop pops, rewires and propagates as the Python queues do: the same path, cost and
+    number of edges popped per batch, for length (lazy first batch and all) and for energy with turning."""
+    energy = EnergyCost(FlowField.from_map(bend, mean_current=1.0))
+    for cost in (LengthCost(), energy):
+        problem = PlanningProblem(bend, bend.default_start, bend.default_goal, cost=cost, clearance=10.0)
+        for seed in (0, 1):
+            runs = []
+            for compiled in (False, True):
+                popped = []
+                planner = BITStar(seed=seed, batch_size=120)
+                planner.compiled_search = compiled
+                close = planner._close_batch
+
+                def note(search, batch, close=close, popped=popped, compiled=compiled):
+                    assert isinstance(batch.queues, CompiledQueues) == compiled
+                    popped.append((batch.queues.popped, batch.queues.queue_peak))
+                    close(search, batch)
+
+                planner._close_batch = note
+                result = planner.plan(problem, Budget(batches=6))
+                runs.append((result, popped))
+            (a, pa), (b, pb) = runs
+            assert a.solved and a.cost == b.cost and np.array_equal(a.path, b.path)
+            assert pa == pb and len(pa) == 6
 
 
 def test_a_zero_per_metre_bound_is_taken_as_zero(bend):

@@ -246,8 +246,8 @@ def load_compiled_loops() -> None:
         return
     from rivernav import track_time
     from rivernav.maps import raster
-    from rivernav.planning import batch_edges, edge_cache
+    from rivernav.planning import batch_edges, bitstar_search, edge_cache
 
-    for module in (batch_edges, edge_cache, track_time, raster):
+    for module in (batch_edges, bitstar_search, edge_cache, track_time, raster):
         module.warm_up()
     _loaded = True

@@ -70,6 +70,7 @@ class Tables(NamedTuple):
     free: np.ndarray  # collision-free (False where not useful)
     c_plus_h: np.ndarray  # c^ + h^(v) (inf where not useful)
     base_cost: np.ndarray  # turn-free true cost (inf: not useful or blocked; unpriced slots left to cost jobs)
+    unchecked: np.ndarray  # collision result unknown (lazy tables, see `edge_pass`); (0, 0): eager, all known
 
 
 @njit(nogil=True, cache=True)
@@ -77,6 +78,10 @@ def edge_pass(rows, nb, states, blocked, cache, best, need_cost, out):
     """Fill the given rows of the `Tables` out (base_cost only if need_cost) and, for pairs they own, the
     reverse slots in other rows; slots left for cost jobs are priced by the caller. Every slot is written by
     exactly one block, so the tables need no initialising (np.empty).
+
+    Lazy tables (out.unchecked of shape (n, k), only without costs to price): a useful edge the cache does
+    not hold is left unchecked (free False, unchecked True) for the search to check when it reads the
+    result (`bitstar_search`); every slot is then its row's own.
 
     nb: `Neighbours`; states: `States`; blocked: `Blocked`; cache: `Cache`; best: c_best.
     Returns (new collision keys, their results, cost jobs (m, 5)).
@@ -88,9 +93,12 @@ def edge_pass(rows, nb, states, blocked, cache, best, need_cost, out):
     new_free = np.empty(len(rows) * k, np.bool_)
     jobs = np.empty((len(rows) * k, 5), np.int64)
     n_new = n_jobs = 0
+    lazy = out.unchecked.shape[0] > 0
     for u in rows:
         for j in range(k):
             v = idx[u, j]
+            if lazy:
+                out.unchecked[u, j] = False
             valid = _valid(u, v, n)
             out.knn[u, j] = v if valid else 0
             c = _heuristic(u, j, nb) if valid else np.inf
@@ -104,6 +112,9 @@ def edge_pass(rows, nb, states, blocked, cache, best, need_cost, out):
             out.c_plus_h[u, j] = c + states.h_hat[v]
             key = min(ids[u], ids[v]) << ID_BITS | max(ids[u], ids[v])
             at = find(cache.keys, key)
+            if at < 0 and lazy:
+                out.free[u, j], out.unchecked[u, j] = False, True
+                continue
             if at < 0:  # an unseen segment: checked once, by the pair's owner, which fills both slots
                 jr = _reverse_slot(nb, states, best, u, v, n)
                 if jr >= 0 and ids[v] < ids[u]:
@@ -151,7 +162,7 @@ def warm_up() -> None:
               States(np.zeros(2), np.zeros(2), np.arange(2, dtype=np.int64), np.array([[0.5, 0.5], [1.5, 0.5]])),
               Blocked(np.zeros(16, dtype=bool), 2, 2), Cache(table.keys, table.values), np.inf, True,
               Tables(np.zeros((2, 1), np.int64), values, np.zeros((2, 1), bool), np.zeros((2, 1), bool),
-                     values.copy(), values.copy()))
+                     values.copy(), values.copy(), np.zeros((2, 1), bool)))
 
 
 @njit(nogil=True, cache=True, inline="always")

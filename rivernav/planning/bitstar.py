@@ -55,6 +55,7 @@ from rivernav.planning.base import (
 from rivernav.planning.batch_work import BatchWork, SerialWork
 from rivernav.planning.bitstar_batch import EdgeCosts, NeighbourTables, cost_traits
 from rivernav.planning.bitstar_queues import SearchQueues
+from rivernav.planning.bitstar_search import DONE, IMPROVED, CompiledQueues
 from rivernav.planning.bitstar_tree import Incumbent, Tree
 from rivernav.planning.edge_cache import EdgeCache
 from rivernav.planning.sampling import InformedSampler
@@ -143,7 +144,7 @@ class _Batch:
     """One batch: its implicit graph (neighbour tables) and the queues that search it."""
 
     tables: NeighbourTables
-    queues: SearchQueues
+    queues: SearchQueues | CompiledQueues
     new_samples: np.ndarray  # (B, 2) the samples this batch drew
     c_best_at_start: float  # the informed set the batch sampled from
 
@@ -158,6 +159,12 @@ class BITStar:
     name = "BIT*"
     default_clock = "process"
     default_budget = Budget(batches=20)
+    # The batch search runs as one compiled loop (`bitstar_search`) unless an observer records the queues or
+    # the cost's turn is not rate x angle; False: always the Python queues (`bitstar_queues`), same results.
+    compiled_search = True
+    # Until a solution exists every edge could help: the compiled search then checks an edge the cache does not
+    # hold when it first reads it, instead of the edge pass checking all of them up front (exact costs only).
+    lazy_until_solution = True
 
     def __init__(self, seed: int | np.random.Generator = 0, config: BITStarConfig | None = None, observer=None, **kw):
         if "max_batches" in kw:
@@ -229,6 +236,7 @@ class BITStar:
                 return
             batch = self._start_batch(search)
             finished = self._search_batch(search, batch, clock)
+            self._close_batch(search, batch)
             self._settle(search)
             search.tree.mark_expanded(batch.queues.expanded)
             if self.observer is not None:
@@ -254,16 +262,35 @@ class BITStar:
         self._add_samples(search, new)
         c_best = search.best.cost
         tables = self._tables(search)
-        queues = SearchQueues(search.tree, tables, search.best, record=self.observer is not None)
+        if self._compiled(search):
+            traits = search.edge_costs.traits
+            queues = CompiledQueues(search.tree, tables, traits.turn_rate, traits.turning)
+        else:
+            queues = SearchQueues(search.tree, tables, search.best, record=self.observer is not None)
         search.batch_seconds += time.perf_counter() - tic
         return _Batch(tables, queues, new, c_best)
 
+    def _compiled(self, search: _Search) -> bool:
+        """Whether this search's batches run the compiled loop (see `compiled_search`)."""
+        traits = search.edge_costs.traits
+        return self.compiled_search and self.observer is None and (not traits.turning or traits.turn_rate is not None)
+
     def _tables(self, search: _Search) -> NeighbourTables:
         """The implicit graph of the search's states as they are now (one batch's neighbour tables)."""
+        lazy = self.lazy_until_solution and self._compiled(search) and not np.isfinite(search.best.cost)
         tables = NeighbourTables(search.tree, search.problem, self.config, search.sampler, search.cache,
-                                 search.edge_costs.traits, search.best.cost, self.work)
+                                 search.edge_costs.traits, search.best.cost, self.work, lazy=lazy)
         search.edges_checked += tables.checked
         return tables
+
+    def _close_batch(self, search: _Search, batch: _Batch) -> None:
+        """After a compiled search: the tree's children sets brought up to date, and the edges it checked
+        lazily held for the cache (stored when the next batch starts)."""
+        if isinstance(batch.queues, CompiledQueues):
+            keys, free = batch.queues.finish()
+            none = np.empty(0)
+            search.cache.stage(keys, free, none.astype(np.int64), none.astype(np.int64), none)
+            search.edges_checked += len(keys)
 
     def _add_samples(self, search: _Search, pts: np.ndarray) -> None:
         search.tree.add_samples(pts)
@@ -290,6 +317,15 @@ class BITStar:
     def _search_batch(self, search: _Search, batch: _Batch, clock: Stopwatch) -> bool:
         """Run the batch's queues; True if the batch finished, False if the budget ran out."""
         queues = batch.queues
+        if isinstance(queues, CompiledQueues):
+            while True:
+                status = queues.run(search.best.cost)
+                if status == DONE:
+                    return True
+                if status == IMPROVED:
+                    self._improve(search, clock)
+                elif clock.exhausted():
+                    return False
         for v in np.flatnonzero(search.tree.in_tree()):
             queues.push_vertex(v)
         checks = 0

@@ -136,12 +136,16 @@ class NeighbourTables:
     knn[u, j]: u's j-th neighbour v (0 in an invalid slot); c_hat: the heuristic edge cost (inf: invalid);
     useful: the edge could still improve c_best; free: collision-free; c_plus_h: c^ + h^(v); base_cost: the
     turn-free true cost (the c_hat array itself when the lower bound is exact); h_hat (n,): lower bound to
-    the goal. raw_idx, raw_dist: the k-d tree's answer.
+    the goal. raw_idx, raw_dist: the k-d tree's answer. lazy (only for an exact lower bound): edges the cache
+    does not hold are left `unchecked`, for the search to check when it reads them; ids, cells and blocked
+    are what it checks them with.
     """
 
-    def __init__(self, tree, problem, config, sampler, cache, traits: CostTraits, best: float, work):
+    def __init__(self, tree, problem, config, sampler, cache, traits: CostTraits, best: float, work,
+                 lazy: bool = False):
         self.tree, self.problem, self.cache, self.traits, self.best, self.work = (
             tree, problem, cache, traits, best, work)
+        self.lazy = lazy and traits.exact
         self.checked = 0  # edges collision-checked for these tables (new to the cache)
         self._neighbours(config, sampler)
         self._edge_tables()
@@ -171,18 +175,26 @@ class NeighbourTables:
         nb = Neighbours(self.raw_idx, self.raw_dist, c_hat_in, -1.0 if per_metre is None else float(per_metre))
         shape = self.raw_idx.shape
         out = Tables(np.empty(shape, np.int64), np.empty(shape), np.empty(shape, bool), np.empty(shape, bool),
-                     np.empty(shape), np.empty((0, 0) if exact else shape))  # exact: the bound is the cost
-        self.knn, self.c_hat, self.useful, self.free, self.c_plus_h, self.base_cost = out
+                     np.empty(shape), np.empty((0, 0) if exact else shape),  # exact: the bound is the cost
+                     np.empty(shape if self.lazy else (0, 0), bool))
+        self.knn, self.c_hat, self.useful, self.free, self.c_plus_h, self.base_cost, self.unchecked = out
         padded = problem.grid.padded_south_up(problem.clearance)
-        blocked = Blocked(padded.flat, padded.h, padded.w)
-        ids = tree.ids.astype(np.int64, copy=False)
-        states = States(g_hat, self.h_hat, ids, problem.grid.to_cell_coords(X))
+        self.blocked = blocked = Blocked(padded.flat, padded.h, padded.w)
+        self.ids = ids = tree.ids.astype(np.int64, copy=False)
+        self.cells = problem.grid.to_cell_coords(X)
+        states = States(g_hat, self.h_hat, ids, self.cells)
         cache = self.cache
         table = Cache(cache.keys, cache.values)
-        rows = z_order(X)
+        order = []  # the Z-order of the rows, computed once if the work is split into blocks
 
         def block(lo: int, hi: int):
-            new_keys, new_free, jobs = edge_pass(rows[lo:hi], nb, states, blocked, table, self.best, not exact, out)
+            if hi - lo == n:
+                rows = np.arange(n)
+            else:
+                if not order:
+                    order.append(z_order(X))
+                rows = order[0][lo:hi]
+            new_keys, new_free, jobs = edge_pass(rows, nb, states, blocked, table, self.best, not exact, out)
             return new_keys, new_free, *self._price(X, ids, jobs)
 
         assert not cache.pending, "the edge cache must be flushed before an edge pass reads it"
@@ -206,6 +218,8 @@ class NeighbourTables:
         A cost that prices both directions from one pass over the segment (`segment_costs_both`) gets all
         jobs in one call; its forward half is exactly `segment_costs`.
         """
+        if len(jobs) == 0:
+            return np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0)
         u, j, v, jr, kind = jobs.T
         cost, pair = self.problem.cost, kind == BOTH
         both = getattr(cost, "segment_costs_both", None)

@@ -1,0 +1,411 @@
+"""BIT*'s search of one batch as one compiled loop: the queues of `bitstar_queues` and the edge processing
+of `bitstar.BITStar._process_edge`, step for step, without a Python round trip per vertex or edge.
+
+The loop is the same algorithm as the Python search, on the same tables: a vertex queue ordered by
+(g(v) + h^(v), g(v), v) feeding an edge queue ordered by (g(u) + c^(u, v) + h^(v), g(u) + c^(u, v), g(u),
+u, j), the same cheap tests in the same order, the same rewiring and propagation down the subtree. Both
+queues are binary heaps over arrays; a heap pops a least entry, and equal entries are identical, so the
+order of pops, and with it the tree, the path and every cost, equals the Python search's (a test compares
+them). It serves costs whose turn, if any, is rate x angle (`bitstar_batch.CostTraits.turn_rate`); others
+and observed runs (which record the first queue) use the Python search.
+
+The loop returns to Python when the tree reaches the goal more cheaply (the caller stamps the time and
+keeps the path), every `PAUSE_POPS` pops (the caller checks its clock), and when a heap or log array is
+full (the caller grows it); each return is at a point where the search resumes exactly.
+
+**Lazy collision checks.** Tables built before any solution exists (every edge could help) may leave the
+collision result of edges the cache does not hold unknown (`batch_edges.Tables.unchecked`); the loop
+checks such an edge exactly (`raster.segment_clear`) when it first reads its result, as OMPL's BIT* does,
+fills both directions' slots and logs the result for the cache. The first batch then checks the few
+hundred edges its search reads, not the ~3000 its table holds.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from rivernav.maps.raster import segment_clear
+from rivernav.planning.edge_cache import ID_BITS
+
+DONE, IMPROVED, PAUSED, GROW = 0, 1, 2, 3  # why the loop returned
+PAUSE_POPS = 256  # edges popped between two clock checks (~0.05-0.2 ms of compiled search)
+# Slots of the counters array kept between calls
+VQ, EQ, POPPED, PEAK, LOG, NEW, STARTED = range(7)
+
+
+class TreeArrays(NamedTuple):
+    """`bitstar_tree.Tree`'s arrays the loop reads and writes, and the children as linked lists."""
+
+    X: np.ndarray
+    g: np.ndarray
+    parent: np.ndarray
+    edge_cost: np.ndarray
+    edge_base: np.ndarray
+    expanded_before: np.ndarray
+    first_child: np.ndarray  # (n,) first child of each state (-1: none)
+    next_sibling: np.ndarray  # (n,) next child of the same parent (-1: none)
+    prev_sibling: np.ndarray  # (n,) previous child of the same parent (-1: the first)
+
+
+class BatchArrays(NamedTuple):
+    """The batch's tables (`bitstar_batch.NeighbourTables`) and what lazy checks need."""
+
+    knn: np.ndarray
+    c_hat: np.ndarray
+    c_plus_h: np.ndarray
+    free: np.ndarray
+    base_cost: np.ndarray
+    h_hat: np.ndarray
+    unchecked: np.ndarray  # (n, k) collision result still unknown; (0, 0): all known
+    ids: np.ndarray  # stable ids (cache keys of lazily checked edges)
+    cells: np.ndarray  # positions in cell coordinates
+    blocked: np.ndarray  # padded blocked grid, flat
+    h: int
+    w: int
+
+
+class Heaps(NamedTuple):
+    """The queues and logs, kept between calls (the caller grows them on GROW)."""
+
+    vq_f: np.ndarray  # (cap, 2) key, g
+    vq_i: np.ndarray  # (cap, 1) v
+    eq_f: np.ndarray  # (cap, 3) f, g + c^, g
+    eq_i: np.ndarray  # (cap, 2) u, j
+    log: np.ndarray  # (cap, 3) connections made: v, new parent, old parent (-1: v was a sample)
+    new_keys: np.ndarray  # (n k,) cache keys of lazily checked edges
+    new_free: np.ndarray  # (n k,) their results
+    expanded: np.ndarray  # (n,) expanded in this batch
+    counts: np.ndarray  # int64 counters (VQ, EQ, POPPED, PEAK, LOG, NEW, STARTED)
+
+
+class CompiledQueues:
+    """One batch searched by `search_loop`; the attributes `bitstar.BITStar` reads of `SearchQueues`."""
+
+    def __init__(self, tree, tables, turn_rate: float | None, turning: bool):
+        self.tree, self.tables = tree, tables
+        self.turning, self.turn_rate = turning, 0.0 if turn_rate is None else float(turn_rate)
+        n, k = tables.knn.shape
+        first, nxt, prev = child_lists(tree.parent.astype(np.int64, copy=False))
+        self.arrays = TreeArrays(tree.X, tree.g, tree.parent, tree.edge_cost, tree.edge_base, tree.expanded_before,
+                                 first, nxt, prev)
+        lazy = tables.unchecked.shape[0] > 0
+        self.batch = BatchArrays(tables.knn, tables.c_hat, tables.c_plus_h, tables.free, tables.base_cost,
+                                 tables.h_hat, tables.unchecked, tables.ids, tables.cells, tables.blocked.flat,
+                                 tables.blocked.h, tables.blocked.w)
+        cap = 2 * n + 64
+        self.heaps = Heaps(np.empty((cap, 2)), np.empty((cap, 1), np.int64), np.empty((4 * cap, 3)),
+                           np.empty((4 * cap, 2), np.int64), np.empty((cap, 3), np.int64),
+                           np.empty(n * k if lazy else 0, np.int64), np.empty(n * k if lazy else 0, bool),
+                           np.zeros(n, bool), np.zeros(7, np.int64))
+        self.expanded = self.heaps.expanded
+        self.first_queue = np.empty((0, 2, 2))
+
+    @property
+    def popped(self) -> int:
+        return int(self.heaps.counts[POPPED])
+
+    @property
+    def queue_peak(self) -> int:
+        return int(self.heaps.counts[PEAK])
+
+    def run(self, best: float, pops: int = PAUSE_POPS) -> int:
+        """Search on until DONE, IMPROVED (g(goal) below `best`) or PAUSED (after `pops` pops); grows full arrays."""
+        while True:
+            status = search_loop(self.arrays, self.batch, self.heaps, best, self.turning, self.turn_rate, pops)
+            if status != GROW:
+                return status
+            self._grow()
+
+    def _grow(self) -> None:
+        h, c = self.heaps, self.heaps.counts
+        n, k = self.batch.knn.shape
+        vq_f, vq_i = _room(h.vq_f, c[VQ], n + 1), _room(h.vq_i, c[VQ], n + 1)
+        eq_f, eq_i = _room(h.eq_f, c[EQ], k), _room(h.eq_i, c[EQ], k)
+        self.heaps = h._replace(vq_f=vq_f, vq_i=vq_i, eq_f=eq_f, eq_i=eq_i, log=_room(h.log, c[LOG], 1))
+
+    def finish(self) -> tuple[np.ndarray, np.ndarray]:
+        """After the batch: the connections replayed on the tree's children sets; (keys, results) of the
+        lazily checked edges, for the cache."""
+        c = self.heaps.counts
+        children = self.tree.children
+        for v, u, old in self.heaps.log[: c[LOG]].tolist():
+            children[u].add(v)
+            if old >= 0:
+                children[old].discard(v)
+        return self.heaps.new_keys[: c[NEW]].copy(), self.heaps.new_free[: c[NEW]].copy()
+
+
+def _room(a: np.ndarray, used: int, extra: int) -> np.ndarray:
+    """`a`, or a copy twice as long, so that `used + extra` rows fit."""
+    if used + extra <= len(a):
+        return a
+    out = np.empty((max(2 * len(a), used + extra),) + a.shape[1:], a.dtype)
+    out[:used] = a[:used]
+    return out
+
+
+@njit(nogil=True, cache=True)
+def child_lists(parent):
+    """The tree's children as linked lists: (first child, next sibling, previous sibling) per state."""
+    n = len(parent)
+    first, nxt, prev = np.full(n, -1, np.int64), np.full(n, -1, np.int64), np.full(n, -1, np.int64)
+    for v in range(n):
+        p = parent[v]
+        if p >= 0:
+            _link(first, nxt, prev, p, v)
+    return first, nxt, prev
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _link(first, nxt, prev, p, v):
+    head = first[p]
+    nxt[v], prev[v] = head, -1
+    if head >= 0:
+        prev[head] = v
+    first[p] = v
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _unlink(first, nxt, prev, p, v):
+    if prev[v] >= 0:
+        nxt[prev[v]] = nxt[v]
+    else:
+        first[p] = nxt[v]
+    if nxt[v] >= 0:
+        prev[nxt[v]] = prev[v]
+    nxt[v], prev[v] = -1, -1
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _less(f, i, a, b):
+    """Entry a before entry b: their float columns, then their int columns, compared in order (a tuple's
+    order: (key, g, v) for vertices, (f, g + c^, g, u, j) for edges)."""
+    for c in range(f.shape[1]):
+        if f[a, c] != f[b, c]:
+            return f[a, c] < f[b, c]
+    for c in range(i.shape[1]):
+        if i[a, c] != i[b, c]:
+            return i[a, c] < i[b, c]
+    return False
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _swap(f, i, a, b):
+    for c in range(f.shape[1]):
+        f[a, c], f[b, c] = f[b, c], f[a, c]
+    for c in range(i.shape[1]):
+        i[a, c], i[b, c] = i[b, c], i[a, c]
+
+
+@njit(nogil=True, cache=True)
+def _sift_up(f, i, at):
+    while at > 0:
+        up = (at - 1) >> 1
+        if not _less(f, i, at, up):
+            return
+        _swap(f, i, at, up)
+        at = up
+
+
+@njit(nogil=True, cache=True)
+def _pop(f, i, size):
+    """Move the least of `size` heap entries to row `size - 1` (the heap shrinks by one)."""
+    _swap(f, i, 0, size - 1)
+    size -= 1
+    at = 0
+    while True:
+        low, left = at, 2 * at + 1
+        if left < size and _less(f, i, left, low):
+            low = left
+        if left + 1 < size and _less(f, i, left + 1, low):
+            low = left + 1
+        if low == at:
+            return
+        _swap(f, i, at, low)
+        at = low
+
+
+@njit(nogil=True, cache=True)
+def _push_vertex(t, b, hp, v, best):
+    g = t.g[v]
+    key = g + b.h_hat[v]
+    if key < best:
+        at = hp.counts[VQ]
+        hp.vq_f[at, 0], hp.vq_f[at, 1], hp.vq_i[at, 0] = key, g, v
+        hp.counts[VQ] = at + 1
+        _sift_up(hp.vq_f, hp.vq_i, at)
+        hp.expanded[v] = False
+
+
+@njit(nogil=True, cache=True)
+def _expand(t, b, hp, v, best):
+    """Queue v's outgoing edges that could help (`SearchQueues.expand`)."""
+    hp.expanded[v] = True
+    gv = t.g[v]
+    k = b.knn.shape[1]
+    helps = False
+    for j in range(k):
+        if gv + b.c_plus_h[v, j] < best:
+            helps = True
+            break
+    if not helps:
+        return
+    old = t.expanded_before[v]
+    for j in range(k):
+        f = gv + b.c_plus_h[v, j]
+        if not f < best:
+            continue
+        w = b.knn[v, j]
+        gw = t.g[w]
+        if old:
+            ok = gw == np.inf
+        else:
+            ok = gw == np.inf or (gv + b.c_hat[v, j] < gw and t.parent[w] != v and w != t.parent[v])
+        if ok:
+            at = hp.counts[EQ]
+            hp.eq_f[at, 0], hp.eq_f[at, 1], hp.eq_f[at, 2] = f, gv + b.c_hat[v, j], gv
+            hp.eq_i[at, 0], hp.eq_i[at, 1] = v, j
+            hp.counts[EQ] = at + 1
+            _sift_up(hp.eq_f, hp.eq_i, at)
+    if hp.counts[EQ] > hp.counts[PEAK]:
+        hp.counts[PEAK] = hp.counts[EQ]
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _turn(X, p, a, c):
+    ix, iy = X[a, 0] - X[p, 0], X[a, 1] - X[p, 1]
+    ox, oy = X[c, 0] - X[a, 0], X[c, 1] - X[a, 1]
+    return abs(math.atan2(ix * oy - iy * ox, ix * ox + iy * oy))
+
+
+@njit(nogil=True, cache=True)
+def _free(b, hp, u, j, v):
+    """The edge's collision result, checked now if still unknown (both directions' slots filled, logged)."""
+    if b.unchecked.shape[0] == 0 or not b.unchecked[u, j]:
+        return b.free[u, j]
+    ok = segment_clear(b.blocked, b.h, b.w, b.cells[u, 0], b.cells[u, 1], b.cells[v, 0], b.cells[v, 1])
+    b.free[u, j], b.unchecked[u, j] = ok, False
+    for jr in range(b.knn.shape[1]):
+        if b.knn[v, jr] == u and b.unchecked[v, jr]:
+            b.free[v, jr], b.unchecked[v, jr] = ok, False
+    lo, hi = min(b.ids[u], b.ids[v]), max(b.ids[u], b.ids[v])
+    at = hp.counts[NEW]
+    hp.new_keys[at], hp.new_free[at] = lo << ID_BITS | hi, ok
+    hp.counts[NEW] = at + 1
+    return ok
+
+
+@njit(nogil=True, cache=True)
+def _propagate(t, b, hp, v, best, turning, rate):
+    """v was rewired: re-cost the edges to its children (turning at v) and pass the change down the subtree."""
+    if turning:
+        p = t.parent[v]
+        c = t.first_child[v]
+        while c >= 0:
+            t.edge_cost[c] = t.edge_base[c] + (rate * _turn(t.X, p, v, c) if p >= 0 else 0.0)
+            c = t.next_sibling[c]
+    stack = [v]
+    while len(stack) > 0:
+        p = stack.pop()
+        c = t.first_child[p]
+        while c >= 0:
+            t.g[c] = t.g[p] + t.edge_cost[c]
+            _push_vertex(t, b, hp, c, best)
+            stack.append(c)
+            c = t.next_sibling[c]
+
+
+@njit(nogil=True, cache=True)
+def _process_edge(t, b, hp, u, j, best, turning, rate):
+    """`BITStar._process_edge`: the cheap tests, then the collision result, then add or rewire v."""
+    v = b.knn[u, j]
+    g = t.g
+    if g[u] + b.c_hat[u, j] >= g[v]:
+        return
+    base = b.base_cost[u, j]
+    p = t.parent[u]
+    c_true = base + rate * _turn(t.X, p, u, v) if turning and p >= 0 else base
+    if g[u] + c_true + b.h_hat[v] >= best or g[u] + c_true >= g[v]:
+        return
+    if not _free(b, hp, u, j, v):
+        return
+    was_vertex = g[v] < np.inf
+    old = t.parent[v]
+    t.parent[v], t.edge_cost[v], t.edge_base[v] = u, c_true, base
+    g[v] = g[u] + c_true
+    if was_vertex:
+        _unlink(t.first_child, t.next_sibling, t.prev_sibling, old, v)
+    _link(t.first_child, t.next_sibling, t.prev_sibling, u, v)
+    at = hp.counts[LOG]
+    hp.log[at, 0], hp.log[at, 1], hp.log[at, 2] = v, u, old if was_vertex else -1
+    hp.counts[LOG] = at + 1
+    if was_vertex:
+        _propagate(t, b, hp, v, best, turning, rate)
+    _push_vertex(t, b, hp, v, best)
+
+
+@njit(nogil=True, cache=True)
+def search_loop(t, b, hp, best, turning, rate, pops):
+    """Run the batch's search (see the module docstring); returns DONE, IMPROVED, PAUSED or GROW."""
+    n, k = b.knn.shape
+    c = hp.counts
+    if c[STARTED] == 0:
+        c[STARTED] = 1
+        for v in range(n):
+            if t.g[v] < np.inf:
+                _push_vertex(t, b, hp, v, best)
+    for _ in range(pops):
+        while c[VQ] > 0 and (c[EQ] == 0 or hp.vq_f[0, 0] <= hp.eq_f[0, 0]):
+            if c[EQ] + k > len(hp.eq_f):
+                return GROW
+            _pop(hp.vq_f, hp.vq_i, c[VQ])
+            c[VQ] -= 1
+            key, gv, v = hp.vq_f[c[VQ], 0], hp.vq_f[c[VQ], 1], hp.vq_i[c[VQ], 0]
+            if gv != t.g[v] or hp.expanded[v]:
+                continue
+            if key >= best:
+                c[VQ] = 0
+                break
+            _expand(t, b, hp, v, best)
+        if c[EQ] == 0:
+            return DONE
+        if c[VQ] + n + 1 > len(hp.vq_f) or c[LOG] + 1 > len(hp.log):
+            return GROW
+        _pop(hp.eq_f, hp.eq_i, c[EQ])
+        c[EQ] -= 1
+        key, gu, u, j = hp.eq_f[c[EQ], 0], hp.eq_f[c[EQ], 2], hp.eq_i[c[EQ], 0], hp.eq_i[c[EQ], 1]
+        if gu != t.g[u]:
+            continue
+        if key >= best:
+            c[EQ], c[VQ] = 0, 0
+            return DONE
+        c[POPPED] += 1
+        _process_edge(t, b, hp, u, j, best, turning, rate)
+        if t.g[1] < best * (1 - 1e-12):
+            return IMPROVED
+    return PAUSED
+
+
+def warm_up() -> None:
+    """Compile (first run on a machine) or load from numba's disk cache the loop, with exactly the argument
+    types the planner passes, on a start, a goal and one sample in a free 4 x 4 grid."""
+    X = np.array([[0.5, 0.5], [3.5, 0.5], [2.0, 0.5]])
+    knn = np.array([[2, 1], [0, 2], [1, 0]], dtype=np.int64)
+    c_hat = np.hypot(*(X[knn] - X[:, None, :]).transpose(2, 0, 1))
+    h_hat = np.hypot(*(X - X[1]).T)
+    for lazy in (True, False):
+        t = TreeArrays(X, np.array([0.0, np.inf, np.inf]), np.full(3, -1, np.int64), np.zeros(3), np.zeros(3),
+                       np.zeros(3, bool), *child_lists(np.full(3, -1, np.int64)))
+        unchecked = np.ones((3, 2), bool) if lazy else np.zeros((0, 0), bool)
+        b = BatchArrays(knn, c_hat, c_hat + h_hat[knn], np.ones((3, 2), bool), c_hat, h_hat, unchecked,
+                        np.arange(3, dtype=np.int64), X.copy(), np.zeros(36, bool), 4, 4)
+        hp = Heaps(np.empty((16, 2)), np.empty((16, 1), np.int64), np.empty((16, 3)), np.empty((16, 2), np.int64),
+                   np.empty((16, 3), np.int64), np.empty(6, np.int64), np.empty(6, bool), np.zeros(3, bool),
+                   np.zeros(7, np.int64))
+        best = np.inf
+        while search_loop(t, b, hp, best, lazy, 0.5, 8) != DONE:
+            best = t.g[1]
