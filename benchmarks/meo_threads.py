@@ -1,24 +1,29 @@
-"""MEO-BIT*'s batch stage with 2 worker threads against 1, side by side in one process.
+"""MEO-BIT* with 2 worker threads against 1, side by side in one process: the whole plan and the batch stage.
 
-The problem is the one issue 3 names: the Achao map (800 x 800 cells at 25 m), the river current
-`FlowField.from_map(grid, mean_current=0.5)`, `EnergyCost`, 50 m clearance, default start -> goal
-("down") and back ("up"). Each run does a fixed amount of work (`Budget(batches=...)`), so the comparison does
-not depend on the budget, and reports `extra["batch_seconds"]`: wall seconds in the vectorised batch
-work (sampling, k-d tree queries, heuristic and true edge costs, exact collision checks), which is what
-MEO-BIT* spreads over its executor. The search itself (queue pops, rewiring) is sequential in both.
+The problem is notebook 04's paper profile (notebooks/profiles/paper/04_meo_bitstar.json): the Achao map
+(800 x 800 cells at 25 m), the river current `FlowField.from_map(grid, mean_current=0.5)`, `EnergyCost`,
+clearance 0 m, batches of 1000 samples, 8 batches, upstream (the map's goal -> start; `--direction` also
+plans downstream). Each run does a fixed amount of work (`Budget(batches=...)`), so 1 and 2 threads do the
+same work whatever the machine's speed, and both find the same route (checked).
 
-Repetitions alternate which worker count goes first (the box is shared, so absolute times drift); we
-print medians and the median of the paired ratios 1-worker / 2-worker, and check that both runs found
-the same path (chunking is deterministic). Target (issue 3): ratio >= 1.5 on 2 cores. We also print the
-share of the 1-worker batch stage spent inside the parallel jobs (`extra["mapped_seconds"]`), the
-speed-up Amdahl's law allows with it, and the 1-vs-2 ratio of the jobs alone; and we calibrate the box:
-the same 1-vs-2-thread ratio for a perfectly parallel GIL-free NumPy loop. On a box whose cores are busy
-with other jobs (see the load average; Linux shares CPU time between sessions, so more threads do not buy
-more of it) that ratio, and MEO-BIT*'s with it, falls to ~1. `--batch-size` shows how the ratio grows
-with the work per batch (the figures behind MEO-BIT*'s block sizes: benchmarks/results/bitstar_history.md).
+Two figures per group of runs:
 
-Usage: .venv/bin/python benchmarks/meo_threads.py [--reps 5] [--batches 6] [--map achao] [--direction up]
-       [--batch-size 2000]
+- **End to end** (issue 16 item 3): wall seconds of the whole `plan()` call, first call to return, of
+  MEO-BIT* with `lookahead=True` (batch b + 1 prepared on the pool while batch b is searched; the search is
+  the only serial part), 1 worker against 2. Printed beside it: the same 2-worker plan against the plain
+  1-worker MEO-BIT* (no lookahead), so the lookahead's own work does not flatter the ratio.
+- **Batch stage**: plain MEO-BIT*'s `extra["batch_seconds"]` (sampling, k-d tree, edge pass, pricing), 1
+  worker against 2, and its whole plan.
+
+The box is shared: each group runs plain-1, lookahead-1, lookahead-2, plain-2 in an order that alternates
+(forward, backward), and is bracketed by a calibration: the 1-vs-2-thread ratio of a perfectly parallel
+GIL-free NumPy loop, the smaller of the one before and the one after. A group counts as "two free cores"
+when that ratio is at least `--two-cores` (default 1.8). We print every group's box and ratios, how many
+groups had two free cores, and the medians over those; the verdict (target: end to end >= 1.6x) uses
+only those groups, and says so when there were none.
+
+Usage: .venv/bin/python benchmarks/meo_threads.py [--reps 12] [--batches 8] [--batch-size 1000]
+       [--map achao] [--clearance 0] [--direction up|down|both] [--two-cores 1.8]
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ import argparse
 import os
 import statistics
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -35,61 +41,32 @@ from rivernav.energy import EnergyCost
 from rivernav.flow import FlowField
 from rivernav.planning import Budget, MEOBITStar, PlanningProblem
 
+TARGET = 1.6  # issue 16: whole plan with 2 threads at least 1.6x faster than with 1, two cores free
+VARIANTS = (("plain", 1), ("lookahead", 1), ("lookahead", 2), ("plain", 2))
 
-def problems(map_name: str, clearance: float) -> dict[str, PlanningProblem]:
+
+def problems(map_name: str, clearance: float, mean_current: float) -> dict[str, PlanningProblem]:
     grid = load_map(map_name)
-    cost = EnergyCost(FlowField.from_map(grid, mean_current=0.5))
+    cost = EnergyCost(FlowField.from_map(grid, mean_current=mean_current))
     start, goal = grid.default_start, grid.default_goal
     return {
-        "down": PlanningProblem(grid, start, goal, cost=cost, clearance=clearance),
         "up": PlanningProblem(grid, goal, start, cost=cost, clearance=clearance),
+        "down": PlanningProblem(grid, start, goal, cost=cost, clearance=clearance),
     }
 
 
-def run(problem: PlanningProblem, workers: int, batches: int, batch_size: int | None = None) -> dict:
-    size = {} if batch_size is None else {"batch_size": batch_size}
-    planner = MEOBITStar(seed=0, workers=workers, **size)
+def run(problem: PlanningProblem, variant: str, workers: int, batches: int, batch_size: int) -> dict:
+    planner = MEOBITStar(seed=0, workers=workers, batch_size=batch_size, lookahead=variant == "lookahead")
     tic = time.perf_counter()
     result = planner.plan(problem, Budget(batches=batches, seconds=600.0))
     wall = time.perf_counter() - tic
     planner.executor.shutdown()
-    return {"batch": result.extra["batch_seconds"], "mapped": result.extra["mapped_seconds"], "wall": wall,
-            "cost": result.cost, "path": result.path}
+    return {"wall": wall, "batch": result.extra["batch_seconds"], "cost": result.cost, "path": result.path,
+            "batches": result.batches}
 
 
-def compare(name: str, problem: PlanningProblem, reps: int, batches: int, batch_size: int | None = None,
-            two_cores: float = 1.8) -> float:
-    run(problem, 2, 1, batch_size), run(problem, 1, 1, batch_size)  # warm up: caches, thread start-up, page faults
-    rows = []
-    same = True
-    for rep in range(reps):
-        order = (1, 2) if rep % 2 == 0 else (2, 1)
-        before = calibrate(3)
-        out = {w: run(problem, w, batches, batch_size) for w in order}
-        box = min(before, calibrate(3))  # what the box gave a perfectly parallel loop around this pair
-        rows.append({"box": box, **{f"{key}{w}": out[w][key] for w in (1, 2) for key in ("batch", "mapped", "wall")}})
-        same &= out[1]["cost"] == out[2]["cost"] and np.array_equal(out[1]["path"], out[2]["path"])
-    med = statistics.median
-    ratio = [r["batch1"] / r["batch2"] for r in rows]
-    quiet = [x for x, r in zip(ratio, rows) if r["box"] >= two_cores]
-    batch1, batch2 = med(r["batch1"] for r in rows), med(r["batch2"] for r in rows)
-    print(f"  {name:4s}: batch stage 1 worker {batch1:.3f} s, 2 workers {batch2:.3f} s, ratio {med(ratio):.2f}x "
-          f"(min {min(ratio):.2f}, max {max(ratio):.2f}); whole plan() ratio "
-          f"{med(r['wall1'] / r['wall2'] for r in rows):.2f}x; same path and cost for 1 and 2 workers: {same}")
-    share, jobs = med(r["mapped1"] / r["batch1"] for r in rows), med(r["mapped1"] / r["mapped2"] for r in rows)
-    print(f"        {share:.0%} of the 1-worker batch stage runs in parallel jobs; Amdahl's bound for 2 free cores: "
-          f"{1 / (1 - share + share / 2):.2f}x; the jobs alone: ratio {jobs:.2f}x")
-    boxes = ", ".join(f"{r['box']:.2f}" for r in rows)
-    tail = f", their ratio {med(quiet):.2f}x (min {min(quiet):.2f})" if quiet else ""
-    print(f"        the box around each pair (1 vs 2 threads on a perfectly parallel loop): {boxes}; pairs it gave "
-          f"two cores (>= {two_cores}x): {len(quiet)} of {reps}{tail}")
-    return med(quiet) if quiet else float("nan")
-
-
-def calibrate(reps: int) -> float:
+def calibrate(reps: int = 3) -> float:
     """1 vs 2 threads on a perfectly parallel GIL-free NumPy loop: how much parallelism the box offers now."""
-    from concurrent.futures import ThreadPoolExecutor
-
     x = np.random.default_rng(0).random(1 << 15)
 
     def job():
@@ -108,31 +85,86 @@ def calibrate(reps: int) -> float:
     return statistics.median(ratios)
 
 
+def group(problem: PlanningProblem, rep: int, batches: int, batch_size: int, before: float) -> tuple[dict, float]:
+    """One group of the four runs (order alternating with `rep`), its ratios, and the calibration after it."""
+    order = VARIANTS if rep % 2 == 0 else VARIANTS[::-1]
+    out = {key: run(problem, *key, batches, batch_size) for key in order}
+    after = calibrate()
+    p1, p2, l1, l2 = (out[k] for k in (("plain", 1), ("plain", 2), ("lookahead", 1), ("lookahead", 2)))
+    same = all(a["cost"] == b["cost"] and np.array_equal(a["path"], b["path"]) for a, b in ((p1, p2), (l1, l2)))
+    return {"box": min(before, after), "end_to_end": l1["wall"] / l2["wall"], "vs_plain": p1["wall"] / l2["wall"],
+            "batch_stage": p1["batch"] / p2["batch"], "plain_whole": p1["wall"] / p2["wall"],
+            "wall_plain1": p1["wall"], "wall_look1": l1["wall"], "wall_look2": l2["wall"], "same": same,
+            "cost_plain": p1["cost"], "cost_look": l1["cost"], "batches": l1["batches"]}, after
+
+
+def compare(name: str, problem: PlanningProblem, reps: int, batches: int, batch_size: int,
+            two_cores: float) -> list[dict]:
+    run(problem, "lookahead", 2, 2, batch_size), run(problem, "plain", 1, 2, batch_size)  # warm up
+    rows, box = [], calibrate()
+    for rep in range(reps):
+        row, box = group(problem, rep, batches, batch_size, box)
+        rows.append(row)
+        print(f"  {name} group {rep + 1:2d}: box {row['box']:.2f}x | end to end {row['end_to_end']:.2f}x "
+              f"(vs plain 1-worker {row['vs_plain']:.2f}x) | batch stage {row['batch_stage']:.2f}x, plain whole plan "
+              f"{row['plain_whole']:.2f}x | walls plain-1 {row['wall_plain1']:.2f} s, lookahead-1 "
+              f"{row['wall_look1']:.2f} s, lookahead-2 {row['wall_look2']:.2f} s", flush=True)
+    summarise(name, rows, two_cores)
+    return rows
+
+
+def summarise(name: str, rows: list[dict], two_cores: float) -> None:
+    med = statistics.median
+    free = [r for r in rows if r["box"] >= two_cores]
+    first = rows[0]
+    print(f"  {name}: same route and cost on 1 and 2 workers in every group: {all(r['same'] for r in rows)}; "
+          f"{first['batches']} batches per run; energy after them: plain {first['cost_plain'] / 1e6:.3f} MJ, "
+          f"lookahead {first['cost_look'] / 1e6:.3f} MJ")
+    for label, rs in (("all groups", rows), (f"groups with two free cores (box >= {two_cores})", free)):
+        if not rs:
+            print(f"  {name}, {label}: none")
+            continue
+        e2e = [r["end_to_end"] for r in rs]
+        print(f"  {name}, {label}: {len(rs)} of {len(rows)}; medians: end to end {med(e2e):.2f}x "
+              f"(min {min(e2e):.2f}, max {max(e2e):.2f}), vs plain "
+              f"1-worker {med(r['vs_plain'] for r in rs):.2f}x, batch stage {med(r['batch_stage'] for r in rs):.2f}x, "
+              f"plain whole plan {med(r['plain_whole'] for r in rs):.2f}x; box {med(r['box'] for r in rs):.2f}x")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--reps", type=int, default=5, help="paired repetitions (default 5)")
-    parser.add_argument("--batches", type=int, default=6, help="batches per run (default 6)")
+    parser.add_argument("--reps", type=int, default=12, help="groups of four runs (default 12)")
+    parser.add_argument("--batches", type=int, default=8, help="batches per run (default 8, as 04's paper profile)")
+    parser.add_argument("--batch-size", type=int, default=1000, help="samples per batch (default 1000)")
     parser.add_argument("--map", default="achao", help="bundled map (default achao)")
-    parser.add_argument("--clearance", type=float, default=50.0, help="metres (default 50)")
-    parser.add_argument("--direction", choices=("up", "down", "both"), default="both")
-    parser.add_argument("--batch-size", type=int, default=None, help="samples per batch (default: the planner's)")
+    parser.add_argument("--clearance", type=float, default=0.0, help="metres (default 0)")
+    parser.add_argument("--mean-current", type=float, default=0.5, help="m/s (default 0.5)")
+    parser.add_argument("--direction", choices=("up", "down", "both"), default="up")
+    parser.add_argument("--two-cores", type=float, default=1.8, help="calibration ratio that counts as two free cores")
     args = parser.parse_args()
     if len(os.sched_getaffinity(0)) < 2:
         print("fewer than 2 CPUs available to this process: a thread speed-up cannot show; skipped")
         return
     load = os.getloadavg()
-    print(f"MEO-BIT* batch stage, 1 vs 2 worker threads: {args.map}, EnergyCost, clearance {args.clearance:g} m, "
-          f"{args.batches} batches per run, {args.reps} paired reps; load average {load[0]:.1f} "
-          f"on {os.cpu_count()} CPUs")
-    chosen = ("down", "up") if args.direction == "both" else (args.direction,)
-    ratios = [compare(name, problem, args.reps, args.batches, args.batch_size)
-              for name, problem in problems(args.map, args.clearance).items() if name in chosen]
-    if any(np.isnan(ratios)):
-        print("  the box never gave this process two free cores around a pair: no verdict (rerun when it is idle)")
+    print(f"MEO-BIT*, 1 vs 2 worker threads: {args.map}, EnergyCost (mean current {args.mean_current:g} m/s), "
+          f"clearance {args.clearance:g} m, {args.batches} batches of {args.batch_size} per run, {args.reps} groups; "
+          f"load average "
+          f"{load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} on {os.cpu_count()} CPUs")
+    chosen = ("up", "down") if args.direction == "both" else (args.direction,)
+    verdicts = []
+    for name, problem in problems(args.map, args.clearance, args.mean_current).items():
+        if name in chosen:
+            free = [r["end_to_end"] for r in compare(name, problem, args.reps, args.batches, args.batch_size,
+                                                     args.two_cores) if r["box"] >= args.two_cores]
+            verdicts.append(statistics.median(free) if free else float("nan"))
+    load = os.getloadavg()
+    print(f"  load average at the end {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}")
+    if any(np.isnan(verdicts)):
+        print("  the box never gave this process two free cores around a group: no verdict (rerun when it is idle)")
         return
-    verdict = "meets" if min(ratios) >= 1.5 else "misses"
-    shown = ", ".join(f"{r:.2f}x" for r in ratios)
-    print(f"  speed-up of the batch stage, pairs with two free cores (median): {shown}; {verdict} the 1.5x target")
+    verdict = "meets" if min(verdicts) >= TARGET else "misses"
+    print(f"  whole plan, 2 workers vs 1, groups with two free cores (median): "
+          f"{', '.join(f'{v:.2f}x' for v in verdicts)}; {verdict} the {TARGET}x target")
 
 
 if __name__ == "__main__":
