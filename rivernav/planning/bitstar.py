@@ -262,13 +262,16 @@ class BITStar:
         self._add_samples(search, new)
         c_best = search.best.cost
         tables = self._tables(search)
-        if self._compiled(search):
-            traits = search.edge_costs.traits
-            queues = CompiledQueues(search.tree, tables, traits.turn_rate, traits.turning)
-        else:
-            queues = SearchQueues(search.tree, tables, search.best, record=self.observer is not None)
+        queues = self._queues(search, tables)
         search.batch_seconds += time.perf_counter() - tic
         return _Batch(tables, queues, new, c_best)
+
+    def _queues(self, search: _Search, tables: NeighbourTables) -> SearchQueues | CompiledQueues:
+        """The queues that search one batch's tables: the compiled loop or the Python queues (`_compiled`)."""
+        if self._compiled(search):
+            traits = search.edge_costs.traits
+            return CompiledQueues(search.tree, tables, traits.turn_rate, traits.turning)
+        return SearchQueues(search.tree, tables, search.best, record=self.observer is not None)
 
     def _compiled(self, search: _Search) -> bool:
         """Whether this search's batches run the compiled loop (see `compiled_search`)."""
