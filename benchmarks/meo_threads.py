@@ -16,11 +16,11 @@ Two figures per group of runs:
   worker against 2, and its whole plan.
 
 The box is shared: each group runs plain-1, lookahead-1, lookahead-2, plain-2 in an order that alternates
-(forward, backward), and is bracketed by a calibration: the 1-vs-2-thread ratio of a perfectly parallel
-GIL-free NumPy loop, the smaller of the one before and the one after. A group counts as "two free cores"
-when that ratio is at least `--two-cores` (default 1.8). We print every group's box and ratios, how many
-groups had two free cores, and the medians over those; the verdict (target: end to end >= 1.6x) uses
-only those groups, and says so when there were none.
+(forward, backward), and is bracketed by a calibration (`rivernav.scheduler.parallel_capacity`: the
+1-vs-2-thread ratio of a perfectly parallel GIL-free NumPy loop), the smaller of the one before and after.
+A group counts as "two free cores" when that ratio is at least `--two-cores` (default 1.8). We print every
+group's box and ratios, how many groups had two free cores, and the medians over those; the verdict
+(target: end to end >= 1.6x) uses only those groups, and says so when there were none.
 
 Usage: .venv/bin/python benchmarks/meo_threads.py [--reps 12] [--batches 8] [--batch-size 1000]
        [--map achao] [--clearance 0] [--direction up|down|both] [--two-cores 1.8]
@@ -32,7 +32,6 @@ import argparse
 import os
 import statistics
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -40,6 +39,7 @@ from rivernav import load_map
 from rivernav.energy import EnergyCost
 from rivernav.flow import FlowField
 from rivernav.planning import Budget, MEOBITStar, PlanningProblem
+from rivernav.scheduler import parallel_capacity
 
 TARGET = 1.6  # issue 16: whole plan with 2 threads at least 1.6x faster than with 1, two cores free
 VARIANTS = (("plain", 1), ("lookahead", 1), ("lookahead", 2), ("plain", 2))
@@ -65,31 +65,11 @@ def run(problem: PlanningProblem, variant: str, workers: int, batches: int, batc
             "batches": result.batches}
 
 
-def calibrate(reps: int = 3) -> float:
-    """1 vs 2 threads on a perfectly parallel GIL-free NumPy loop: how much parallelism the box offers now."""
-    x = np.random.default_rng(0).random(1 << 15)
-
-    def job():
-        for _ in range(400):
-            np.sin(x)
-
-    ratios = []
-    with ThreadPoolExecutor(2) as pool:
-        for _ in range(reps):
-            tic = time.perf_counter()
-            job(), job()
-            serial = time.perf_counter() - tic
-            tic = time.perf_counter()
-            [f.result() for f in [pool.submit(job), pool.submit(job)]]
-            ratios.append(serial / (time.perf_counter() - tic))
-    return statistics.median(ratios)
-
-
 def group(problem: PlanningProblem, rep: int, batches: int, batch_size: int, before: float) -> tuple[dict, float]:
     """One group of the four runs (order alternating with `rep`), its ratios, and the calibration after it."""
     order = VARIANTS if rep % 2 == 0 else VARIANTS[::-1]
     out = {key: run(problem, *key, batches, batch_size) for key in order}
-    after = calibrate()
+    after = parallel_capacity()
     p1, p2, l1, l2 = (out[k] for k in (("plain", 1), ("plain", 2), ("lookahead", 1), ("lookahead", 2)))
     same = all(a["cost"] == b["cost"] and np.array_equal(a["path"], b["path"]) for a, b in ((p1, p2), (l1, l2)))
     return {"box": min(before, after), "end_to_end": l1["wall"] / l2["wall"], "vs_plain": p1["wall"] / l2["wall"],
@@ -101,7 +81,7 @@ def group(problem: PlanningProblem, rep: int, batches: int, batch_size: int, bef
 def compare(name: str, problem: PlanningProblem, reps: int, batches: int, batch_size: int,
             two_cores: float) -> list[dict]:
     run(problem, "lookahead", 2, 2, batch_size), run(problem, "plain", 1, 2, batch_size)  # warm up
-    rows, box = [], calibrate()
+    rows, box = [], parallel_capacity()
     for rep in range(reps):
         row, box = group(problem, rep, batches, batch_size, box)
         rows.append(row)

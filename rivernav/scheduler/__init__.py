@@ -4,8 +4,10 @@
 - `AffinityExecutor`: workers pinned to their class; `submit(fn, *args, kind="compute"|"light")`.
 - `submit(executor, fn, *args, kind=...)`: the same call for any Executor (plain ones ignore `kind`).
 - `simulate_schedule(tasks, topology, policy)`: makespan and energy of P/E-aware vs naive placement.
+- `parallel_capacity()`: the 1-vs-2-thread ratio of a perfectly parallel loop now (~2: two cores free).
 """
 
+from rivernav.scheduler.capacity import parallel_capacity
 from rivernav.scheduler.executor import COMPUTE, KINDS, LIGHT, AffinityExecutor, WorkerStats, steal_margins, submit
 from rivernav.scheduler.gantt import plot_gantt
 from rivernav.scheduler.simulation import POLICIES, CoreModel, ScheduleResult, Slot, mixed_workload, simulate_schedule
@@ -34,6 +36,7 @@ __all__ = [
     "format_cpulist",
     "kernel_affinity",
     "mixed_workload",
+    "parallel_capacity",
     "parse_cpulist",
     "plot_gantt",
     "simulate_schedule",
