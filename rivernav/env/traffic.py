@@ -250,6 +250,7 @@ class Polyline:
 
 
 FAIRWAY, FERRY, HOLD = 0, 1, 2  # how each vessel steers: along its lane, across the channel, straight on
+DOWNBOUND, UPBOUND = 1.0, -1.0  # direction along the fairway: its start -> goal runs downstream (with the current)
 LANE_RECOVERY = 0.05  # per step: a vessel pushed toward the centreline by land drifts back out to its lane
 
 
@@ -284,7 +285,7 @@ class VesselTraffic:
         self.mode = np.full(self.n, HOLD)
         self.speed = np.zeros(self.n)
         self.arc = np.zeros(self.n)  # fairway vessels: arc length along the centreline
-        self.direction = np.ones(self.n)  # +1 down the centreline (default start -> goal), -1 up
+        self.direction = np.ones(self.n)  # DOWNBOUND (+1) down the centreline (default start -> goal), UPBOUND up
         self.ferry_ends = np.zeros((self.n, 2, 2))  # ferries: the two banks' landing points
         self.ferry_leg = np.zeros(self.n, dtype=int)  # which end a ferry is heading for
         self.yields = np.ones(self.n, dtype=bool)

@@ -1,0 +1,93 @@
+"""Notebook 06's traffic figures (rivernav.teaching.traffic_figures), headless: the data each one draws,
+and that each draws."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from rivernav.env import EnvConfig
+from rivernav.env.traffic import DOWNBOUND, TrafficModel
+from rivernav.errors import RivernavError
+from rivernav.teaching import traffic_figures as tf
+
+
+@pytest.fixture(autouse=True)
+def close_figures():
+    yield
+    plt.close("all")
+
+
+def test_paper_traffic_run_moves_every_obstacle_at_the_papers_speed():
+    run = tf.sail_traffic(EnvConfig(map_name="river_bend"), seed=9, steps=24)
+    assert run.positions.shape == (25, 10, 2) and run.arcs is None
+    assert set(run.roles) == {"obstacle"} and np.allclose(run.speed_ratio, 0.3)
+    assert run.env.grid.is_free(run.positions.reshape(-1, 2)).all()
+    fig, ax = plt.subplots()
+    tf.draw_traffic(ax, run)
+    assert len(ax.lines) >= 3 * 10  # track, dots and end ring per obstacle
+    with pytest.raises(RivernavError, match="fairway traffic"):
+        tf.draw_time_distance(ax, run)
+
+
+def test_fairway_run_sails_both_ways_and_counts_overtakes():
+    run = tf.sail_traffic(EnvConfig(map_name="river_bend", traffic=TrafficModel(ferries=2)), seed=9, steps=60)
+    assert {"downbound", "upbound", "ferry"} <= set(run.roles) and run.roles[:2] == ["ferry", "ferry"]
+    assert (run.speed_ratio[2:] >= 0.3).all() and (run.speed_ratio[2:] <= 1.2).all()
+    assert (run.speed_ratio > 1.0).any()  # some vessels are faster than us: they can overtake us
+    first = [role for role in run.roles if role != "ferry"]
+    assert first == ["downbound" if d == DOWNBOUND else "upbound" for d in run.directions[0, 2:]]
+    assert tf.overtakes(run) >= 1
+    fig, (a, b) = plt.subplots(1, 2)
+    tf.draw_traffic(a, run, highlight="ferry")
+    tf.draw_time_distance(b, run)
+    assert {t.get_text() for t in b.get_legend().get_texts()} >= {"downbound", "upbound"}
+
+
+def test_overtakes_counts_a_swap_of_order_between_same_way_vessels_only():
+    run = tf.sail_traffic(EnvConfig(map_name="river_bend", traffic=TrafficModel()), seed=9, steps=2)
+    run.roles = ["downbound", "downbound", "upbound"]
+    run.arcs = np.array([[0.0, 50.0, 100.0], [60.0, 55.0, 40.0], [120.0, 60.0, -10.0]])  # 0 passes 1; 2 passes both
+    run.directions = np.array([[1.0, 1.0, -1.0]] * 3)
+    assert tf.overtakes(run) == 1  # the upbound vessel meets them head-on: not an overtake
+
+
+def test_give_way_encounter_a_yielding_vessel_keeps_clear_the_other_does_not():
+    for kind in ("crossing", "head-on"):
+        encounter = tf.give_way_encounter(kind)
+        yields, holds = encounter["yields"], encounter["holds on"]
+        assert yields["giving_way"].any() and not holds["giving_way"].any()
+        assert holds["closest"] < 10.0  # both would reach the meeting point together
+        assert yields["closest"] > 2 * 50.0  # the alteration passes well clear of the safe radius
+        moves = np.diff(yields["track"], axis=0)  # moves[t - 1] ends at step t
+        first = int(np.argmax(yields["giving_way"]))  # the first step sailed giving way
+        (bx, by), (ax_, ay) = moves[first - 2], moves[first - 1]
+        assert bx * ay - by * ax_ < 0  # the alteration is clockwise: to starboard
+    fig, ax = plt.subplots()
+    tf.draw_give_way(ax, encounter)
+    with pytest.raises(RivernavError, match="kind"):
+        tf.give_way_encounter("overtaking")
+
+
+def test_sensing_snapshots_share_the_truth_and_blur_it_by_sigma():
+    snaps = tf.sensing_snapshots(EnvConfig(map_name="river_bend"), seed=9)
+    assert [s["sigma"] for s in snaps] == [0.0, 0.1, 0.3]
+    for s in snaps[1:]:  # the same moment at every sigma: the truth is not moved by the noise
+        np.testing.assert_array_equal(s["true_positions"], snaps[0]["true_positions"])
+        np.testing.assert_array_equal(s["position"], snaps[0]["position"])
+    np.testing.assert_array_equal(snaps[0]["sensed_positions"], snaps[0]["true_positions"])
+    errors = [np.hypot(*(s["sensed_positions"] - s["true_positions"]).T).mean() for s in snaps]
+    assert errors[0] == 0 < errors[1] < errors[2]
+    fig, axes = plt.subplots(1, 3)
+    tf.draw_sensing(axes, snaps)
+    assert "σ = 0.3" in axes[2].get_title()
+
+
+def test_bad_arguments_are_one_clear_error():
+    with pytest.raises(RivernavError, match="seed"):
+        tf.sail_traffic(EnvConfig(map_name="river_bend"), seed=-1)
+    with pytest.raises(RivernavError, match="steps"):
+        tf.sail_traffic(EnvConfig(map_name="river_bend"), seed=0, steps=0)
