@@ -9,6 +9,11 @@ Two checksums, because two kinds of change make a map mean something else: `sha2
 and the shape (`grid_sha256`); `frame_sha256` covers what places those cells in metres and on the
 default route: `sha256` itself, `resolution_m`, `shape`, `default_start`, `default_goal` (`frame_sha256`).
 The two are separate so that the grid's hash stays what the bundled maps have always recorded.
+
+Held-out maps live in `data/maps/unseen/` and say "held_out": true in their JSON: real waterways kept for
+measuring the shipped navigators on water they have never seen. `load_map` finds them by name, but
+`bundled_map_names()` does not list them, so nothing that loops over the bundled maps trains or tunes on
+them; `unseen_map_names()` lists them and `is_held_out(grid)` tells one from a bundled map.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ from rivernav.maps.grid import GridMap
 
 DATA_DIR = Path(os.environ.get("RIVERNAV_DATA", Path(__file__).resolve().parents[2] / "data"))
 MAP_DIR = DATA_DIR / "maps"
+UNSEEN_DIR = MAP_DIR / "unseen"  # held-out waterways (scripts/build_maps.py, Scene.held_out)
 
 # Synthetic teaching maps are generated on demand (pure geometry, no randomness).
 SYNTHETIC: dict[str, Callable[[], GridMap]] = {
@@ -54,8 +60,19 @@ def frame_sha256(meta: dict) -> str:
 
 
 def bundled_map_names() -> list[str]:
+    """The maps the kit works on (real and synthetic); the held-out ones are not among them."""
     files = sorted(p.stem for p in MAP_DIR.glob("*.npz")) if MAP_DIR.is_dir() else []
     return sorted(set(files) | set(SYNTHETIC))
+
+
+def unseen_map_names() -> list[str]:
+    """The held-out real waterways (data/maps/unseen/): for evaluation only, never training or tuning."""
+    return sorted(p.stem for p in UNSEEN_DIR.glob("*.npz")) if UNSEEN_DIR.is_dir() else []
+
+
+def is_held_out(grid: GridMap) -> bool:
+    """Whether `grid` is a held-out waterway (its provenance says "held_out": true)."""
+    return bool(grid.provenance.get("held_out", False))
 
 
 def load_map(name_or_path: str | os.PathLike) -> GridMap:
@@ -65,16 +82,17 @@ def load_map(name_or_path: str | os.PathLike) -> GridMap:
     text = str(name_or_path)
     if text in SYNTHETIC:
         return _synthetic(text)
-    if (MAP_DIR / f"{text}.npz").is_file():
-        return _load_file_cached(str(MAP_DIR / f"{text}.npz"))
+    for folder in (MAP_DIR, UNSEEN_DIR):
+        if (folder / f"{text}.npz").is_file():
+            return _load_file_cached(str(folder / f"{text}.npz"))
     path = Path(text)
     if path.suffix in (".npz", ".npy") and path.exists():
         return read_map(path)
     if path.suffix in (".npz", ".npy", ".json"):
         raise RivernavError(f"map file {path} does not exist")
     raise RivernavError(
-        f"unknown map {text!r}; bundled maps are {', '.join(bundled_map_names())}, "
-        "or pass the path of a .npz/.npy map with its .json beside it"
+        f"unknown map {text!r}; bundled maps are {', '.join(bundled_map_names())}, held-out ones "
+        f"{', '.join(unseen_map_names()) or '(none)'}, or pass the path of a .npz/.npy map with its .json beside it"
     )
 
 
