@@ -96,30 +96,46 @@ def run_planner_comparison(profile_name="quick", mean_current: float = MEAN_CURR
     return pd.DataFrame(rows)
 
 
-def run_thread_speedup(profile_name="quick", map_name: str = "achao", batches: int = 6,
-                       mean_current: float = MEAN_CURRENT, executor_factory=None) -> pd.DataFrame:
-    """Wall seconds of MEO-BIT*'s batch stage with 1 and 2 workers: fixed work, interleaved repetitions.
+def run_thread_speedup(profile_name="quick", map_name: str = "achao", batches: int = 8,
+                       mean_current: float = MEAN_CURRENT, executor_factory=None,
+                       batch_size: int = 1000) -> pd.DataFrame:
+    """Wall seconds of MEO-BIT* with 1 and 2 workers on fixed work, repetitions interleaved; one row per run pair.
 
-    6 batches (~1100 states) by default, as `benchmarks/meo_threads.py` runs: the first batches hold few
-    states, so a shorter run measures mostly thread hand-offs.
+    `plan_s`: the whole plan (first call to return) with the lookahead (`MEOBITStar(lookahead=True)`: the
+    search is the only serial part), the end-to-end figure; `batch_s` and `plain_plan_s`: the batch stage and
+    the whole plan of the plain planner; `box`: what the machine gave a perfectly parallel loop around the
+    repetition (`rivernav.scheduler.parallel_capacity`, ~2 when two cores were free). 8 batches of 1000 samples
+    by default (notebook 04's paper scale): small batches measure mostly thread hand-offs.
 
-    `executor_factory(workers)` gives the executor (default a plain thread pool; the core-affinity
-    `AffinityExecutor` plugs in the same way). The search itself (queue pops, rewiring) is sequential.
+    `executor_factory(workers)` gives the executor (default a plain thread pool of `workers - 1` threads beside
+    the calling one, as MEO-BIT*'s own; the core-affinity `AffinityExecutor` plugs in the same way).
     """
+    import time
+
     from rivernav.planning import Budget, MEOBITStar
+    from rivernav.scheduler import parallel_capacity
 
     prof = profile(profile_name)
     grid = load_map(map_name)
     problem = route_problems(grid, FlowField.from_map(grid, mean_current=mean_current), 50.0)["upstream"]
-    make = executor_factory or (lambda n: ThreadPoolExecutor(n))
+    make = executor_factory or (lambda n: ThreadPoolExecutor(max(n - 1, 1)))
+
+    def timed(n, lookahead):
+        with make(n) as pool:
+            planner = MEOBITStar(seed=0, executor=pool, workers=n, batch_size=batch_size, lookahead=lookahead)
+            tic = time.perf_counter()
+            result = planner.plan(problem, Budget(batches=batches, seconds=600.0))
+            return result, time.perf_counter() - tic
+
     rows = []
     for rep in range(prof.seeds):
+        before, pair = parallel_capacity(), []
         for n in ((1, 2) if rep % 2 == 0 else (2, 1)):  # alternate the order: the box is shared
-            with make(n) as pool:
-                planner = MEOBITStar(seed=0, executor=pool, workers=n)
-                result = planner.plan(problem, Budget(batches=batches, seconds=600.0))
-            rows.append({"workers": n, "repeat": rep, "batch_s": result.extra["batch_seconds"],
-                         "cost": result.cost})
+            (plain, plain_s), (ahead, plan_s) = timed(n, False), timed(n, True)
+            pair.append({"workers": n, "repeat": rep, "plan_s": plan_s, "batch_s": plain.extra["batch_seconds"],
+                         "plain_plan_s": plain_s, "cost": ahead.cost, "plain_cost": plain.cost})
+        box = min(before, parallel_capacity())
+        rows += [{**row, "box": box} for row in pair]
     return pd.DataFrame(rows)
 
 

@@ -171,3 +171,13 @@ def test_a_helper_queued_behind_a_busy_pool_thread_is_not_waited_for():
         assert work.share([lambda i=i: i for i in range(5)]) == list(range(5))
         assert time.perf_counter() - tic < 5.0 and not busy.done()
         release.set()
+
+
+def test_run_thread_speedup_reports_the_whole_plan_beside_the_batch_stage():
+    from rivernav.experiments import run_thread_speedup
+
+    runs = run_thread_speedup("quick", map_name="river_bend", batches=3, batch_size=100)
+    assert {"workers", "repeat", "plan_s", "batch_s", "plain_plan_s", "box", "cost", "plain_cost"} <= set(runs.columns)
+    assert sorted(runs.workers.unique()) == [1, 2] and (runs.plan_s > 0).all() and (runs.box > 0).all()
+    for column in ("cost", "plain_cost"):  # same work, same route: the threads change only where it runs
+        assert runs.groupby("repeat")[column].nunique().eq(1).all()
