@@ -214,8 +214,8 @@ def draw_give_way(ax, encounter: dict, safe_radius: float = 50.0, ticks_every_s:
     ours at the same moment; the yielding vessel's giving-way stretch drawn thick."""
     own, dt = encounter["own"], encounter["dt"]
     every = max(int(round(ticks_every_s / dt)), 1)
-    ax.plot(own[:, 0], own[:, 1], "-", color="k", lw=1.5, label="our vessel (holds its course)")
-    ax.plot(own[::every, 0], own[::every, 1], ".", color="k", ms=4)
+    ax.plot(own[:, 0], own[:, 1], "-", color="k", lw=1.5, label="our vessel (holds its course)", zorder=5)
+    ax.plot(own[::every, 0], own[::every, 1], ".", color="k", ms=4, zorder=5)
     for name, colour in (("yields", "tab:green"), ("holds on", "tab:red")):
         run = encounter[name]
         track, giving = run["track"], run["giving_way"]
