@@ -116,7 +116,7 @@ def test_batch_tables_match_an_edge_by_edge_reference(bend, energy, warm):
     cost = EnergyCost(FlowField.from_map(bend, mean_current=1.0)) if energy else LengthCost()
     problem = PlanningProblem(bend, bend.default_start, bend.default_goal, cost=cost, clearance=10.0)
     planner = BITStar(seed=4, batch_size=150)
-    planner.lazy_until_solution = False  # every useful edge checked by the pass (lazy tables: the next test)
+    planner.lazy_checks = False  # every useful edge resolved by the pass (lazy tables: the next test)
     if warm:
         # a finite c_best, and caches holding earlier batches
         assert planner.plan(problem, Budget(batches=2, seconds=60.0)).solved
@@ -152,32 +152,40 @@ def test_batch_tables_match_an_edge_by_edge_reference(bend, energy, warm):
         assert batch.base_cost is batch.c_hat
 
 
-def test_lazy_tables_leave_unseen_edges_to_the_search_which_checks_them_exactly(bend):
-    """Before a solution exists the pass leaves the collision result of edges the cache does not hold to the
-    compiled search; what the pass fills and what the search checks both equal the exact segment check."""
+@pytest.mark.parametrize("warm", [False, True])
+def test_lazy_tables_leave_collision_results_to_the_search_which_resolves_them_exactly(bend, warm):
+    """Lazy tables leave every useful edge's collision result to the compiled search; what it reads from the
+    cache or checks equals the exact segment check, and it checks (and logs) only edges the cache lacks."""
     problem = PlanningProblem(bend, bend.default_start, bend.default_goal, clearance=10.0)
     planner = BITStar(seed=4, batch_size=150)
-    search = planner._new_search(problem)
-    planner._add_samples(search, planner._draw(search, 150))
+    if warm:
+        assert planner.plan(problem, Budget(batches=2)).solved
+        search = planner._search
+        planner._add_samples(search, planner._draw(search, 150))
+    else:
+        search = planner._new_search(problem)
+        planner._add_samples(search, planner._draw(search, 150))
     batch = planner._tables(search)
-    X = search.tree.X
+    X, ids = search.tree.X, search.tree.ids
     u, j = np.indices(batch.raw_idx.shape)
     exact = np.zeros(batch.knn.shape, bool)
     exact[batch.useful] = bend.segments_free(X[u[batch.useful]], X[batch.knn[batch.useful]], problem.clearance)
-    np.testing.assert_array_equal(batch.unchecked, batch.useful)  # a cold cache: every useful edge is unseen
+    np.testing.assert_array_equal(batch.unchecked, batch.useful)
     assert not batch.free.any() and batch.checked == 0
+    keys_before = search.cache.keys[search.cache.keys >= 0].copy()
     queues = CompiledQueues(search.tree, batch, None, False)
     while queues.run(search.best.cost) != DONE:
         search.best.cost = float(search.tree.g[1])  # as BITStar._improve does
-    checked = batch.useful & ~batch.unchecked
-    assert 0 < checked.sum() < batch.useful.sum() / 3  # the search read a small share of the table
-    np.testing.assert_array_equal(batch.free[checked], exact[checked])
+    resolved = batch.useful & ~batch.unchecked
+    assert 0 < resolved.sum() < batch.useful.sum() / 3  # the search read a small share of the table
+    np.testing.assert_array_equal(batch.free[resolved], exact[resolved])
     keys, free = queues.finish()
     assert len(keys) == len(np.unique(keys))  # each undirected edge checked once
-    ids = search.tree.ids
-    pairs = {k: f for k, f in zip(EdgeCache.key(ids[u[checked]], ids[batch.knn[checked]]).tolist(),
-                                  exact[checked].tolist())}
-    assert dict(zip(keys.tolist(), free.tolist())) == pairs
+    edge_keys = EdgeCache.key(ids[u[resolved]], ids[batch.knn[resolved]])
+    unseen = ~np.isin(edge_keys, keys_before)
+    assert unseen.sum() < len(edge_keys) if warm else unseen.all()
+    assert dict(zip(keys.tolist(), free.tolist())) == dict(zip(edge_keys[unseen].tolist(),
+                                                               exact[resolved][unseen].tolist()))
     assert np.isfinite(search.tree.g[1])  # and the search reached the goal
 
 

@@ -79,9 +79,9 @@ def edge_pass(rows, nb, states, blocked, cache, best, need_cost, out):
     reverse slots in other rows; slots left for cost jobs are priced by the caller. Every slot is written by
     exactly one block, so the tables need no initialising (np.empty).
 
-    Lazy tables (out.unchecked of shape (n, k), only without costs to price): a useful edge the cache does
-    not hold is left unchecked (free False, unchecked True) for the search to check when it reads the
-    result (`bitstar_search`); every slot is then its row's own.
+    Lazy tables (out.unchecked of shape (n, k), only without costs to price): the collision result of every
+    useful edge is left to the search, which looks it up in the cache or checks it when it first reads it
+    (`bitstar_search`): free False, unchecked True; every slot is then its row's own.
 
     nb: `Neighbours`; states: `States`; blocked: `Blocked`; cache: `Cache`; best: c_best.
     Returns (new collision keys, their results, cost jobs (m, 5)).
@@ -110,11 +110,11 @@ def edge_pass(rows, nb, states, blocked, cache, best, need_cost, out):
                     out.base_cost[u, j] = np.inf
                 continue
             out.c_plus_h[u, j] = c + states.h_hat[v]
-            key = min(ids[u], ids[v]) << ID_BITS | max(ids[u], ids[v])
-            at = find(cache.keys, key)
-            if at < 0 and lazy:
+            if lazy:
                 out.free[u, j], out.unchecked[u, j] = False, True
                 continue
+            key = min(ids[u], ids[v]) << ID_BITS | max(ids[u], ids[v])
+            at = find(cache.keys, key)
             if at < 0:  # an unseen segment: checked once, by the pair's owner, which fills both slots
                 jr = _reverse_slot(nb, states, best, u, v, n)
                 if jr >= 0 and ids[v] < ids[u]:

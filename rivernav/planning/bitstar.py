@@ -162,9 +162,10 @@ class BITStar:
     # The batch search runs as one compiled loop (`bitstar_search`) unless an observer records the queues or
     # the cost's turn is not rate x angle; False: always the Python queues (`bitstar_queues`), same results.
     compiled_search = True
-    # Until a solution exists every edge could help: the compiled search then checks an edge the cache does not
-    # hold when it first reads it, instead of the edge pass checking all of them up front (exact costs only).
-    lazy_until_solution = True
+    # Lazy collision checks (exact costs, compiled search): the search looks an edge's collision result up in the
+    # cache, or checks it, when it first reads it, as OMPL's BIT* does, instead of the edge pass resolving every
+    # useful edge of the table up front. False: the pass resolves them (as it always does for costs it prices).
+    lazy_checks = True
 
     def __init__(self, seed: int | np.random.Generator = 0, config: BITStarConfig | None = None, observer=None, **kw):
         if "max_batches" in kw:
@@ -280,7 +281,7 @@ class BITStar:
 
     def _tables(self, search: _Search) -> NeighbourTables:
         """The implicit graph of the search's states as they are now (one batch's neighbour tables)."""
-        lazy = self.lazy_until_solution and self._compiled(search) and not np.isfinite(search.best.cost)
+        lazy = self.lazy_checks and self._compiled(search)
         tables = NeighbourTables(search.tree, search.problem, self.config, search.sampler, search.cache,
                                  search.edge_costs.traits, search.best.cost, self.work, lazy=lazy)
         search.edges_checked += tables.checked

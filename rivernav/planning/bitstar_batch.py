@@ -136,9 +136,9 @@ class NeighbourTables:
     knn[u, j]: u's j-th neighbour v (0 in an invalid slot); c_hat: the heuristic edge cost (inf: invalid);
     useful: the edge could still improve c_best; free: collision-free; c_plus_h: c^ + h^(v); base_cost: the
     turn-free true cost (the c_hat array itself when the lower bound is exact); h_hat (n,): lower bound to
-    the goal. raw_idx, raw_dist: the k-d tree's answer. lazy (only for an exact lower bound): edges the cache
-    does not hold are left `unchecked`, for the search to check when it reads them; ids, cells and blocked
-    are what it checks them with.
+    the goal. raw_idx, raw_dist: the k-d tree's answer. lazy (only for an exact lower bound): the collision
+    results of useful edges are left `unchecked`, for the search to look up or check when it reads them;
+    ids, cells, blocked and the cache are what it does that with.
     """
 
     def __init__(self, tree, problem, config, sampler, cache, traits: CostTraits, best: float, work,

@@ -13,11 +13,11 @@ The loop returns to Python when the tree reaches the goal more cheaply (the call
 keeps the path), every `PAUSE_POPS` pops (the caller checks its clock), and when a heap or log array is
 full (the caller grows it); each return is at a point where the search resumes exactly.
 
-**Lazy collision checks.** Tables built before any solution exists (every edge could help) may leave the
-collision result of edges the cache does not hold unknown (`batch_edges.Tables.unchecked`); the loop
-checks such an edge exactly (`raster.segment_clear`) when it first reads its result, as OMPL's BIT* does,
-fills both directions' slots and logs the result for the cache. The first batch then checks the few
-hundred edges its search reads, not the ~3000 its table holds.
+**Lazy collision checks.** Lazy tables (`batch_edges.Tables.unchecked`) leave every collision result to
+the loop: when it first reads one, it looks the edge up in the cross-batch cache (`edge_cache`) or, if
+the cache does not hold it, checks it exactly (`raster.segment_clear`) and logs the result for the cache,
+as OMPL's BIT* checks an edge only when the search reaches it; both directions' slots are filled. A
+batch then reads the few hundred to few thousand edges its search pops, not the 10^4-10^6 its table holds.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ import numpy as np
 from numba import njit
 
 from rivernav.maps.raster import segment_clear
-from rivernav.planning.edge_cache import ID_BITS
+from rivernav.planning.edge_cache import FREE, ID_BITS, EdgeCache, find
 
 DONE, IMPROVED, PAUSED, GROW = 0, 1, 2, 3  # why the loop returned
 PAUSE_POPS = 256  # edges popped between two clock checks (~0.05-0.2 ms of compiled search)
@@ -62,6 +62,8 @@ class BatchArrays(NamedTuple):
     h_hat: np.ndarray
     unchecked: np.ndarray  # (n, k) collision result still unknown; (0, 0): all known
     ids: np.ndarray  # stable ids (cache keys of lazily checked edges)
+    cache_keys: np.ndarray  # the `EdgeCache` table, read for unchecked edges
+    cache_values: np.ndarray
     cells: np.ndarray  # positions in cell coordinates
     blocked: np.ndarray  # padded blocked grid, flat
     h: int
@@ -94,8 +96,9 @@ class CompiledQueues:
                                  first, nxt, prev)
         lazy = tables.unchecked.shape[0] > 0
         self.batch = BatchArrays(tables.knn, tables.c_hat, tables.c_plus_h, tables.free, tables.base_cost,
-                                 tables.h_hat, tables.unchecked, tables.ids, tables.cells, tables.blocked.flat,
-                                 tables.blocked.h, tables.blocked.w)
+                                 tables.h_hat, tables.unchecked, tables.ids, tables.cache.keys,
+                                 tables.cache.values, tables.cells, tables.blocked.flat, tables.blocked.h,
+                                 tables.blocked.w)
         cap = 2 * n + 64
         self.heaps = Heaps(np.empty((cap, 2)), np.empty((cap, 1), np.int64), np.empty((4 * cap, 3)),
                            np.empty((4 * cap, 2), np.int64), np.empty((cap, 3), np.int64),
@@ -284,18 +287,23 @@ def _turn(X, p, a, c):
 
 @njit(nogil=True, cache=True)
 def _free(b, hp, u, j, v):
-    """The edge's collision result, checked now if still unknown (both directions' slots filled, logged)."""
+    """The edge's collision result: from the table, else from the cache, else checked now and logged (both
+    directions' slots filled)."""
     if b.unchecked.shape[0] == 0 or not b.unchecked[u, j]:
         return b.free[u, j]
-    ok = segment_clear(b.blocked, b.h, b.w, b.cells[u, 0], b.cells[u, 1], b.cells[v, 0], b.cells[v, 1])
+    key = min(b.ids[u], b.ids[v]) << ID_BITS | max(b.ids[u], b.ids[v])
+    at = find(b.cache_keys, key)
+    if at >= 0:
+        ok = b.cache_values[at, FREE] > 0.0
+    else:
+        ok = segment_clear(b.blocked, b.h, b.w, b.cells[u, 0], b.cells[u, 1], b.cells[v, 0], b.cells[v, 1])
+        new = hp.counts[NEW]
+        hp.new_keys[new], hp.new_free[new] = key, ok
+        hp.counts[NEW] = new + 1
     b.free[u, j], b.unchecked[u, j] = ok, False
     for jr in range(b.knn.shape[1]):
         if b.knn[v, jr] == u and b.unchecked[v, jr]:
             b.free[v, jr], b.unchecked[v, jr] = ok, False
-    lo, hi = min(b.ids[u], b.ids[v]), max(b.ids[u], b.ids[v])
-    at = hp.counts[NEW]
-    hp.new_keys[at], hp.new_free[at] = lo << ID_BITS | hi, ok
-    hp.counts[NEW] = at + 1
     return ok
 
 
@@ -401,8 +409,9 @@ def warm_up() -> None:
         t = TreeArrays(X, np.array([0.0, np.inf, np.inf]), np.full(3, -1, np.int64), np.zeros(3), np.zeros(3),
                        np.zeros(3, bool), *child_lists(np.full(3, -1, np.int64)))
         unchecked = np.ones((3, 2), bool) if lazy else np.zeros((0, 0), bool)
+        table = EdgeCache()
         b = BatchArrays(knn, c_hat, c_hat + h_hat[knn], np.ones((3, 2), bool), c_hat, h_hat, unchecked,
-                        np.arange(3, dtype=np.int64), X.copy(), np.zeros(36, bool), 4, 4)
+                        np.arange(3, dtype=np.int64), table.keys, table.values, X.copy(), np.zeros(36, bool), 4, 4)
         hp = Heaps(np.empty((16, 2)), np.empty((16, 1), np.int64), np.empty((16, 3)), np.empty((16, 2), np.int64),
                    np.empty((16, 3), np.int64), np.empty(6, np.int64), np.empty(6, bool), np.zeros(3, bool),
                    np.zeros(7, np.int64))
