@@ -13,18 +13,29 @@ tasks), and the previous batch's cache update runs beside the k-d tree build.
 
 What runs in parallel and what the GIL keeps serial: the edge pass, the collision checks inside it and
 the along-track current integral behind the energy costs (`rivernav.track_time`) are compiled loops that
-hold no GIL for a whole chunk, and `cKDTree.query` releases it inside SciPy. Serial: sampling (small
-NumPy work that holds the GIL: split over threads it runs slower, not faster), the k-d tree build, the lower
-bounds of the start and goal, and the search itself (queue pops, rewiring: sequential by nature). Chunks
-shrink as the work runs out (`guided_bounds`) and the calling thread claims them too, so no thread waits
-long for another.
+hold no GIL for a whole chunk, and `cKDTree.query` releases it inside SciPy. Serial in a plain plan:
+sampling (small NumPy work that holds the GIL: split over threads it runs slower, not faster), the k-d
+tree build, the lower bounds of the start and goal, and the search itself (queue pops, rewiring:
+sequential by nature), while the second thread waits. Chunks shrink as the work runs out
+(`guided_bounds`) and the calling thread claims them too, so no thread waits long for another.
 
-How much faster two threads run the batch stage than one is measured by `benchmarks/meo_threads.py`
-(and notebook 09) on the machine at hand; past runs and the versions before this one are in
-benchmarks/results/bitstar_history.md.
+**The lookahead** (`lookahead=True`, see `Lookahead`): batch b + 1's whole preparation (sampling, the
+prune mask, the k-d tree, the edge pass and its pricing) runs on the calling thread while batch b's search
+runs on a pool thread; a chunked job's helper task queues behind the search and joins the preparation the
+moment the search is done (a helper that never started is cancelled, not waited for). The search is then
+the only serial part of the plan, and sampling and the k-d tree build, a few per cent of a plan, run beside
+it instead of being split. The price: each batch's informed set is the one of the batch before (still
+correct, a little less focused), so a lookahead plan is not BIT*'s batch for batch.
+
+How much faster two threads run the whole plan and the batch stage than one is measured by
+`benchmarks/meo_threads.py` (and notebooks 04 and 09) on the machine at hand, with the machine's
+parallelism calibrated around each run; the profile behind the lookahead is in
+benchmarks/results/meo_end_to_end_profile.md, past runs in benchmarks/results/bitstar_history.md.
 
 Determinism: every row of a job depends only on its own inputs and each slot of the batch tables is
-written by exactly one chunk, so 1 and 2 workers give the same path for the same seed.
+written by exactly one chunk, and a prepared batch depends only on the batch number and the search's state
+(never on when it ran), so 1 and 2 workers give the same path for the same seed, with or without the
+lookahead.
 
 Clock: the default budget clock is **wall time**. CPU time (`time.process_time`) sums all threads, so a
 2-thread run would be charged twice for parallel work and could never show a speed-up; wall time is the
