@@ -502,3 +502,35 @@ def test_learning_leaves_denormals_as_they_were():
     agent.learn()
     tiny = torch.tensor([1e-40], dtype=torch.float32)
     assert float(tiny * 1.0) > 0  # outside learn(), denormals are kept (flushing is learn's own setting)
+
+
+def test_the_numpy_learner_takes_the_torch_learners_steps():
+    """Same batches, same start: the hand-written TD step and Adam follow autograd + torch.optim.Adam."""
+    rng = np.random.default_rng(0)
+    agents = {name: DQNAgent(36, 5, DQNConfig(learner=name, target_sync_interval=7), seed=1)
+              for name in ("numpy", "torch")}
+    for i in range(200):
+        obs = rng.uniform(-1, 1, 36).astype(np.float32)
+        obs[16:28] = 0.0  # empty obstacle slots: inputs whose weights get zero gradients
+        step = (obs, int(rng.integers(5)), float(rng.normal()), rng.uniform(-1, 1, 36).astype(np.float32),
+                bool(i % 9 == 0), bool(i % 13 == 0))
+        for agent in agents.values():
+            agent.observe(*step)
+    losses = {name: [] for name in agents}
+    for _ in range(25):
+        batch = agents["numpy"].buffer.sample(32, rng)
+        for name, agent in agents.items():
+            losses[name].append(agent.learn(batch))
+    np.testing.assert_allclose(losses["numpy"], losses["torch"], rtol=1e-5)
+    for (key, a), b in zip(agents["numpy"].online.state_dict().items(),
+                           agents["torch"].online.state_dict().values(), strict=True):
+        np.testing.assert_allclose(a.numpy(), b.numpy(), rtol=1e-4, atol=1e-6, err_msg=key)
+    assert not torch.equal(agents["numpy"].online.linears[0].weight, DQNAgent(36, 5, seed=1).online.linears[0].weight)
+
+
+def test_a_checkpoint_of_one_learner_is_refused_by_the_other(tmp_path):
+    path = tmp_path / "run.pt"
+    train(Corridor, TINY.replace(learner="torch", total_steps=150), seed=0, checkpoint_path=path, progress=False)
+    with pytest.raises(RivernavError, match="learner='torch'"):
+        agent = DQNAgent(4, 5, TINY, seed=0)
+        agent.load_state_dict(checkpoint.load(path)["agent"], path)

@@ -22,6 +22,7 @@ from rivernav.dqn import checkpoint
 from rivernav.dqn.buffer import Batch, ReplayBuffer
 from rivernav.dqn.config import DQNConfig
 from rivernav.dqn.network import QNetwork
+from rivernav.dqn.numpy_learner import NumpyAdamTD, blas_threads
 from rivernav.errors import RivernavError, is_count
 
 
@@ -40,7 +41,11 @@ class DQNAgent:
         generator = torch.Generator().manual_seed(int(seed))
         self.online = QNetwork(obs_dim, n_actions, config.hidden_sizes, config.init, config.init_std, generator)
         self.target = copy.deepcopy(self.online).requires_grad_(False)
-        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=config.learning_rate, fused=config.fused_adam)
+        if config.learner == "numpy":
+            self.optimizer = NumpyAdamTD(self.online, self.target, config.gamma, config.learning_rate)
+        else:
+            self.optimizer = torch.optim.Adam(self.online.parameters(), lr=config.learning_rate,
+                                              fused=config.fused_adam)
         self.buffer = ReplayBuffer(config.buffer_size, obs_dim)
         self.rng = np.random.default_rng(seed)  # exploration and minibatch sampling
         self.epsilon = config.epsilon_start
@@ -121,17 +126,26 @@ class DQNAgent:
         return F.mse_loss(q, target)
 
     def learn(self, batch: Batch | None = None) -> float:
-        """One gradient step on `batch` (default: a minibatch from the buffer); returns the loss before it."""
+        """One gradient step on `batch` (default: a minibatch from the buffer); returns the loss before it.
+
+        `config.learner` says who computes it: "numpy" (`NumpyAdamTD`: the same loss, gradient and Adam
+        update written out, on the networks' own weights) or "torch" (`td_loss`, autograd, torch's Adam).
+        """
         batch = batch if batch is not None else self.buffer.sample(self.config.batch_size, self.rng)
-        with torch_threads(self.config.torch_threads), flushed_denormals():
-            loss = self.td_loss(batch)
-            self.optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            self.optimizer.step()
+        if self.config.learner == "numpy":
+            with blas_threads(self.config.torch_threads), flushed_denormals():
+                loss = self.optimizer.step(batch)
+        else:
+            with torch_threads(self.config.torch_threads), flushed_denormals():
+                loss_tensor = self.td_loss(batch)
+                self.optimizer.zero_grad(set_to_none=True)
+                loss_tensor.backward()
+                self.optimizer.step()
+            loss = loss_tensor.item()
         self.gradient_steps += 1
         if self.gradient_steps % self.config.target_sync_interval == 0:
-            self.target.load_state_dict(self.online.state_dict())
-        return loss.item()
+            self.target.load_state_dict(self.online.state_dict())  # copies in place: the NumPy views stay valid
+        return loss
 
     # --- persistence ---
     def _header(self) -> dict:
@@ -185,6 +199,13 @@ class DQNAgent:
             "python_rng": list(random.getstate()[1]),  # unused by rivernav; saved so user code resumes too
         }
 
+    def _load_optimizer(self, state: dict, path) -> None:
+        saved = "numpy" if state.get("kind") == "numpy_adam" else "torch"
+        if saved != self.config.learner:
+            raise RivernavError(f"checkpoint {path} holds the optimiser state of the {saved!r} learner; resume it "
+                                f"with DQNConfig(learner={saved!r}) or start a new run with overwrite=True")
+        self.optimizer.load_state_dict(state)
+
     def load_state_dict(self, state: dict, path="state") -> None:
         checkpoint.require(state, ("online", "target", "optimizer", "buffer", "epsilon", "gradient_steps", "rng"), path)
         if (state["obs_dim"], state["n_actions"]) != (self.obs_dim, self.n_actions):
@@ -194,7 +215,7 @@ class DQNAgent:
             )
         self._load_weights(self.online, state["online"], path)
         self._load_weights(self.target, state["target"], path)
-        self.optimizer.load_state_dict(state["optimizer"])
+        self._load_optimizer(state["optimizer"], path)
         self.buffer.load_state_dict({k: v.numpy() if torch.is_tensor(v) else v for k, v in state["buffer"].items()})
         self.epsilon, self.gradient_steps = float(state["epsilon"]), int(state["gradient_steps"])
         self.rng.bit_generator.state = state["rng"]

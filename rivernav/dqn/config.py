@@ -20,6 +20,7 @@ from rivernav.errors import RivernavError
 
 INITS = ("normal", "xavier", "he")
 EPSILON_SCHEDULES = ("episode", "step")
+LEARNERS = ("numpy", "torch")
 
 
 @dataclass(frozen=True)
@@ -48,7 +49,11 @@ class DQNConfig:
     eval_episodes: int = 10  # our choice: validation episodes per evaluation (seeds disjoint from training)
     checkpoint_interval: int = 0  # our choice: 0 saves only at the end (and on Ctrl-C); N > 0 every N steps
     fused_adam: bool = True  # our choice, because fused Adam is ~30 % faster on CPU (peers.md) with equal maths
+    #                          (torch's Adam, so the "torch" learner only)
     torch_threads: int = 1  # our choice: the network is small, so a second thread's hand-offs cost more than it shares
+    #                         (the threads of the agent's own work: torch's, and the BLAS's of the NumPy learner)
+    learner: str = "numpy"  # our choice: the same TD step and Adam by hand in NumPy (rivernav.dqn.numpy_learner),
+    #                         several times cheaper than autograd at batch 32; "torch" is the autograd reference
 
     def __post_init__(self):
         self._check_types()
@@ -67,6 +72,7 @@ class DQNConfig:
             (self.init_std > 0, "init_std must be > 0"),
             (self.epsilon_schedule in EPSILON_SCHEDULES, f"epsilon_schedule must be one of {EPSILON_SCHEDULES}"),
             (self.torch_threads >= 1, "torch_threads must be >= 1"),
+            (self.learner in LEARNERS, f"learner must be one of {LEARNERS}"),
         ]
         for ok, message in checks:
             if not ok:
