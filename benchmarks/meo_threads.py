@@ -22,8 +22,12 @@ A group counts as "two free cores" when that ratio is at least `--two-cores` (de
 group's box and ratios, how many groups had two free cores, and the medians over those; the verdict
 (target: end to end >= 1.6x) uses only those groups, and says so when there were none.
 
+On a busy shared box `--wait-free S` waits (polling every 10 s, up to S seconds) for two free cores before
+each group and reports how many polls found them: how often two cores were free. The group still counts as
+free only if the calibrations around it say so.
+
 Usage: .venv/bin/python benchmarks/meo_threads.py [--reps 12] [--batches 8] [--batch-size 1000]
-       [--map achao] [--clearance 0] [--direction up|down|both] [--two-cores 1.8]
+       [--map achao] [--clearance 0] [--direction up|down|both] [--two-cores 1.8] [--wait-free 0]
 """
 
 from __future__ import annotations
@@ -78,17 +82,33 @@ def group(problem: PlanningProblem, rep: int, batches: int, batch_size: int, bef
             "cost_plain": p1["cost"], "cost_look": l1["cost"], "batches": l1["batches"]}, after
 
 
+def wait_for_two_cores(two_cores: float, seconds: float, polls: list) -> float:
+    """Poll the box (every 10 s, up to `seconds`) until two cores look free; each poll's ratio goes to `polls`."""
+    end = time.monotonic() + seconds
+    while True:
+        polls.append(parallel_capacity(1))
+        if polls[-1] >= two_cores or time.monotonic() >= end:
+            return parallel_capacity()
+        time.sleep(10.0)
+
+
 def compare(name: str, problem: PlanningProblem, reps: int, batches: int, batch_size: int,
-            two_cores: float) -> list[dict]:
+            two_cores: float, wait_free: float = 0.0) -> list[dict]:
     run(problem, "lookahead", 2, 2, batch_size), run(problem, "plain", 1, 2, batch_size)  # warm up
-    rows, box = [], parallel_capacity()
+    rows, box, polls = [], parallel_capacity(), []
     for rep in range(reps):
+        if wait_free > 0:
+            box = wait_for_two_cores(two_cores, wait_free, polls)
         row, box = group(problem, rep, batches, batch_size, box)
         rows.append(row)
         print(f"  {name} group {rep + 1:2d}: box {row['box']:.2f}x | end to end {row['end_to_end']:.2f}x "
               f"(vs plain 1-worker {row['vs_plain']:.2f}x) | batch stage {row['batch_stage']:.2f}x, plain whole plan "
               f"{row['plain_whole']:.2f}x | walls plain-1 {row['wall_plain1']:.2f} s, lookahead-1 "
               f"{row['wall_look1']:.2f} s, lookahead-2 {row['wall_look2']:.2f} s", flush=True)
+    if polls:
+        free = sum(p >= two_cores for p in polls)
+        print(f"  {name}: waiting for two free cores before each group, {free} of {len(polls)} polls (10 s apart) "
+              f"found them (median poll {statistics.median(polls):.2f}x)")
     summarise(name, rows, two_cores)
     return rows
 
@@ -121,6 +141,8 @@ def main() -> None:
     parser.add_argument("--mean-current", type=float, default=0.5, help="m/s (default 0.5)")
     parser.add_argument("--direction", choices=("up", "down", "both"), default="up")
     parser.add_argument("--two-cores", type=float, default=1.8, help="calibration ratio that counts as two free cores")
+    parser.add_argument("--wait-free", type=float, default=0.0,
+                        help="before each group, wait up to this many seconds for two free cores (polling; 0: no wait)")
     args = parser.parse_args()
     if len(os.sched_getaffinity(0)) < 2:
         print("fewer than 2 CPUs available to this process: a thread speed-up cannot show; skipped")
@@ -134,8 +156,8 @@ def main() -> None:
     verdicts = []
     for name, problem in problems(args.map, args.clearance, args.mean_current).items():
         if name in chosen:
-            free = [r["end_to_end"] for r in compare(name, problem, args.reps, args.batches, args.batch_size,
-                                                     args.two_cores) if r["box"] >= args.two_cores]
+            rows = compare(name, problem, args.reps, args.batches, args.batch_size, args.two_cores, args.wait_free)
+            free = [r["end_to_end"] for r in rows if r["box"] >= args.two_cores]
             verdicts.append(statistics.median(free) if free else float("nan"))
     load = os.getloadavg()
     print(f"  load average at the end {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}")
