@@ -534,3 +534,22 @@ def test_a_checkpoint_of_one_learner_is_refused_by_the_other(tmp_path):
     with pytest.raises(RivernavError, match="learner='torch'"):
         agent = DQNAgent(4, 5, TINY, seed=0)
         agent.load_state_dict(checkpoint.load(path)["agent"], path)
+
+
+def test_seed_runs_are_written_and_summarised(tmp_path):
+    from rivernav.dqn.seed_runs import load_seed_runs, train_seed_run
+
+    config = TINY.replace(total_steps=400)
+    for seed in (0, 1, 2):
+        train_seed_run(Corridor, config, seed, tmp_path, test_episodes=6, commit="abc")
+    runs = load_seed_runs(tmp_path)
+    summary = runs.summary()
+    held = [runs.summaries[s]["held_out"]["success_rate"] for s in (0, 1, 2)]
+    assert summary["seeds"] == [0, 1, 2] and summary["held_out_median"] == sorted(held)[1]
+    assert (summary["held_out_min"], summary["held_out_max"]) == (min(held), max(held))
+    assert list(runs.curve_spread()["step"]) == [200, 400] and (runs.curve_spread()["count"] == 3).all()
+    assert set(runs.episodes["seed"]) == {0, 1, 2} and runs.summaries[1]["commit"] == "abc"
+    again = train_seed_run(Corridor, config, 1, tmp_path / "again", test_episodes=6)
+    assert again["held_out"] == runs.summaries[1]["held_out"]  # same seed, same answer
+    with pytest.raises(RivernavError, match="no seed runs"):
+        load_seed_runs(tmp_path / "empty")

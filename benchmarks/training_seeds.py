@@ -1,0 +1,79 @@
+"""Claim 4 of notebook 09 ("Table 1 trains stably"): the paper profile's DQN trained from several seeds.
+
+Each seed: `make train`'s config and world (rivernav.profiles.PROFILES["paper"]) with that seed, its best
+validated weights evaluated on the 100 held-out evaluation episodes; the curves and results go to
+data/training_seeds/ (rivernav.dqn.seed_runs; `load_seed_runs()` reads them back).
+
+    .venv/bin/python benchmarks/training_seeds.py --seeds 1 2
+    .venv/bin/python benchmarks/training_seeds.py --seeds 0 --from-run build/x/dqn_achao.pt   # a `train --out` run
+
+`--from-run` takes the seed-0 run that `python -m rivernav train --profile paper --out FILE` already made
+(same config, same seed: training is deterministic, so it is the run this script would make) instead of
+training it again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from datetime import UTC, datetime
+from pathlib import Path
+
+import pandas as pd
+
+from rivernav.dqn.seed_runs import SEED_RUNS_DIR, seed_run_files, train_seed_run
+from rivernav.env import EnvConfig, RiverEnv
+from rivernav.pipeline import outputs
+from rivernav.profiles import PROFILES
+
+
+def _commit() -> str:
+    return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+
+
+def from_run(agent_file: Path, seed: int, folder: Path, about: dict) -> dict:
+    """The files of a finished `train --profile paper --out agent_file` run, as this seed's run."""
+    run = PROFILES["paper"].training
+    if seed != run.seed:
+        sys.exit(f"--from-run is the paper profile's run, seed {run.seed}, not {seed}")
+    files, mine = outputs(agent_file.resolve()), seed_run_files(folder, seed)
+    report = json.loads(files["eval_json"].read_text())
+    validation = pd.read_csv(files["metrics"].with_suffix(".eval.csv"))
+    validation.to_csv(mine["validation"], index=False)
+    pd.read_csv(files["metrics"]).to_csv(mine["episodes"], index=False)
+    summary = {
+        "seed": seed, "steps": report["steps"], "best_step": report["best_step"],
+        "best_validation_success": float(validation["success_rate"].max()),
+        "held_out": {"seeds": report["seeds"], **report["policies"]["dqn"]},
+        "train_cpu_minutes": report["train_cpu_minutes"], "train_wall_minutes": report["train_minutes"],
+        "config": run.config.to_dict(), **about,
+        "command": f"python -m rivernav train --profile paper --out {agent_file}",
+    }
+    mine["summary"].write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--out", type=Path, default=SEED_RUNS_DIR)
+    parser.add_argument("--from-run", type=Path, default=None, help="seed 0 from this `train --out` agent file")
+    args = parser.parse_args()
+    run = PROFILES["paper"].training
+    about = {"commit": _commit(), "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
+             "command": "python benchmarks/training_seeds.py --seeds " + " ".join(map(str, args.seeds))}
+    args.out.mkdir(parents=True, exist_ok=True)
+    for seed in args.seeds:
+        if args.from_run is not None:
+            summary = from_run(args.from_run, seed, args.out, about)
+        else:
+            summary = train_seed_run(lambda: RiverEnv(EnvConfig(**run.env)), run.config, seed, args.out,
+                                     run.test_episodes, **about)
+        print(f"seed {seed}: held-out success {summary['held_out']['success_rate']:.2f} (best step "
+              f"{summary['best_step']}), {summary['train_cpu_minutes']} CPU min of training", flush=True)
+
+
+if __name__ == "__main__":
+    main()
