@@ -80,8 +80,8 @@ class PlanningProblem:
 
     @property
     def trivial(self) -> bool:
-        """Start and goal coincide: the path is the single point."""
-        return bool(np.allclose(self.start, self.goal))
+        """Start and goal coincide (as numpy.allclose compares them): the path is the single point."""
+        return all(abs(a - b) <= 1e-8 + 1e-5 * abs(b) for a, b in zip(self.start, self.goal))
 
 
 def _numbers(point, name: str) -> np.ndarray:
