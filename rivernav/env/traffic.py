@@ -130,6 +130,12 @@ class TrafficModel:
     risk_horizon: float = 180.0  # s, TCPA within which it acts
     detection_range: float = 500.0  # m, how far it looks for own ship
     observation_noise: float = 0.0  # sigma, a share of the values' scale (rivernav.env.sensing); 0 = exact
+    # Inland rule (CEVNI; the Yangtze and Pearl River rules): in a narrow reach the upbound vessel gives way to
+    # the downbound one. Where the channel is narrower than `narrows_width` m (0 = off, the default), an upbound
+    # vessel within `narrows_wait` m below the narrows waits there while a downbound vessel is in it or within
+    # `narrows_wait` m above it.
+    narrows_width: float = 0.0
+    narrows_wait: float = 200.0
 
     def __post_init__(self):
         if self.kind not in TRAFFIC_KINDS:
@@ -142,6 +148,10 @@ class TrafficModel:
         if self.ferries < 0 or self.ferry_speed <= 0 or not 0 <= self.lane_share < 1:
             raise RivernavError("TrafficModel needs ferries >= 0, ferry_speed > 0 and 0 <= lane_share < 1")
         checked_sigma(self.observation_noise, "TrafficModel.observation_noise")
+        if not (np.isfinite(self.narrows_width) and self.narrows_width >= 0 and np.isfinite(self.narrows_wait)
+                and self.narrows_wait > 0):
+            raise RivernavError(f"TrafficModel needs narrows_width >= 0 m (0 = off) and narrows_wait > 0 m, got "
+                                f"{self.narrows_width}, {self.narrows_wait}")
 
 
 def traffic_model(config) -> TrafficModel | None:
@@ -249,6 +259,19 @@ class Polyline:
         return self.points[i] + (s - self.arc[i])[..., None] * t, t, np.stack((-t[..., 1], t[..., 0]), axis=-1)
 
 
+def narrow_reaches(arc: np.ndarray, width: np.ndarray, narrows_width: float) -> np.ndarray:
+    """(M, 2) arc-length intervals [top, bottom] (m) where the channel's `width` across the centre line, at
+    the centre line's points `arc`, is below `narrows_width`; each run of such points widened by half a
+    point spacing either way. None when `narrows_width` is 0."""
+    narrow = np.asarray(width) < narrows_width
+    if not narrow.any():
+        return np.empty((0, 2))
+    half = 0.5 * float(np.median(np.diff(arc))) if len(arc) > 1 else 0.0
+    edges = np.diff(np.concatenate(([0], narrow.astype(int), [0])))
+    first, last = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return np.column_stack((np.maximum(arc[first] - half, 0.0), np.minimum(arc[last] + half, arc[-1])))
+
+
 FAIRWAY, FERRY, HOLD = 0, 1, 2  # how each vessel steers: along its lane, across the channel, straight on
 DOWNBOUND, UPBOUND = 1.0, -1.0  # direction along the fairway: its start -> goal runs downstream (with the current)
 LANE_RECOVERY = 0.05  # per step: a vessel pushed toward the centreline by land drifts back out to its lane
@@ -265,6 +288,8 @@ class VesselTraffic:
     (head-on, crossing with us on its starboard side, or overtaking us) and its own course would pass us
     closer than `risk_distance` within `risk_horizon`, it alters `alteration_deg` to starboard and holds
     that heading until its own course would pass clear (or the CPA is behind, or we are out of range).
+    With `TrafficModel.narrows_width` set, an upbound vessel waits below a narrow reach while a downbound
+    vessel is in it or about to enter it (`waiting`); nobody else changes speed.
     """
 
     def __init__(self, grid: GridMap, n: int, own_speed: float, model: TrafficModel, clearance: float = 50.0):
@@ -278,7 +303,18 @@ class VesselTraffic:
         left = np.arctan2(normal[:, 1], normal[:, 0])
         reach = grid.ray_distances(self.fairway.points, np.column_stack((left, left + np.pi)), 5000.0)
         self.bank = np.maximum(reach - self.clearance, 0.0)  # (N, 2): water to the left, to the right
+        self.narrows = self._narrows(model.narrows_width)
         self._empty()
+
+    def _narrows(self, narrows_width: float) -> np.ndarray:
+        """`narrow_reaches` of the channel's width across the centre line, sampled every grid cell along it."""
+        if not narrows_width:
+            return np.empty((0, 2))
+        arc = np.arange(0.0, self.fairway.length, self.grid.resolution)
+        points, _, normal = self.fairway.frame(arc)
+        left = np.arctan2(normal[:, 1], normal[:, 0])
+        width = self.grid.ray_distances(points, np.column_stack((left, left + np.pi)), 5000.0).sum(axis=1)
+        return narrow_reaches(arc, width, narrows_width)
 
     def _empty(self) -> None:
         self.positions, self.velocities = np.zeros((self.n, 2)), np.zeros((self.n, 2))
@@ -292,6 +328,7 @@ class VesselTraffic:
         self.yield_heading = np.full(self.n, np.nan)  # set while giving way
         self.hold_heading = np.zeros(self.n)  # placed vessels: the course they hold
         self.lane_factor = np.ones(self.n)  # share of the lane offset steered for: halves when land blocks a move
+        self.waiting = np.zeros(self.n, dtype=bool)  # upbound vessels held below a narrows (TrafficModel.narrows_width)
         self.clock = 0.0
 
     # ----- placing -------------------------------------------------------------------------------
@@ -336,6 +373,21 @@ class VesselTraffic:
         self.positions, self.velocities = positions, velocities
         self.speed = np.hypot(*velocities.T)
         self.hold_heading = np.arctan2(velocities[:, 1], velocities[:, 0])
+
+    def place_on_fairway(self, arcs, directions, speeds) -> None:
+        """Scripted fairway vessels: at arc lengths `arcs` (m along the centre line) on their lanes, sailing
+        `directions` (DOWNBOUND or UPBOUND) at `speeds` (m/s); each then follows the fairway as spawned ones do."""
+        arcs, directions, speeds = (np.array(a, dtype=float).reshape(-1) for a in (arcs, directions, speeds))
+        if not len(arcs) == len(directions) == len(speeds) or not np.isin(directions, (DOWNBOUND, UPBOUND)).all():
+            raise RivernavError("place_on_fairway needs arcs, directions (+1 downbound, -1 upbound) and speeds "
+                                f"of one length, got {len(arcs)}, {len(directions)}, {len(speeds)}")
+        if not ((arcs >= 0) & (arcs <= self.fairway.length)).all() or not (speeds > 0).all():
+            raise RivernavError(f"place_on_fairway needs arcs within 0..{self.fairway.length:.0f} m and speeds > 0")
+        self.n = len(arcs)
+        self._empty()
+        self.mode[:], self.arc, self.direction, self.speed = FAIRWAY, arcs, directions, speeds
+        self.positions = self._lane_points(arcs, directions)
+        self.velocities = speeds[:, None] * self._unit(self._desired_headings())
 
     # ----- steering ------------------------------------------------------------------------------
     @staticmethod
@@ -403,6 +455,9 @@ class VesselTraffic:
         self.clock += dt
         heading = self._give_way(self._desired_headings(), own)
         velocities = self.speed[:, None] * self._unit(heading)
+        if len(self.narrows):
+            self.waiting = self._waits_for_narrows()
+            velocities[self.waiting] = 0.0
         proposed = self.positions + velocities * dt
         ok = tracks_clear(self.grid, self.positions, proposed)
         self.positions = np.where(ok[:, None], proposed, self.positions)
@@ -410,6 +465,18 @@ class VesselTraffic:
         self.yield_heading[~ok] = np.nan  # land ahead: back to the lane, and closer to the centreline
         self.lane_factor = np.where(ok, np.minimum(self.lane_factor + LANE_RECOVERY, 1.0), self.lane_factor / 2)
         self._advance_routes(dt)
+
+    def _waits_for_narrows(self) -> np.ndarray:
+        """(n,) bool: upbound vessels within `narrows_wait` m below a narrows (upbound arcs decrease, so below
+        is the larger arc) that a downbound vessel is in, or within `narrows_wait` m above."""
+        fair, wait = self.mode == FAIRWAY, self.model.narrows_wait
+        up, down = fair & (self.direction == UPBOUND), fair & (self.direction == DOWNBOUND)
+        if not (up.any() and down.any()):
+            return np.zeros(self.n, dtype=bool)
+        top, bottom, s = self.narrows[:, 0], self.narrows[:, 1], self.arc[:, None]
+        below = up[:, None] & (s > bottom) & (s <= bottom + wait)
+        busy = (down[:, None] & (s >= top - wait) & (s <= bottom)).any(axis=0)
+        return (below & busy).any(axis=1)
 
     def _advance_routes(self, dt: float) -> None:
         fair = self.mode == FAIRWAY
@@ -437,4 +504,4 @@ class VesselTraffic:
 
     def state(self) -> dict:
         return {"positions": self.positions.copy(), "velocities": self.velocities.copy(), "clock": self.clock,
-                "giving_way": ~np.isnan(self.yield_heading)}
+                "giving_way": ~np.isnan(self.yield_heading), "waiting": self.waiting.copy()}
