@@ -121,8 +121,13 @@ def lookahead_plan(problem, workers, budgets, batch_size=150):
     return result
 
 
-def test_lookahead_gives_the_same_route_on_one_and_two_workers_and_never_touches_land(upstream_energy, monkeypatch):
+@pytest.mark.parametrize("by_length", [False, True])
+def test_lookahead_gives_the_same_route_on_one_and_two_workers_and_never_touches_land(upstream_energy, by_length,
+                                                                                      monkeypatch):
     monkeypatch.setattr(meo, "MIN_PARALLEL_ROWS", 1)  # every chunked job through the executor, beside the search
+    if by_length:  # an exact cost: BIT* would check its edges lazily in the search; a prepared batch checks them
+        upstream_energy = PlanningProblem(upstream_energy.grid, upstream_energy.start, upstream_energy.goal,
+                                          cost=LengthCost(), clearance=upstream_energy.clearance)
     one, two = (lookahead_plan(upstream_energy, w, [6]) for w in (1, 2))
     assert one.solved and one.batches == two.batches == 6
     np.testing.assert_array_equal(one.path, two.path)

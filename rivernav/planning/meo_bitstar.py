@@ -57,7 +57,6 @@ from rivernav.errors import RivernavError
 from rivernav.planning.batch_work import SerialWork
 from rivernav.planning.bitstar import BITStar, BITStarConfig, _Batch
 from rivernav.planning.bitstar_batch import NeighbourTables
-from rivernav.planning.bitstar_queues import SearchQueues
 from rivernav.scheduler import submit
 
 # Fewer rows than this run in the calling thread: thread hand-off costs more than it saves (our choice: a
@@ -125,22 +124,9 @@ class MEOBITStar(BITStar):
         Lookahead.apply(search, prepared, self.config)
         search.samples += len(prepared.new_samples)
         search.edges_checked += prepared.tables.checked
-        queues = self._batch_queues(search, prepared.tables)
+        queues = self._queues(search, prepared.tables)  # as BIT* makes them (compiled where it can)
         search.batch_seconds += time.perf_counter() - tic
         return _Batch(prepared.tables, queues, prepared.new_samples, prepared.c_best)
-
-    def _batch_queues(self, search, tables):
-        """The queues that search a batch's tables, made as BIT* makes them (its compiled loop where it runs one)."""
-        hook = getattr(self, "_queues", None)
-        if hook is not None:
-            return hook(search, tables)
-        compiled = getattr(self, "_compiled", None)
-        if compiled is not None and compiled(search):
-            from rivernav.planning.bitstar_search import CompiledQueues
-
-            traits = search.edge_costs.traits
-            return CompiledQueues(search.tree, tables, traits.turn_rate, traits.turning)
-        return SearchQueues(search.tree, tables, search.best, record=self.observer is not None)
 
     def _search_batch(self, search, batch, clock):
         if not self.lookahead or search.batches + 1 >= self._last_batch:
