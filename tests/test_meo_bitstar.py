@@ -178,11 +178,13 @@ def test_a_helper_queued_behind_a_busy_pool_thread_is_not_waited_for():
         release.set()
 
 
-def test_run_thread_speedup_reports_the_whole_plan_beside_the_batch_stage():
+def test_run_thread_speedup_reports_the_whole_plan_beside_the_batch_stage(monkeypatch):
+    import rivernav.scheduler
     from rivernav.experiments import run_thread_speedup
 
+    monkeypatch.setattr(rivernav.scheduler, "parallel_capacity", lambda: 1.5)  # the calibration has its own test
     runs = run_thread_speedup("quick", map_name="river_bend", batches=3, batch_size=100)
     assert {"workers", "repeat", "plan_s", "batch_s", "plain_plan_s", "box", "cost", "plain_cost"} <= set(runs.columns)
-    assert sorted(runs.workers.unique()) == [1, 2] and (runs.plan_s > 0).all() and (runs.box > 0).all()
+    assert sorted(runs.workers.unique()) == [1, 2] and (runs.plan_s > 0).all() and (runs.box == 1.5).all()
     for column in ("cost", "plain_cost"):  # same work, same route: the threads change only where it runs
         assert runs.groupby("repeat")[column].nunique().eq(1).all()
