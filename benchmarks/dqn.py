@@ -1,10 +1,12 @@
 """DQN training speed: rivernav's loop vs Stable-Baselines3 DQN on the same RiverEnv, interleaved.
 
 Prints two ratios (absolute times drift on this shared box, ratios measured side by side do not):
-1. training env-steps per second, rivernav / SB3 (target >= 1.2): same env (Achao, 10 obstacles), same
-   network (36-256-256-5), lr 1e-3, gamma 0.9, buffer 20k, batch 32, target sync 200, train_freq 1;
-   alternating timed chunks after a warm-up that fills both buffers past learning_starts, median of
-   the per-pair ratios. SB3 keeps its Huber loss and gradient clipping (it has no switch for MSE).
+1. training env-steps per second, rivernav / SB3 (target >= 2.0, issue 16): same env (Achao, 10 obstacles),
+   same network (36-256-256-5), lr 1e-3, gamma 0.9, buffer 20k, batch 32, target sync 200, train_freq 1
+   (one gradient step per env step, so the learner weighs as much as it can); alternating timed chunks
+   after a warm-up that fills both buffers past learning_starts, median of the per-pair ratios. SB3 keeps
+   its Huber loss and gradient clipping (it has no switch for MSE). Ours runs its default learner
+   (`DQNConfig.learner = "numpy"`); `--learner torch` times the autograd reference instead.
 2. one env step / one gradient step (target <= 0.25), interleaved the same way.
 Both in CPU time (steady under load from other jobs: the two run one after the other in one process)
 and in wall time.
@@ -28,6 +30,7 @@ from rivernav.env import RiverEnv
 
 torch.set_num_threads(1)
 CONFIG = DQNConfig(learning_starts=0)
+TARGET_RATIO = 2.0
 
 
 def _clocks() -> tuple[float, float]:
@@ -43,16 +46,17 @@ def _since(start) -> tuple[float, float]:
 class OursChunk:
     """rivernav's training loop, advanced `n` steps at a time."""
 
-    def __init__(self, seed=0):
+    def __init__(self, seed=0, config: DQNConfig = CONFIG):
         self.env = RiverEnv()
-        self.agent = DQNAgent(36, 5, CONFIG, seed)
+        self.config = config
+        self.agent = DQNAgent(36, 5, config, seed)
         self.loop, self.seed = _Loop(), seed
         self.obs = _start_episode(self.env, seed, self.loop, None)
 
     def run(self, n: int) -> tuple[float, float]:
         start = _clocks()
         for _ in range(n):
-            self.obs = _one_step(self.env, self.agent, CONFIG, self.loop, self.obs, self.seed, None)
+            self.obs = _one_step(self.env, self.agent, self.config, self.loop, self.obs, self.seed, None)
         return _since(start)
 
 
@@ -78,9 +82,9 @@ class SB3Chunk:
         return _since(start)
 
 
-def step_vs_gradient(rounds: int, n: int = 200) -> list[float]:
+def step_vs_gradient(rounds: int, config: DQNConfig, n: int = 200) -> list[float]:
     """Per round: CPU time of n env.step calls (resets excluded) / CPU time of n agent.learn() calls."""
-    env, agent, rng = RiverEnv(), DQNAgent(36, 5, CONFIG, 0), np.random.default_rng(0)
+    env, agent, rng = RiverEnv(), DQNAgent(36, 5, config, 0), np.random.default_rng(0)
     obs, _ = env.reset(seed=0)
     for _ in range(CONFIG.batch_size * 10):
         agent.observe(obs, 0, 0.0, obs, False, False)
@@ -106,9 +110,11 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=8)
     parser.add_argument("--chunk", type=int, default=400, help="env steps per timed chunk")
     parser.add_argument("--warmup", type=int, default=600)
+    parser.add_argument("--learner", choices=("numpy", "torch"), default=CONFIG.learner)
     args = parser.parse_args()
+    config = CONFIG.replace(learner=args.learner)
 
-    ours, sb3 = OursChunk(), SB3Chunk()
+    ours, sb3 = OursChunk(config=config), SB3Chunk()
     ours.run(args.warmup), sb3.run(args.warmup)
     ratios = {"wall": [], "cpu": []}
     rates = {"wall": [], "cpu": []}
@@ -123,8 +129,8 @@ def main() -> None:
         r, med = ratios[clock], statistics.median
         print(f"training env-steps/s ({clock} time): rivernav {med(o for o, _ in rates[clock]):.0f}, "
               f"SB3 {med(s for _, s in rates[clock]):.0f}; ratio rivernav/SB3 median {med(r):.2f} "
-              f"(pairs {min(r):.2f}-{max(r):.2f}; target >= 1.2)")
-    cost = step_vs_gradient(args.rounds)
+              f"(pairs {min(r):.2f}-{max(r):.2f}; target >= {TARGET_RATIO}; learner {args.learner})")
+    cost = step_vs_gradient(args.rounds, config)
     print(f"one env step / one gradient step: median {statistics.median(cost):.2f} "
           f"(rounds {min(cost):.2f}-{max(cost):.2f}; target <= 0.25)")
 
