@@ -13,7 +13,9 @@
    decides where it has a clear preference (traffic, land close by). A land shield first drops the
    actions whose tentacle range to land in the new heading is under `land_stop`, then a vessel shield
    (`VesselShield`) those whose closest approach to an observed vessel within `vessel_horizon` is under
-   `vessel_stop` safe radii.
+   `vessel_stop` safe radii. While no vessel is in sight (`route_when_clear`) the route decides alone,
+   among the headings the land shield keeps: the DQN's job is the traffic, and with none in its state its
+   Q gaps, learnt on one map, can point anywhere on another (it turns the vessel off its route and round).
 3. MEO-BIT* replans from the vessel's pose when the vessel has strayed beyond `replan_deviation`
    from the route (after a long evasion, say), or when traffic within sensor range, predicted ahead at
    its current velocity, sits on the route ahead (`blocked`): then the obstacles' predicted discs count as land
@@ -33,7 +35,7 @@ import numpy as np
 
 from rivernav.energy import EnergyCost, LengthCost
 from rivernav.env import ACTION_TURNS, COLLISIONS, SUCCESS, TENTACLE_NAMES, Policy, RiverEnv, WaypointFollower
-from rivernav.env.observation import observed_obstacles, ray_ranges
+from rivernav.env.observation import SLICES, observed_obstacles, ray_ranges
 from rivernav.errors import RivernavError, is_count
 from rivernav.flow import flow_for
 from rivernav.maps import GridMap, load_map
@@ -77,6 +79,11 @@ class NavigatorConfig:
     # smallest stop that held at every horizon tried, 60 s the middle horizon.
     vessel_stop: float = 1.5  # safe radii (env safe_radius, 50 m): 75 m
     vessel_horizon: float = 60.0  # s: 12 steps, ~230 m of head-on closing at 3.9 m/s
+    # With no vessel in the state (none within sensor range), the route decides among the land-safe headings
+    # and the DQN's Q-values are not consulted (RouteFusion). False: the DQN's near-best set always binds.
+    # Why: on waterways the agent never saw, its Q gaps in empty water exceed q_margin for no reason in the
+    # state's traffic or land, turn the vessel off its route and circle it (benchmarks/results/unseen_waterways.md).
+    route_when_clear: bool = True
 
     def __post_init__(self):
         for name in ("plan_batches", "replan_batches", "min_replan_interval", "max_replans"):
@@ -87,8 +94,9 @@ class NavigatorConfig:
             _check_number(f"NavigatorConfig.{name}", getattr(self, name), positive=True)
         for name in ("replan_deviation", "horizon", "q_margin", "land_stop", "vessel_stop", "vessel_horizon"):
             _check_number(f"NavigatorConfig.{name}", getattr(self, name), positive=False)
-        if not isinstance(self.energy_cost, bool):
-            raise RivernavError(f"NavigatorConfig.energy_cost must be True or False, got {self.energy_cost!r}")
+        for name in ("energy_cost", "route_when_clear"):
+            if not isinstance(getattr(self, name), bool):
+                raise RivernavError(f"NavigatorConfig.{name} must be True or False, got {getattr(self, name)!r}")
 
 
 def _check_number(name: str, value, positive: bool) -> None:
@@ -173,7 +181,7 @@ class HybridNavigator:
             return cls(agent, env=env, config=cfg, **kw)  # the agent is a Policy: its greedy action
         vessel = VesselShield.for_env(env, cfg.vessel_stop, cfg.vessel_horizon) if cfg.vessel_stop > 0 else None
         fusion = RouteFusion(agent.q_values, env.config.heading_step, env.config.sensor_range, cfg.q_margin,
-                             cfg.land_stop, vessel)
+                             cfg.land_stop, vessel, route_when_clear=cfg.route_when_clear)
         return cls(fusion, env=env, config=cfg, **kw)
 
     # ----- planning --------------------------------------------------------------------------
@@ -336,18 +344,21 @@ class RouteFusion:
        If every action is shielded, none is dropped: the DQN's own judgement is all that is left.
        Then, if a `VesselShield` is given, drop those of the rest that close on a vessel (it keeps the
        least-bad if it would drop them all): land first, because land is certain and traffic a prediction.
-    2. Among the rest, keep those with Q within `margin` of the best of them.
-    3. Take the one turning closest to the next waypoint's bearing (the `WaypointFollower`'s measure);
-       ties go to the higher Q.
+    2. Among the rest, keep those with Q within `margin` of the best of them; with `route_when_clear` and no
+       vessel in the state, keep them all (the route decides where the DQN has no traffic to judge).
+    3. Take the one turning closest to the next waypoint's bearing (`route_errors`: the angle left between
+       the new heading and the bearing, the short way round); ties go to the higher Q.
     `margin=0` is the greedy DQN (shield aside); a huge margin is the waypoint follower.
     """
 
     def __init__(self, q_values: Callable[[np.ndarray], np.ndarray], heading_step: float, sensor_range: float,
-                 margin: float, land_stop: float = 0.0, vessel: VesselShield | None = None):
+                 margin: float, land_stop: float = 0.0, vessel: VesselShield | None = None,
+                 route_when_clear: bool = False):
         if margin < 0 or land_stop < 0:
             raise RivernavError(f"q_margin and land_stop must be >= 0, got {margin} and {land_stop}")
         self.q_values, self.margin, self.land_stop = q_values, float(margin), float(land_stop)
         self.vessel = vessel
+        self.route_when_clear = bool(route_when_clear)
         self.sensor_range = float(sensor_range)
         self.follower = WaypointFollower(heading_step)
         turns = np.rad2deg(ACTION_TURNS * heading_step)
@@ -365,6 +376,19 @@ class RouteFusion:
         inverse = (1.0 - self.weight) / np.maximum(rays[0], 1e-9) + self.weight / np.maximum(rays[1:], 1e-9)
         return 1.0 / inverse
 
+    def route_decides(self, obs: np.ndarray) -> bool:
+        """Whether the route alone picks among the shielded actions: `route_when_clear` and no vessel observed."""
+        return self.route_when_clear and not np.any(obs[SLICES["obstacles"]])
+
+    def route_errors(self, obs: np.ndarray) -> np.ndarray:
+        """Per action, radians between its new heading and the next waypoint's bearing, the short way round.
+
+        The waypoint follower's |turn - bearing| is not wrapped: with the waypoint behind (bearing near +-180
+        deg) it calls holding course nearer than the full turn away from the blocked side, so a fusion whose
+        other turns are shielded sailed straight away from its route."""
+        errors = self.follower.turn_errors(obs)
+        return np.minimum(errors, 2.0 * np.pi - errors)
+
     def __call__(self, obs: np.ndarray) -> int:
         q = np.asarray(self.q_values(obs), float)
         safe = self.land_range(obs) >= self.land_stop
@@ -372,8 +396,8 @@ class RouteFusion:
             safe[:] = True
         if self.vessel is not None:
             safe = self.vessel.keep(obs, safe)
-        near_best = safe & (q >= q[safe].max() - self.margin)
-        errors = np.where(near_best, self.follower.turn_errors(obs), np.inf)
+        near_best = safe if self.route_decides(obs) else safe & (q >= q[safe].max() - self.margin)
+        errors = np.where(near_best, self.route_errors(obs), np.inf)
         ties = np.flatnonzero(np.isclose(errors, errors.min()))
         return int(ties[np.argmax(q[ties])])
 

@@ -224,6 +224,48 @@ def test_a_clear_preference_of_the_dqn_overrides_the_route():
     assert fusion([10.0, 10.1, 10.05, 10.0, 10.0], margin=0.0)(obs) == 1
 
 
+def test_with_no_vessel_in_sight_the_route_decides_whatever_the_dqn_prefers():
+    """The circling on unseen waterways: in empty water the DQN's Q gap (here 3 units for hard to port)
+    turned the vessel off its route; with route_when_clear the route decides until a vessel is in sight."""
+    q = [10.0, 10.0, 8.0, 10.0, 13.0]
+    clear = fusion_obs(0.0)  # the route says straight on, no vessel observed
+    routed = RouteFusion(lambda obs: np.asarray(q), STEP, RANGE, 0.5, 60.0, route_when_clear=True)
+    assert routed.route_decides(clear) and routed(clear) == 2
+    assert fusion(q)(clear) == 4  # without it, the DQN's preference binds as before
+    seen = clear.copy()
+    seen[16:20] = 400.0 / RANGE, 300.0 / RANGE, -SPEED / VSCALE, 0.0  # a vessel far off to port, in range
+    assert not routed.route_decides(seen) and routed(seen) == 4  # in traffic the DQN has its say again
+    # The land shield still binds while the route decides: land 15 m front-right, the route says starboard.
+    bank = fusion_obs(-40.0, [500.0, 15.0, 200.0, 500.0, 500.0, 500.0, 500.0, 500.0])
+    assert routed(bank) == 2
+
+
+def test_a_waypoint_behind_is_turned_to_the_short_way_round():
+    """Waypoint 170 deg to starboard, astern; land shields both starboard turns. Turning hard to port leaves
+    160 deg to go, holding course 170: the fusion must turn, not sail on away from its route."""
+    obs = fusion_obs(-170.0, [500.0, 10.0, 500.0, 500.0, 500.0, 500.0, 500.0, 500.0])
+    f = fusion([0.0] * 5, margin=10.0)
+    assert not (f.land_range(obs)[:2] >= 60.0).any() and (f.land_range(obs)[2:] >= 60.0).all()
+    np.testing.assert_allclose(np.rad2deg(f.route_errors(obs)), [140.0, 155.0, 170.0, 175.0, 160.0], atol=1e-3)
+    assert f(obs) == 4
+    # With every heading open the fusion turns to starboard, as the waypoint follower does.
+    assert fusion([0.0] * 5, margin=10.0)(fusion_obs(-170.0)) == WaypointFollower(STEP)(fusion_obs(-170.0)) == 0
+
+
+def test_the_navigator_hands_the_clear_water_rule_to_its_fusion(env):
+    class FakeAgent:
+        def q_values(self, obs):
+            return np.zeros(5)
+
+        def __call__(self, obs):
+            return 0
+
+    assert NavigatorConfig().route_when_clear is True
+    assert HybridNavigator.from_agent(FakeAgent(), env=env).policy.route_when_clear is True
+    off = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(route_when_clear=False))
+    assert off.policy.route_when_clear is False
+
+
 def test_the_shield_reads_each_heading_between_its_tentacles():
     # A straight bank 100 m ahead, square to the bow: the rays at 0 and +-45 deg read 100 and 141 m.
     obs = fusion_obs(0.0, [100.0, 100 * np.sqrt(2), 500.0, 500.0, 500.0, 500.0, 500.0, 100 * np.sqrt(2)])
@@ -395,6 +437,7 @@ def test_the_navigator_reads_the_observation_through_its_named_views(env):
     ("q_margin", float("nan"), "q_margin must be a finite number >= 0"),
     ("lookahead", "600", "lookahead must be a finite number > 0"),
     ("energy_cost", "yes", "energy_cost must be True or False"),
+    ("route_when_clear", 1, "route_when_clear must be True or False"),
 ])
 def test_navigator_config_refuses_values_it_cannot_use(field, value, phrase):
     with pytest.raises(RivernavError, match=phrase):

@@ -78,7 +78,8 @@ def explain(fusion: RouteFusion, obs: np.ndarray) -> FusionDecision:
     shield = fusion.vessel
     shield_kept = shield.keep(obs, land_kept) if shield is not None else land_kept.copy()
     cpa = shield.cpa(obs) if shield is not None else np.full(len(q), np.inf)
-    allowed = shield_kept & (q >= q[shield_kept].max() - fusion.margin)
+    allowed = shield_kept.copy() if fusion.route_decides(obs) else shield_kept & (q >= q[shield_kept].max()
+                                                                                   - fusion.margin)
     chosen = fusion(obs)
     if not allowed[chosen]:
         raise RivernavError("RouteFusion chose an action outside the allowed set explain() rebuilt; "
