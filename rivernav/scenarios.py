@@ -133,6 +133,7 @@ class ImazuCase:
     goal: np.ndarray
     positions: np.ndarray  # (K, 2)
     velocities: np.ndarray  # (K, 2)
+    variant: int | None = None  # the seed of a perturbed variant (`imazu_variant`); None: the standard case
 
     def traffic(self) -> dict:
         """The env's `options["traffic"]`: every target holds its course (no re-draws)."""
@@ -170,3 +171,75 @@ def imazu_case(n: int, own_speed: float = 3.0, geometry: ImazuGeometry = IMAZU) 
     return ImazuCase(number=n, courses=tuple(courses), slow=slow, cpa=cpa,
                      start=cpa - [0.0, reach], goal=cpa + [0.0, reach],
                      positions=cpa - velocities * geometry.time_to_cpa, velocities=velocities)
+
+
+# ----- perturbed variants of the Imazu set (a held-out encounter set) --------------------------------
+@dataclass(frozen=True)
+class ImazuPerturbation:
+    """How far a variant moves each target from its Imazu geometry (uniform draws, each target apart).
+
+    Our choice: wide enough that no variant repeats a standard case (the courses move by up to the
+    head-on sector's width and more, the meeting is no longer common to all ships), small enough that
+    each target keeps its kind of encounter in most variants (the class is read again from the variant).
+    """
+
+    course_deg: float = 12.0  # +- deg on the target's course
+    speed_ratio: tuple[float, float] = (0.7, 1.3)  # x own speed, for a target at own speed
+    slow_ratio: tuple[float, float] = (0.25, 0.55)  # x own speed, for the slow (overtaken) target
+    time_ratio: tuple[float, float] = (0.8, 1.2)  # x time_to_cpa: when it would reach its closest point
+    miss_distance: float = 60.0  # +- m: how far off the common point its track passes (sideways)
+    min_start_distance: float = 200.0  # m: every ship starts at least this far from each other (else drawn again)
+
+
+PERTURBATION = ImazuPerturbation()
+#: Seeds of the variants: the tuning set draws from TUNING_VARIANT_SEEDS, the held-out set from
+#: HELD_OUT_VARIANT_SEEDS; the two never overlap, and no navigator setting is tuned on the held-out ones.
+TUNING_VARIANT_SEEDS = range(0, 1_000)
+HELD_OUT_VARIANT_SEEDS = range(1_000_000, 1_001_000)
+
+
+def imazu_variant(n: int, seed: int, own_speed: float = 3.0, geometry: ImazuGeometry = IMAZU,
+                  perturbation: ImazuPerturbation = PERTURBATION) -> ImazuCase:
+    """Imazu case `n` with every target's course, speed, timing and miss distance drawn around its
+    standard values (`perturbation`) from `numpy.random.default_rng([seed, n])`: one seed, one variant.
+
+    Own ship is the standard case's (south of the centre heading north, goal as far north). Each target
+    would pass, sailing straight, `miss` m sideways of the centre after `time_ratio` x `time_to_cpa` s.
+    """
+    base = imazu_case(n, own_speed, geometry)
+    if not (isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0):
+        raise RivernavError(f"a variant's seed must be a whole number >= 0, got {seed!r}")
+    rng = np.random.default_rng([int(seed), int(n)])
+    for _ in range(1000):  # redraw while two ships start too close: a variant is an encounter, not a collision
+        courses, positions, velocities = _perturbed_targets(base, rng, own_speed, geometry, perturbation)
+        ships = np.vstack((base.start, positions))
+        gaps = np.hypot(*(ships[:, None] - ships[None]).transpose(2, 0, 1))
+        if gaps[np.triu_indices(len(ships), 1)].min() >= perturbation.min_start_distance:
+            break
+    else:
+        raise RivernavError(f"no variant of Imazu case {n} keeps its ships {perturbation.min_start_distance:g} m "
+                            "apart at the start; lower ImazuPerturbation.min_start_distance")
+    return ImazuCase(number=n, courses=tuple(float(c) for c in np.mod(courses, 360.0)), slow=base.slow,
+                     cpa=base.cpa, start=base.start, goal=base.goal, positions=positions, velocities=velocities,
+                     variant=int(seed))
+
+
+def _perturbed_targets(base: ImazuCase, rng, own_speed: float, geometry: ImazuGeometry,
+                       perturbation: ImazuPerturbation):
+    """One draw of (courses deg, positions (K, 2) m, velocities (K, 2) m/s) around `base`'s targets."""
+    k = len(base.courses)
+    courses = np.asarray(base.courses) + rng.uniform(-perturbation.course_deg, perturbation.course_deg, k)
+    ratio = np.where(base.slow, rng.uniform(*perturbation.slow_ratio, k), rng.uniform(*perturbation.speed_ratio, k))
+    time = geometry.time_to_cpa * rng.uniform(*perturbation.time_ratio, k)
+    miss = rng.uniform(-perturbation.miss_distance, perturbation.miss_distance, k)
+    heading = np.deg2rad(90.0 - courses)
+    direction = np.column_stack((np.cos(heading), np.sin(heading)))
+    velocities = own_speed * ratio[:, None] * direction
+    normal = np.column_stack((-direction[:, 1], direction[:, 0]))
+    return courses, base.cpa + miss[:, None] * normal - velocities * time[:, None], velocities
+
+
+def imazu_variants(seeds, cases=None, **kw) -> list[ImazuCase]:
+    """One variant of each case in `cases` (default all 22) per seed, seed-major."""
+    cases = list(cases or IMAZU_CASES)
+    return [imazu_variant(n, int(seed), **kw) for seed in seeds for n in cases]

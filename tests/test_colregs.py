@@ -269,3 +269,15 @@ def test_being_overtaken_must_not_turn_toward_the_overtaking_vessel():
     assert to_starboard.kind == to_port.kind == OVERTAKEN
     assert not to_starboard.checks["not_toward_overtaker"]
     assert to_port.checks["not_toward_overtaker"]
+
+
+def test_an_alteration_on_the_first_step_counts_from_the_initial_heading():
+    # The target is in range and on a collision course from the first point; own ship turns at once.
+    n = 60
+    own = sail(np.zeros(2), schedule(n, {0: 45.0}))
+    target = sail(np.array([330.0, 330.0]), [270.0] * n)
+    told = only(assess_track(own, target[:, None], DT, SAFE, initial_heading=NORTH))
+    assert told.start_step == 0 and told.kind == GIVE_WAY
+    assert told.max_starboard_deg == pytest.approx(45.0) and told.checks["substantial"]
+    untold = assess_track(own, target[:, None], DT, SAFE)  # the first step's course is taken as the one held
+    assert all(a.max_starboard_deg == 0.0 for a in untold)

@@ -41,3 +41,41 @@ def test_open_water_has_no_land_and_no_default_route():
 def test_unknown_case_is_one_clear_error():
     with pytest.raises(RivernavError, match="1-22"):
         imazu_case(23)
+
+
+# ----- perturbed variants: the held-out encounter set ---------------------------------------------
+def test_a_variant_is_fixed_by_its_seed_and_moves_every_target_within_its_bounds():
+    from rivernav.scenarios import PERTURBATION, imazu_variant
+
+    a, b, c = imazu_variant(14, 7), imazu_variant(14, 7), imazu_variant(14, 8)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    assert not np.allclose(a.positions, c.positions)
+    base = imazu_case(14)
+    moved = (np.asarray(a.courses) - np.asarray(base.courses) + 180.0) % 360.0 - 180.0
+    assert (np.abs(moved) <= PERTURBATION.course_deg).all() and (np.abs(moved) > 0).all()
+    ratio = np.hypot(*a.velocities.T) / 3.0
+    assert ((ratio >= PERTURBATION.speed_ratio[0]) & (ratio <= PERTURBATION.speed_ratio[1])).all()
+    assert a.variant == 7 and base.variant is None
+    np.testing.assert_array_equal(a.start, base.start)
+
+
+@pytest.mark.parametrize("n", sorted(IMAZU_CASES))
+def test_variants_start_their_ships_apart_and_keep_the_slow_target_slow(n):
+    from rivernav.scenarios import HELD_OUT_VARIANT_SEEDS, PERTURBATION, imazu_variant
+
+    v = imazu_variant(n, HELD_OUT_VARIANT_SEEDS[0])
+    ships = np.vstack((v.start, v.positions))
+    gaps = np.hypot(*(ships[:, None] - ships[None]).transpose(2, 0, 1))[np.triu_indices(len(ships), 1)]
+    assert gaps.min() >= PERTURBATION.min_start_distance
+    speeds = np.hypot(*v.velocities.T) / 3.0
+    assert (speeds[list(v.slow)] <= PERTURBATION.slow_ratio[1]).all()
+
+
+def test_tuning_and_held_out_seeds_never_overlap():
+    from rivernav.scenarios import HELD_OUT_VARIANT_SEEDS, TUNING_VARIANT_SEEDS, imazu_variants
+
+    assert not set(TUNING_VARIANT_SEEDS) & set(HELD_OUT_VARIANT_SEEDS)
+    variants = imazu_variants([1, 2], cases=[1, 2])
+    assert [(v.variant, v.number) for v in variants] == [(1, 1), (1, 2), (2, 1), (2, 2)]
+    with pytest.raises(RivernavError, match="seed"):
+        imazu_variants([-1], cases=[1])

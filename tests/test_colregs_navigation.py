@@ -88,7 +88,7 @@ class Straight:
         speed = 3.0
         config = EnvConfig()
 
-    def navigate(self, grid, start, goal, traffic, seed):
+    def navigate(self, grid, start, goal, traffic, seed, route=None):
         steps = 130
         t = np.arange(steps + 1)[:, None] * 5.0
         own = np.asarray(start) + t * [0.0, 3.0]

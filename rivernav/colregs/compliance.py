@@ -118,7 +118,8 @@ def _velocities(track: np.ndarray, dt: float) -> np.ndarray:
 
 
 def assess_track(own_track, target_tracks, dt: float, safe_radius: float, detection_range: float = 500.0,
-                 risk_dcpa: float | None = None, kinds: dict | None = None) -> list[EncounterAssessment]:
+                 risk_dcpa: float | None = None, kinds: dict | None = None,
+                 initial_heading: float | None = None) -> list[EncounterAssessment]:
     """Every encounter in a recorded episode: own track (T+1, 2), targets (T+1, K, 2), step `dt` s.
 
     Velocities are the tracks' finite differences (what a radar plot gives): at each point, the step
@@ -126,6 +127,9 @@ def assess_track(own_track, target_tracks, dt: float, safe_radius: float, detect
     that is still closing is an encounter). `kinds` (target index -> class) fixes a target's class instead
     of classifying it at the encounter's start: a designed encounter (the Imazu set) is then the same
     encounter for every navigator, however it was sailing when the target came into range.
+    `initial_heading` (env radians): own ship's heading before its first step, when known (a designed
+    encounter's own course). An encounter under way from the first point then holds that course, and own
+    ship's first step counts as an alteration from it; without it, the first step's course is the course held.
     """
     own = np.asarray(own_track, dtype=float)
     targets = np.asarray(target_tracks, dtype=float)
@@ -139,16 +143,21 @@ def assess_track(own_track, target_tracks, dt: float, safe_radius: float, detect
     risk_dcpa = RISK_DCPA_RADII * safe_radius if risk_dcpa is None else float(risk_dcpa)
     own_course = np.concatenate((courses(own), courses(own)[-1:]))  # per point
     own_v = _velocities(own, dt)
+    held_before = None
+    if initial_heading is not None:
+        held_before = float(initial_heading)
+        own_v[0] = np.hypot(*own_v[0]) * np.array([np.cos(held_before), np.sin(held_before)])
     target_v = _velocities(targets, dt)
     out = []
     for k in range(targets.shape[1]):
         kind = (kinds or {}).get(k)
         out.extend(_encounters_with(k, own, own_course, own_v, targets[:, k], target_v[:, k], safe_radius,
-                                    detection_range, risk_dcpa, kind))
+                                    detection_range, risk_dcpa, kind, held_before))
     return out
 
 
-def _encounters_with(k, own, own_course, own_v, target, target_v, safe_radius, detection_range, risk_dcpa, kind):
+def _encounters_with(k, own, own_course, own_v, target, target_v, safe_radius, detection_range, risk_dcpa, kind,
+                     held_before=None):
     distance = np.hypot(*(target - own).T)
     dcpa, tcpa = cpa_tcpa(own, own_v, target, target_v)
     at_risk = (distance <= detection_range) & (dcpa < risk_dcpa) & (tcpa > 0)
@@ -165,13 +174,14 @@ def _encounters_with(k, own, own_course, own_v, target, target_v, safe_radius, d
         passed = np.flatnonzero(tcpa[start + 1:end] == 0)  # the predicted CPA is behind us from here on
         until = min(cpa, start + 1 + int(passed[0])) if len(passed) else cpa
         found.append(_assess(k, start, until, cpa, own, own_course, target, target_v, distance, dcpa, tcpa,
-                             safe_radius, kind))
+                             safe_radius, kind, held_before))
         step = end  # one encounter per stay within detection range
     return found
 
 
-def _assess(k, start, until, cpa, own, own_course, target, target_v, distance, dcpa, tcpa, safe_radius, kind=None):
-    held = own_course[max(start - 1, 0)]
+def _assess(k, start, until, cpa, own, own_course, target, target_v, distance, dcpa, tcpa, safe_radius, kind=None,
+            held_before=None):
+    held = held_before if start == 0 and held_before is not None else own_course[max(start - 1, 0)]
     target_course = np.arctan2(target_v[:, 1], target_v[:, 0])
     bearing = relative_bearing(own[start], held, target[start])
     aspect = relative_bearing(target[start], target_course[start], own[start])

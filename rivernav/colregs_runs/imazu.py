@@ -55,15 +55,35 @@ class ImazuRun:
 
 def run_imazu_case(navigator, n: int, seed: int = 0, geometry: ImazuGeometry = IMAZU) -> ImazuRun:
     """Sail `navigator` (a HybridNavigator) through Imazu case `n` and assess every encounter."""
+    return run_case(navigator, imazu_case(n, navigator.env.speed, geometry), seed, geometry)
+
+
+def run_case(navigator, case: ImazuCase, seed: int = 0, geometry: ImazuGeometry = IMAZU) -> ImazuRun:
+    """Sail `navigator` through one case (a standard one, or a variant from `imazu_variant`) on open water.
+
+    The first route is planned here (the one `navigate` would plan itself with this seed), so that own
+    ship's heading at the start is known: the env starts it along the route's first leg (the straight
+    line to the goal for a navigator without a route), and its first step may already alter from it.
+    """
     env = navigator.env
-    case = imazu_case(n, env.speed, geometry)
     grid = open_water(geometry.map_size, geometry.resolution)
-    record = navigator.navigate(grid, case.start, case.goal, traffic=case.traffic(), seed=seed)
+    uses_route = getattr(navigator, "use_path", False)
+    route = navigator.plan(grid, case.start, case.goal, seed=seed) if uses_route else None
+    record = navigator.navigate(grid, case.start, case.goal, traffic=case.traffic(), seed=seed, route=route)
     targets = np.stack(record.traffic)  # (T+1, K, 2)
     cfg = env.config
+    shown = route if route is not None else [case.start, case.goal]
     encounters = assess_track(record.trajectory, targets, cfg.dt, cfg.safe_radius, cfg.sensor_range,
-                              kinds=designed_encounters(case))
-    return ImazuRun(n, record, encounters, case.goal)
+                              kinds=designed_encounters(case), initial_heading=first_leg_heading(shown))
+    return ImazuRun(case.number, record, encounters, case.goal)
+
+
+def first_leg_heading(route) -> float:
+    """Env heading (rad) of a route's first leg: the first point apart from its start."""
+    route = np.asarray(route, dtype=float)
+    apart = np.flatnonzero(np.hypot(*(route[1:] - route[0]).T) > 1e-9)
+    lead = route[1 + apart[0]] - route[0] if len(apart) else np.array([0.0, 1.0])
+    return float(np.arctan2(lead[1], lead[0]))
 
 
 def run_imazu(navigators: dict, cases=None, seed: int = 0, geometry: ImazuGeometry = IMAZU,
@@ -72,17 +92,31 @@ def run_imazu(navigators: dict, cases=None, seed: int = 0, geometry: ImazuGeomet
 
     Returns (one row per navigator and case, one row per encounter, {(name, case): ImazuRun}).
     """
+    cases = list(cases or IMAZU_CASES)
+    speed = next(iter(navigators.values())).env.speed if navigators else 3.0
+    return _run_all(navigators, [imazu_case(n, speed, geometry) for n in cases], seed, geometry, progress)
+
+
+def run_imazu_variants(navigators: dict, variants, seed: int = 0, geometry: ImazuGeometry = IMAZU,
+                       progress: bool = False) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    """Every navigator on every variant (ImazuCase from `rivernav.scenarios.imazu_variants`): the tables of
+    `run_imazu` with a `variant` column (the variant's seed); runs keyed (name, case, variant)."""
+    return _run_all(navigators, list(variants), seed, geometry, progress)
+
+
+def _run_all(navigators, cases, seed, geometry, progress):
     from tqdm.auto import tqdm
 
-    cases = list(cases or IMAZU_CASES)
     runs, rows, encounter_rows = {}, [], []
-    jobs = [(name, n) for name in navigators for n in cases]
-    for name, n in tqdm(jobs, desc="Imazu", disable=not progress):
-        run = run_imazu_case(navigators[name], n, seed, geometry)
-        runs[name, n] = run
-        rows.append({"navigator": name, **run.summary()})
+    jobs = [(name, case) for name in navigators for case in cases]
+    for name, case in tqdm(jobs, desc="Imazu", disable=not progress):
+        run = run_case(navigators[name], case, seed, geometry)
+        key = (name, case.number) if case.variant is None else (name, case.number, case.variant)
+        runs[key] = run
+        extra = {} if case.variant is None else {"variant": case.variant}
+        rows.append({"navigator": name, **run.summary(), **extra})
         table = assessment_table(run.encounters)
         if len(table):
-            encounter_rows.append(table.assign(navigator=name, case=n))
+            encounter_rows.append(table.assign(navigator=name, case=case.number, **extra))
     encounters = pd.concat(encounter_rows, ignore_index=True) if encounter_rows else pd.DataFrame()
     return pd.DataFrame(rows), encounters, runs

@@ -40,6 +40,9 @@ RULE_RISK_DISTANCE = 150.0
 #: s. How far ahead the rule looks: the hybrid's vessel shield horizon, three times over (180 s, 36 steps),
 #: so a crossing target entering the 500 m sensor range is judged over its whole approach.
 RULE_HORIZON = 180.0
+#: s. The longest look ahead: a slow vessel we overtake closes at a fraction of our speed, so the
+#: manoeuvre looks as far as the give-way targets' TCPA (plus HORIZON_MARGIN s), up to this.
+RULE_MAX_HORIZON, HORIZON_MARGIN = 360.0, 30.0
 #: deg. The smallest alteration the give-way manoeuvre makes: the compliance check's "substantial"
 #: (rivernav.colregs.SUBSTANTIAL_CHANGE_DEG, Rule 8(b)).
 MIN_ALTERATION_DEG = 30.0
@@ -98,6 +101,7 @@ class RuleAwareFusion:
         self.port = np.arange(np.deg2rad(MIN_ALTERATION_DEG), np.deg2rad(MAX_PORT_DEG) + 1e-9, step)
         self.course = None  # the committed manoeuvre's course (env heading, rad), None when following the route
         self.held = 0  # steps the manoeuvre has been held
+        self.look_ahead = self.horizon  # s, this step's: `horizon`, or longer for a slow give-way target
         self.last_rule = "none"  # which branch acted last: for tests and figures
 
     def reset(self) -> None:
@@ -143,7 +147,7 @@ class RuleAwareFusion:
         if not len(position):
             return np.ones(len(changes), dtype=bool)
         separation, crossed = manoeuvre_separations(position, velocity, self.speed, changes, self.max_turn, self.dt,
-                                                    self.horizon)
+                                                    self.look_ahead)
         duty = np.array([k == GIVE_WAY for k in kinds], dtype=bool)
         return (separation >= self.risk_distance).all(axis=1) & ~(crossed & duty).any(axis=1)
 
@@ -175,6 +179,8 @@ class RuleAwareFusion:
         closing = tcpa > 0
         give_way = closing & np.array([ROLE[k] == "give-way" for k in kinds], dtype=bool)
         stand_on = closing & np.array([k == STAND_ON for k in kinds], dtype=bool)
+        longest = tcpa[give_way].max() + HORIZON_MARGIN if give_way.any() else 0.0
+        self.look_ahead = float(np.clip(longest, self.horizon, max(self.horizon, RULE_MAX_HORIZON)))
         if self.course is not None:
             self.held += 1
             back = self.route_bearing(obs)

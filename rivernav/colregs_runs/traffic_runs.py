@@ -41,8 +41,12 @@ def fairway_routes(grid, seeds, route_length: float = 3000.0, clearance: float =
 
 
 def run_fairway_traffic(navigators: dict, episodes: int, map_name: str = "achao", progress: bool = False,
-                        first_seed: int = 0, route_length: float = 3000.0) -> tuple[pd.DataFrame, pd.DataFrame]:
+                        first_seed: int = 0, route_length: float = 3000.0,
+                        seeds=None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Every navigator (name -> HybridNavigator, all on one env) on `episodes` evaluation episodes.
+
+    `seeds`: other episode seeds instead (e.g. `rivernav.dqn.validation_seeds(n)` to tune on, keeping the
+    evaluation seeds held out); then `episodes` and `first_seed` are not used.
 
     Returns (one row per navigator and episode: success, outcome, minimum separation, encounters and
     compliant ones, the track's share on the starboard side of the fairway and whether that meets
@@ -55,7 +59,7 @@ def run_fairway_traffic(navigators: dict, episodes: int, map_name: str = "achao"
 
     navs = list(navigators.values())
     env, grid = navs[0].env, load_map(map_name)
-    seeds = evaluation_seeds(first_seed + episodes)[first_seed:]
+    seeds = evaluation_seeds(first_seed + episodes)[first_seed:] if seeds is None else [int(s) for s in seeds]
     routes = fairway_routes(grid, seeds, route_length, env.config.clearance)
     from rivernav.env.traffic import fairway_centreline
 
