@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from rivernav.env import EnvConfig
+from rivernav.env import EnvConfig, RiverEnv
 from rivernav.env.traffic import DOWNBOUND, TrafficModel
 from rivernav.errors import RivernavError
 from rivernav.teaching import traffic_figures as tf
@@ -91,3 +91,52 @@ def test_bad_arguments_are_one_clear_error():
         tf.sail_traffic(EnvConfig(map_name="river_bend"), seed=-1)
     with pytest.raises(RivernavError, match="steps"):
         tf.sail_traffic(EnvConfig(map_name="river_bend"), seed=0, steps=0)
+
+
+class SteadyAgent:
+    """A stand-in for a DQNAgent: every action worth the same, so the fusion follows the route."""
+
+    def q_values(self, obs):
+        return np.zeros(5)
+
+    def __call__(self, obs):
+        return 2
+
+
+def test_noise_runs_sail_the_same_episodes_at_every_sigma():
+    import pandas as pd
+
+    from rivernav.experiments import episode_routes, navigators
+    from rivernav.maps import load_map
+
+    runs = tf.noise_runs(SteadyAgent(), "river_bend", [1000], sigmas=(0.0, 0.3))
+    assert list(runs.sigma) == [0.0, 0.3] and list(runs.seed) == [1000, 1000]
+    # sigma 0 is the paper's env exactly: the same episode as a navigator on EnvConfig's default traffic
+    env = RiverEnv(EnvConfig(map_name="river_bend"))
+    nav = navigators(SteadyAgent(), env=env)["hybrid"]
+    (seed, start, goal), = episode_routes(load_map("river_bend"), [1000], env)
+    plain = nav.navigate("river_bend", start, goal, seed=seed).summary()
+    assert runs.iloc[0].steps == plain["steps"] and runs.iloc[0].outcome == plain["outcome"]
+    assert runs.iloc[0].path_length == pytest.approx(plain["path_length"], abs=1e-9)
+    summary = tf.noise_summary(runs)
+    assert list(summary.sigma) == [0.0, 0.3] and (summary.episodes == 1).all()
+    fake = pd.DataFrame({"sigma": [0.0, 0.1, 0.3], "success_lo": [0.8, 0.7, 0.1], "success_hi": [1.0, 0.9, 0.5]})
+    assert tf.noise_verdicts(fake) == {0.1: "no measurable difference", 0.3: "lower"}
+    with pytest.raises(RivernavError, match="seeds"):
+        tf.noise_runs(SteadyAgent(), "river_bend", [])
+
+
+def test_narrows_encounter_the_upbound_vessel_waits_only_with_the_rule():
+    encounter = tf.narrows_encounter()
+    top, bottom = encounter["narrows"]
+    on, off = encounter["rule on"], encounter["rule off"]
+    assert on["waiting"].any() and not off["waiting"].any()
+    assert (on["run"].arcs[on["waiting"], 0] > bottom).all()  # it waits below the narrows
+    speeds = np.hypot(*on["run"].velocities[1:, 0].T)
+    assert (speeds[on["waiting"][1:]] == 0).all()
+    fig, axes = plt.subplots(1, 2)
+    tf.draw_narrows(axes, encounter)
+    assert "upbound vessel waits" in {t.get_text() for t in axes[0].get_legend().get_texts()}
+    channel = tf.pinched_channel()
+    assert channel.is_free(np.array([[1500.0, 300.0], [1000.0, 150.0]])).all()  # the narrows' middle; wide water
+    assert not channel.is_free(np.array([[1500.0, 150.0]])).any()  # the pinch's bank

@@ -7,7 +7,11 @@
 - `give_way_encounter` + `draw_give_way`: one scripted encounter sailed twice, by a vessel that gives
   way and by one that does not;
 - `sensing_snapshots` + `draw_sensing`: the same moment of an episode sensed at several noise levels,
-  true against sensed positions and velocities.
+  true against sensed positions and velocities;
+- `noise_runs` + `noise_summary` + `noise_verdicts`: what the noise does to a navigator, the same seeded
+  episodes at every noise level;
+- `narrows_encounter` + `draw_narrows`: the inland narrows rule (an upbound vessel waits for a downbound
+  one) on a pinched channel, on and off.
 
 The `sail_*`/`*_encounter`/`*_snapshots` functions return plain arrays (tested headless); the `draw_*`
 functions only draw them.
@@ -18,14 +22,15 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+import pandas as pd
 from matplotlib.patches import Circle
 
 from rivernav.env import EnvConfig, RiverEnv, WaypointFollower
 from rivernav.env.render import map_image
 from rivernav.env.sensing import STUDY_SIGMAS
-from rivernav.env.traffic import DOWNBOUND, FERRY, TrafficModel, VesselTraffic, traffic_model
+from rivernav.env.traffic import DOWNBOUND, FERRY, UPBOUND, TrafficModel, VesselTraffic, traffic_model
 from rivernav.errors import RivernavError, is_count
-from rivernav.maps import load_map
+from rivernav.maps import GridMap, load_map
 
 ROLE_COLOURS = {"obstacle": "tab:orange", "downbound": "tab:blue", "upbound": "tab:red", "ferry": "tab:purple"}
 OPEN_BAY = np.array([16000.0, 11000.0])  # m: Achao's open bay, about 1 km of water every way
@@ -104,12 +109,10 @@ def overtakes(run: TrafficRun) -> int:
 
 
 def _frame(ax, points: np.ndarray, grid, margin: float) -> None:
+    """The box around `points` widened by `margin` m, inside the map."""
     (x0, y0), (x1, y1) = points.min(axis=0) - margin, points.max(axis=0) + margin
-    half = min(max(x1 - x0, y1 - y0) / 2, grid.width / 2, grid.height / 2)
-    cx = min(max((x0 + x1) / 2, half), grid.width - half)
-    cy = min(max((y0 + y1) / 2, half), grid.height - half)
-    ax.set_xlim(cx - half, cx + half)
-    ax.set_ylim(cy - half, cy + half)
+    ax.set_xlim(max(x0, 0.0), min(x1, grid.width))
+    ax.set_ylim(max(y0, 0.0), min(y1, grid.height))
 
 
 def draw_traffic(ax, run: TrafficRun, highlight: str | None = None, dots_every_s: float = 30.0,
@@ -302,3 +305,116 @@ def draw_sensing(axes, snapshots: list[dict], arrow_s: float = 60.0) -> None:
     ax.plot([], [], "o", mfc="none", mec="tab:red", ms=7, label="as sensed this step")
     ax.plot([], [], ":", color="0.3", label="sensor range")
     ax.legend(fontsize=7, loc="lower left")
+
+
+# ----- what the noise does: one navigator, the same episodes at every sigma ---------------------------
+def noise_runs(agent, map_name: str, seeds, sigmas=STUDY_SIGMAS, navigator: str = "hybrid",
+               traffic: TrafficModel | None = None) -> pd.DataFrame:
+    """Each seeded episode sailed by `navigator` (a name of `rivernav.experiments.navigators`) at every noise
+    level: the same start, goal, route and true traffic per seed, only the sensing differs (the noise has
+    its own stream). `traffic`: the model the noise is added to (default: the paper's obstacles). One row
+    per (sigma, episode): the `EpisodeRecord` summary."""
+    from rivernav.experiments import episode_routes, navigators
+
+    seeds = [int(s) for s in seeds]
+    if not seeds or not all(is_count(s) for s in seeds):
+        raise RivernavError(f"noise_runs needs seeds, whole numbers >= 0, got {seeds!r}")
+    grid, base = load_map(map_name), traffic or TrafficModel(kind="paper")
+    rows, routes = [], {}
+    for sigma in sigmas:
+        env = RiverEnv(EnvConfig(map_name=map_name, traffic=replace(base, observation_noise=sigma)))
+        nav = navigators(agent, env=env)[navigator]
+        for seed, start, goal in episode_routes(grid, seeds, env):
+            if seed not in routes:  # planning reads no traffic: one plan per seed serves every sigma
+                routes[seed] = nav.plan(grid, start, goal, seed=seed)
+            record = nav.navigate(grid, start, goal, seed=seed, route=routes[seed])
+            rows.append({"sigma": float(sigma), "navigator": navigator, **record.summary()})
+    return pd.DataFrame(rows)
+
+
+def noise_summary(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per sigma: episodes, success with its 95 % Wilson interval, failures by kind, mean replans and the
+    median of the episodes' closest true approach to another vessel (m)."""
+    from rivernav.experiments import success_rates
+
+    table = success_rates(runs, ["sigma"])
+    extra = runs.groupby("sigma", sort=False).agg(replans=("replans", "mean"),
+                                                  closest_vessel_m=("min_clearance_vessel", "median"))
+    return table.merge(extra.reset_index(), on="sigma")
+
+
+def noise_verdicts(summary: pd.DataFrame) -> dict[float, str]:
+    """For each sigma > 0, against sigma 0: "lower" or "higher" when the two 95 % success intervals do not
+    overlap, else "no measurable difference" (a tie is not a lead)."""
+    exact = summary.set_index("sigma").loc[0.0]
+    verdicts = {}
+    for _, row in summary[summary.sigma > 0].iterrows():
+        if row.success_hi < exact.success_lo:
+            verdicts[row.sigma] = "lower"
+        elif row.success_lo > exact.success_hi:
+            verdicts[row.sigma] = "higher"
+        else:
+            verdicts[row.sigma] = "no measurable difference"
+    return verdicts
+
+
+# ----- the inland narrows rule: an upbound vessel waits for a downbound one -----------------------------
+def pinched_channel(length: float = 3000.0, width: float = 400.0, narrows: float = 160.0,
+                    narrows_from: float = 1400.0, narrows_to: float = 1600.0, resolution: float = 10.0) -> GridMap:
+    """A straight channel west to east (downstream), `width` m wide, pinched to `narrows` m between x =
+    `narrows_from` and `narrows_to`: the smallest map on which the narrows rule shows."""
+    rows, cols = int(round((width + 200.0) / resolution)), int(round(length / resolution))
+    land = np.ones((rows, cols), dtype=bool)
+    bank = int(round(100.0 / resolution))
+    land[bank : rows - bank, :] = False
+    pinch = int(round((width - narrows) / 2 / resolution))
+    a, b = int(round(narrows_from / resolution)), int(round(narrows_to / resolution))
+    land[bank : bank + pinch, a:b] = True
+    land[rows - bank - pinch : rows - bank, a:b] = True
+    middle = rows * resolution / 2
+    return GridMap(land, resolution, name="pinched channel", default_start=(50.0, middle),
+                   default_goal=(length - 50.0, middle))
+
+
+def narrows_encounter(narrows_width: float = 250.0, steps: int = 80) -> dict:
+    """An upbound vessel 300 m below the pinched channel's narrows at our speed (3 m/s) meets a downbound one
+    entering them at half of it, sailed with the narrows rule on and off (`TrafficModel.narrows_width`).
+    Per setting ("rule on", "rule off") a `TrafficRun` and whether the upbound vessel waited at each step;
+    "narrows": the [top, bottom] arc interval of the narrows."""
+    grid = pinched_channel()
+    result = {}
+    for name, width in (("rule on", narrows_width), ("rule off", 0.0)):
+        env = RiverEnv(EnvConfig(map_name="river_bend", traffic=TrafficModel(narrows_width=width)))
+        env.reset(seed=0, options={"map": grid, "start": grid.default_start, "goal": grid.default_goal})
+        traffic = env.traffic
+        top, bottom = VesselTraffic(grid, 0, env.speed, TrafficModel(narrows_width=narrows_width)).narrows[0]
+        traffic.place_on_fairway([bottom + 300.0, top - 50.0], [UPBOUND, DOWNBOUND], [env.speed, env.speed / 2])
+        positions, velocities, arcs, directions, waiting = [], [], [], [], []
+        for step in range(steps + 1):
+            if step:
+                traffic.step(env.config.dt, env.np_random, own=None)
+            positions.append(traffic.positions.copy())
+            velocities.append(traffic.velocities.copy())
+            arcs.append(traffic.arc.copy())
+            directions.append(traffic.direction.copy())
+            waiting.append(traffic.waiting.copy())
+        run = TrafficRun(env, env.config.dt * np.arange(steps + 1), np.array(positions), np.array(velocities),
+                         _roles(traffic), traffic.speed / env.speed, np.array(arcs), np.array(directions))
+        result[name] = {"run": run, "waiting": np.array(waiting)[:, 0]}
+    result["narrows"] = (float(top), float(bottom))
+    return result
+
+
+def draw_narrows(axes, encounter: dict) -> None:
+    """Time-distance panels of `narrows_encounter`, rule on and off: the narrows shaded, the upbound vessel's
+    wait drawn thick."""
+    top, bottom = encounter["narrows"]
+    for ax, name in zip(np.atleast_1d(axes), ("rule on", "rule off"), strict=True):
+        run, waiting = encounter[name]["run"], encounter[name]["waiting"]
+        draw_time_distance(ax, run)
+        ax.axhspan(top / 1000.0, bottom / 1000.0, color="0.6", alpha=0.3, label="narrows")
+        if waiting.any():
+            ax.plot(run.times[waiting] / 60.0, run.arcs[waiting, 0] / 1000.0, "-", color=ROLE_COLOURS["upbound"],
+                    lw=5, alpha=0.5, label="upbound vessel waits")
+        ax.legend(fontsize=7, loc="upper left")
+        ax.set_title(f"narrows rule {'on' if name == 'rule on' else 'off'}", fontsize=10)
