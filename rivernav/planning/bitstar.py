@@ -10,21 +10,28 @@ edge improves it, and the gain propagates to its descendants. When a batch start
 are pruned to the informed set (only when >= 5 % can go, as OMPL does).
 
 The pieces follow the algorithm's (and OMPL's) parts: the implicit graph of a batch is
-`bitstar_batch.NeighbourTables`, the search queue `bitstar_queues.SearchQueues`, the tree (states,
-rewiring, propagation, pruning) `bitstar_tree.Tree`; this module runs the batches and keeps the best
-solution. Who runs the batch's row-parallel work is handed in as an object (`planner.work`, a
-`batch_work.BatchWork`): BIT* runs it in the calling thread, MEO-BIT* on its threads.
+`bitstar_batch.NeighbourTables`, the search queue `bitstar_queues.SearchQueues` (and the same search as
+one compiled loop, `bitstar_search`), the tree (states, rewiring, propagation, pruning)
+`bitstar_tree.Tree`; this module runs the batches and keeps the best solution. Who runs the batch's
+row-parallel work is handed in as an object (`planner.work`, a `batch_work.BatchWork`): BIT* runs it in
+the calling thread, MEO-BIT* on its threads.
 
 Where this kit differs from OMPL, and why:
 
 * **Batched work.** Within a batch the set of states is fixed, so all k-nearest neighbourhoods come
   from one `cKDTree` query, and one compiled pass over the n x k neighbour table (`batch_edges`)
-  gives every edge its heuristic cost, whether it could still help (g^(u) + c^(u,v) + h^(v) < c_best),
-  and for those its collision result and turn-free true cost: looked up in a cache kept across batches
-  (`edge_cache`), or checked exactly and priced now, once per undirected edge. Precomputing is faster
-  than lazy checking even though some edges are never popped: one edge checked on its own through NumPy
-  costs thousands of times what the compiled pass spends on an edge it finds in the cache (figures in
-  benchmarks/results/bitstar_history.md). The cheap tests still run, in order, at pop time.
+  gives every edge its heuristic cost and whether it could still help (g^(u) + c^(u,v) + h^(v) < c_best).
+  For a cost it must price (not its own lower bound, e.g. energy) the pass also gives each such edge its
+  collision result and turn-free true cost: looked up in a cache kept across batches (`edge_cache`), or
+  checked exactly and priced now, once per undirected edge, in one vectorised call for the batch. For
+  a cost whose lower bound is exact (length) nothing needs pricing, and the collision results are left
+  to the search, which looks an edge up in the cache or checks it when it first reads it, as OMPL's BIT*
+  does (`lazy_checks`): a batch then checks the edges its search reaches, not the whole table. The cheap
+  tests run, in order, at pop time.
+* **The search is compiled** (`bitstar_search`): the queues, the cheap tests, rewiring and propagation
+  run as one loop that returns to Python only at an improvement (to stamp its time), for the clock and
+  to grow its arrays; same pops, tree and path as the Python queues, which serve observed runs (the
+  teaching figures record the queue) and costs whose turn is not rate x angle.
 * **Samples come from water cells directly** (`sampling.InformedSampler`), and the r-disc radius uses
   the informed water's area, not the map's.
 * **Turning costs.** With a cost that charges for turning, c(u, v) depends on u's parent (the `prev`
@@ -65,9 +72,9 @@ from rivernav.planning.sampling import InformedSampler
 class BITStarConfig:
     """BIT*'s knobs. Defaults follow OMPL's BITstar unless noted."""
 
-    batch_size: int = 200  # samples per batch; our choice (OMPL: 100). Every edge of a batch is checked up
-    # front, so the first batch's size sets the time to a first route; 200 balances the two ends: a first
-    # route nearly as soon as 100 gives, later costs as low as 400's (runs: benchmarks/results/bitstar_history.md).
+    batch_size: int = 200  # samples per batch; our choice (OMPL: 100): the batch's k-d tree query and tables cover
+    # every state, so fewer, larger batches cost less per sample, while the first batch's size sets the time to
+    # a first route (runs: benchmarks/results/bitstar_history.md and bitstar_first_route_profile.md).
     rewire_factor: float = 1.1  # OMPL's default; scales the RGG k or radius above its asymptotic minimum
     neighbours: str = "k"  # "k": k-nearest, k = ceil(rf (e + e/d) log n) (OMPL default); "radius": r-disc
     max_radius_neighbours: int = 64  # r-disc cap on neighbours per state; our choice, bounds the batch work
