@@ -78,10 +78,16 @@ def sail_traffic(config: EnvConfig, seed: int, steps: int = 120) -> TrafficRun:
         raise RivernavError(f"sail_traffic needs a seed >= 0 and steps >= 1 (whole numbers), got {seed!r}, {steps!r}")
     env = RiverEnv(config)
     env.reset(seed=seed)
+    return _sail(env, steps)[0]
+
+
+def _sail(env: RiverEnv, steps: int) -> tuple[TrafficRun, np.ndarray]:
+    """`env`'s traffic sailed alone for `steps` steps from where it is; and (T + 1, K) which vessels waited
+    below a narrows at each step (all False for the paper's traffic)."""
     traffic, dt = env.traffic, env.config.dt
     roles, fairway = _roles(traffic), isinstance(traffic, VesselTraffic)
     ratio = traffic.speed / env.speed if fairway else np.full(traffic.n, env.config.obstacle_speed_ratio)
-    positions, velocities, arcs, directions = [], [], [], []
+    positions, velocities, arcs, directions, waiting = [], [], [], [], []
     for step in range(steps + 1):
         if step:
             traffic.step(dt, env.np_random, own=None)  # no own ship: nobody gives way here
@@ -90,8 +96,10 @@ def sail_traffic(config: EnvConfig, seed: int, steps: int = 120) -> TrafficRun:
         if fairway:
             arcs.append(traffic.arc.copy())
             directions.append(traffic.direction.copy())
-    return TrafficRun(env, dt * np.arange(steps + 1), np.array(positions), np.array(velocities), roles, ratio,
-                      np.array(arcs) if fairway else None, np.array(directions) if fairway else None)
+        waiting.append(traffic.waiting.copy() if fairway else np.zeros(traffic.n, dtype=bool))
+    run = TrafficRun(env, dt * np.arange(steps + 1), np.array(positions), np.array(velocities), roles, ratio,
+                     np.array(arcs) if fairway else None, np.array(directions) if fairway else None)
+    return run, np.array(waiting)
 
 
 def overtakes(run: TrafficRun) -> int:
@@ -386,21 +394,10 @@ def narrows_encounter(narrows_width: float = 250.0, steps: int = 80) -> dict:
     for name, width in (("rule on", narrows_width), ("rule off", 0.0)):
         env = RiverEnv(EnvConfig(map_name="river_bend", traffic=TrafficModel(narrows_width=width)))
         env.reset(seed=0, options={"map": grid, "start": grid.default_start, "goal": grid.default_goal})
-        traffic = env.traffic
         top, bottom = VesselTraffic(grid, 0, env.speed, TrafficModel(narrows_width=narrows_width)).narrows[0]
-        traffic.place_on_fairway([bottom + 300.0, top - 50.0], [UPBOUND, DOWNBOUND], [env.speed, env.speed / 2])
-        positions, velocities, arcs, directions, waiting = [], [], [], [], []
-        for step in range(steps + 1):
-            if step:
-                traffic.step(env.config.dt, env.np_random, own=None)
-            positions.append(traffic.positions.copy())
-            velocities.append(traffic.velocities.copy())
-            arcs.append(traffic.arc.copy())
-            directions.append(traffic.direction.copy())
-            waiting.append(traffic.waiting.copy())
-        run = TrafficRun(env, env.config.dt * np.arange(steps + 1), np.array(positions), np.array(velocities),
-                         _roles(traffic), traffic.speed / env.speed, np.array(arcs), np.array(directions))
-        result[name] = {"run": run, "waiting": np.array(waiting)[:, 0]}
+        env.traffic.place_on_fairway([bottom + 300.0, top - 50.0], [UPBOUND, DOWNBOUND], [env.speed, env.speed / 2])
+        run, waiting = _sail(env, steps)
+        result[name] = {"run": run, "waiting": waiting[:, 0]}
     result["narrows"] = (float(top), float(bottom))
     return result
 
