@@ -68,8 +68,9 @@ test: lint unit notebooks browser
 # Paper scale: every notebook with the parameters in notebooks/profiles/paper/; other profiles write
 # to build/<profile>/ so a quick run never replaces the paper-scale report.
 REPORT_OUT = $(if $(filter paper,$(PROFILE)),$(BUILD),$(BUILD)/$(PROFILE))
+# SCHEDULER=tcp://HOST:PORT runs the notebooks' sweeps on that Dask scheduler (default: a local cluster).
 reproduce: $(STAMP)
-	$(BIN)/python -m rivernav reproduce --profile $(PROFILE) --out $(REPORT_OUT)
+	$(BIN)/python -m rivernav reproduce --profile $(PROFILE) --out $(REPORT_OUT) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 train: $(STAMP)
 	$(BIN)/python -m rivernav train --profile paper

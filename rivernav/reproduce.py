@@ -2,11 +2,14 @@
 
     python -m rivernav reproduce --profile paper --out build        # what `make reproduce` runs
     python -m rivernav reproduce --profile quick --only 03_bitstar   # one notebook, fast defaults
+    python -m rivernav reproduce --scheduler tcp://HOST:8786        # the sweeps on a class's Dask cluster
 
 Executed notebooks go to <out>/notebooks/, figures and tables (each notebook's `report_dir`) to
 <out>/report/, an HTML rendering of each executed notebook and an index page to <out>/report/html/.
 A notebook that already ran with the same source, parameters, library code and data is skipped, so an
-interrupted run resumes where it stopped (`--force` reruns everything).
+interrupted run resumes where it stopped (`--force` reruns everything). `--scheduler` gives every
+notebook that declares a `scheduler` parameter (09's sweeps) the address of a running Dask scheduler;
+the address is checked, and the scheduler reached once, before the first notebook runs.
 """
 
 from __future__ import annotations
@@ -158,6 +161,25 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--out", default=str(ROOT / "build"), help="output directory (default: build/)")
     ap.add_argument("--only", nargs="*", help="notebook stems to run (default: all, in order)")
     ap.add_argument("--force", action="store_true", help="rerun notebooks that already ran")
+    ap.add_argument("--scheduler", help="tcp://HOST:PORT of a running Dask scheduler for the notebooks' sweeps "
+                                        "(default: each sweep starts a local cluster of 2 workers)")
+
+
+def scheduler_parameters(stem: str, scheduler: str | None) -> dict:
+    """{"scheduler": address} for a notebook that declares a `scheduler` parameter, else {}."""
+    if scheduler is None or "scheduler" not in notebook_defaults(stem):
+        return {}
+    return {"scheduler": scheduler}
+
+
+def check_scheduler_reachable(scheduler: str | None, timeout: str = "20s") -> None:
+    """One clear RivernavError, before any notebook runs, if `scheduler` is not a Dask address or not reachable."""
+    if scheduler is None:
+        return
+    from rivernav.sweeps.engine import connect
+
+    with connect(scheduler, timeout=timeout):
+        pass
 
 
 def run(args) -> int:
@@ -169,11 +191,14 @@ def run(args) -> int:
         if unknown:
             raise RivernavError(f"unknown notebooks {sorted(unknown)}; known: {[nb.stem for nb in notebooks]}")
         notebooks = [nb for nb in notebooks if nb.stem in args.only]
+    scheduler = getattr(args, "scheduler", None)
     every = {}
     for notebook in notebooks:  # every notebook's parameters checked before the first one runs
         every[notebook] = {**profile_parameters(args.profile, notebook.stem),
+                           **scheduler_parameters(notebook.stem, scheduler),
                            "report_dir": str(out_dir / "report" / notebook.stem)}
         check_parameters(notebook.stem, every[notebook])
+    check_scheduler_reachable(scheduler)
     timings, start = {}, time.perf_counter()
     for i, notebook in enumerate(notebooks, 1):
         parameters = every[notebook]

@@ -254,3 +254,103 @@ def test_verdict_heat_map_marks_each_regime():
     plt.close(ax.figure)
     with pytest.raises(RivernavError, match="not a column"):
         verdict_grid(comparison, "mean_current", "n_obstacles")
+
+
+# ----- the ablations, regimes, the energy sweep and the claims' verdicts -----------------------------
+def test_the_ablations_are_the_halves_with_what_the_hybrid_adds():
+    import numpy as np
+
+    from rivernav.env import RiverEnv, WaypointFollower
+    from rivernav.hybrid import NavigatorConfig, RouteFusion
+    from rivernav.profiles import shipped_agent_path
+    from rivernav.sweeps.episodes import _navigator
+
+    env, cfg, agent = RiverEnv(), NavigatorConfig(), str(shipped_agent_path())
+    unshielded = _navigator("hybrid-unshielded", agent, env, cfg).policy
+    assert isinstance(unshielded, RouteFusion) and unshielded.land_stop == 0 and unshielded.vessel is None
+    assert unshielded.margin == cfg.q_margin  # the hybrid's fusion, only the shields gone
+    route_fed = _navigator("DQN-route", agent, env, cfg)
+    assert route_fed.use_path and not isinstance(route_fed.policy, RouteFusion)  # greedy DQN on the real route
+    assert not _navigator("DQN-only", agent, env, cfg).use_path
+    shielded = _navigator("planner-shielded", agent, env, cfg).policy
+    assert shielded.vessel is not None and shielded.vessel.stop == cfg.vessel_stop * env.config.safe_radius
+    follower, rng = WaypointFollower(env.config.heading_step), np.random.default_rng(0)
+    plain = _navigator("planner-shielded", agent, env, NavigatorConfig(vessel_stop=0.0)).policy
+    obs, _ = env.reset(seed=3)
+    for _ in range(60):  # without its shield it is the waypoint follower, step by step
+        assert plain(obs) == follower(obs)
+        obs, *_ = env.step(int(rng.integers(5)))
+    kept = shielded.vessel.keep(obs, np.ones(5, bool))
+    assert kept[shielded(obs)]  # with it, a heading the vessel shield keeps
+
+
+def test_regimes_cross_the_grid_and_name_their_rows():
+    sweep = EpisodeSweep("r", grid={"navigator": ["hybrid", "planner-only"]}, episodes=1,
+                         regimes={"calm": {"n_obstacles": 2}, "busy": {"n_obstacles": 30, "mean_current": 1.0}})
+    assert [(label, c["navigator"], c["n_obstacles"]) for label, c in sweep.labelled_conditions()] == [
+        ("calm", "hybrid", 2), ("calm", "planner-only", 2), ("busy", "hybrid", 30), ("busy", "planner-only", 30)]
+    assert sweep.columns() == ["regime", "n_obstacles", "mean_current", "navigator"]
+    with pytest.raises(RivernavError, match="regime 'x' sets"):
+        EpisodeSweep("bad", grid={"n_obstacles": [1]}, episodes=1, regimes={"x": {"n_obstacles": 2}})
+    with pytest.raises(RivernavError, match="unknown setting 'vessels'"):
+        EpisodeSweep("bad", grid={"n_obstacles": [1]}, episodes=1, regimes={"x": {"vessels": 2}})
+
+
+def test_fairway_traffic_episodes_sail_the_fairway():
+    from rivernav.colregs_runs.traffic_runs import fairway_routes
+    from rivernav.env import EnvConfig, RiverEnv
+    from rivernav.maps import load_map
+    from rivernav.sweeps.episodes import sweep_routes
+
+    grid = load_map("achao")
+    fairway = sweep_routes(grid, [4, 5], RiverEnv(EnvConfig(traffic={"kind": "fairway"})))
+    assert [(s, tuple(a), tuple(b)) for s, a, b in fairway] == [
+        (s, tuple(a), tuple(b)) for s, a, b in fairway_routes(grid, [4, 5])]  # where its vessels sail
+    paper = sweep_routes(grid, [4], RiverEnv())
+    assert tuple(paper[0][1]) != tuple(fairway[0][1])
+
+
+def test_energy_sweep_pairs_and_its_verdict():
+    from rivernav.sweeps.claims import energy_verdict
+    from rivernav.sweeps.energy import EnergySweep, energy_task, saving_summary
+
+    with pytest.raises(RivernavError, match="pairs"):
+        EnergySweep("bad", maps=("achao",), currents=(0.5,), pairs=0)
+    sweep = EnergySweep("e", maps=("achao", "chonchi"), currents=(0.25, 1.0), pairs=3)
+    cells = sweep.cells()
+    assert len(cells) == 4 and len({c.seeds for c in cells}) == 1  # the same pairs at every current
+    (row,) = energy_task({"map_name": "achao", "mean_current": 0.5, "batches": 2, "clearance": 50.0}, (0,))
+    assert row["saving_pct"] == pytest.approx(100 * (1 - row["meo_energy_MJ"] / row["bit_energy_MJ"]))
+
+    def group(m, c, savings):
+        return [{"map": m, "mean_current": c, "saving_pct": s} for s in savings]
+
+    good = group("a", 0.5, [1.0] * 18 + [-1.0] * 2)
+    summary = saving_summary(pd.DataFrame(good + group("b", 0.5, [0.5] * 19 + [0.0])))
+    assert summary.saved.tolist() == [18, 19] and summary.lost.tolist() == [2, 0]
+    assert energy_verdict(summary)[0] == "reproduced"
+    assert energy_verdict(saving_summary(pd.DataFrame(good + group("b", 1.0, [1, -1] * 10))))[0] == "partly"
+    assert energy_verdict(saving_summary(pd.DataFrame(good + group("b", 1.0, [-1.0] * 20))))[0] == "not reproduced"
+
+
+def test_robustness_verdict_needs_a_significant_lead_in_a_paper_regime():
+    from rivernav.sweeps.claims import compare_against, regimes_beating, robustness_verdict
+
+    def regime(name, wins, n=100):
+        return [{"regime": name, "navigator": nav, "success": i < k} for nav, k in wins.items() for i in range(n)]
+
+    others = ("planner-only", "DQN-only", "planner-shielded", "DQN-route")
+    lead = {"hybrid": 95, **dict.fromkeys(others, 75)}
+    tie = {"hybrid": 95, **dict.fromkeys(others, 93)}
+    table = pd.DataFrame(regime("paper", tie) + regime("dense", lead) + regime("fast", lead))
+    comparison = compare_against(table, ["regime"])
+    assert set(comparison.versus) == {f"hybrid vs {o}" for o in others}
+    assert regimes_beating(comparison, others) == ["dense", "fast"]
+    assert robustness_verdict(comparison, ["paper", "dense"])[0] == "reproduced"
+    assert robustness_verdict(comparison, ["paper"]) == (
+        "not reproduced", "tied with every half in every paper regime (a tie is not a lead)")
+    fair_win = {"hybrid": 95, "planner-only": 75, "DQN-only": 75, "planner-shielded": 94, "DQN-route": 94}
+    partly = compare_against(pd.DataFrame(regime("paper", fair_win)), ["regime"])
+    assert robustness_verdict(partly, ["paper"])[0] == "partly"
+    behind = compare_against(pd.DataFrame(regime("paper", {**lead, "planner-shielded": 100})), ["regime"])
+    assert robustness_verdict(behind, ["paper"])[0] == "not reproduced"

@@ -66,9 +66,11 @@ def verdict_grid(comparison: pd.DataFrame, x: str, y: str) -> pd.DataFrame:
     return codes.pivot_table(index=y, columns=x, values="code", aggfunc="first")
 
 
-def draw_verdicts(comparison: pd.DataFrame, x: str, y: str, a: str = "hybrid", b: str = "planner-only", ax=None):
+def draw_verdicts(comparison: pd.DataFrame, x: str, y: str, a: str = "hybrid", b: str = "planner-only", ax=None,
+                  title: str | None = None):
     """A heat map of where `a` is significantly better than `b` (green), tied (grey) or worse (red) over two
-    settings, each cell labelled with the difference in points; returns the axes."""
+    settings, each cell labelled with the difference in points; returns the axes. With `compare_against`'s
+    table, y="versus" gives one row per navigator pair (then pass a `title`)."""
     import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
 
@@ -84,6 +86,6 @@ def draw_verdicts(comparison: pd.DataFrame, x: str, y: str, a: str = "hybrid", b
     ax.set_yticks(range(len(grid.index)), [f"{v:g}" if isinstance(v, float) else v for v in grid.index])
     ax.set_xlabel(x)
     ax.set_ylabel(y)
-    ax.set_title(f"{a} vs {b}: success difference, points\ngreen significantly better, grey tied, red worse",
-                 fontsize=10)
+    ax.set_title(f"{title or f'{a} vs {b}'}: success difference, points\ngreen significantly better, grey tied, "
+                 f"red worse", fontsize=10)
     return ax

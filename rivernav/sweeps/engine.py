@@ -134,7 +134,7 @@ class CellCache:
 
 
 @contextmanager
-def connect(scheduler: str | None = None, n_workers: int = 2):
+def connect(scheduler: str | None = None, n_workers: int = 2, timeout: str = "20s"):
     """A Dask client: on the scheduler at `scheduler` ("tcp://HOST:PORT"), else on a fresh `LocalCluster`.
 
     The local cluster runs `n_workers` processes of one thread each (the tasks hold the GIL), under a
@@ -146,10 +146,12 @@ def connect(scheduler: str | None = None, n_workers: int = 2):
     check_scheduler(scheduler)
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout="20s")
+            client = Client(scheduler, timeout=timeout)
         except (OSError, TimeoutError) as exc:
-            raise RivernavError(f"cannot reach the Dask scheduler at {scheduler} ({exc}); is it running, and is "
-                                f"the port open from here?") from exc
+            raise RivernavError(f"cannot reach the Dask scheduler at {scheduler} within {timeout} ({exc}); start "
+                                f"it (dask scheduler; dask worker {scheduler} on each machine) and open its port "
+                                f"from here, or leave the scheduler out (None, no --scheduler, no SCHEDULER=) "
+                                f"to run on a local cluster") from exc
         with client:
             yield client
         return
@@ -164,7 +166,8 @@ def connect(scheduler: str | None = None, n_workers: int = 2):
 def check_scheduler(scheduler: str | None) -> None:
     """A RivernavError unless `scheduler` is None or a Dask address (tcp://HOST:PORT)."""
     if scheduler is not None and not str(scheduler).startswith(SCHEMES):
-        raise RivernavError(f"a scheduler address looks like tcp://HOST:PORT, got {scheduler!r}")
+        raise RivernavError(f"a scheduler address looks like tcp://HOST:PORT (e.g. --scheduler tcp://10.0.0.5:8786 "
+                            f"or SCHEDULER=tcp://10.0.0.5:8786); leave it out for a local cluster; got {scheduler!r}")
 
 
 def run_task(task: TaskFunction, condition: dict, seeds: tuple[int, ...]) -> dict:

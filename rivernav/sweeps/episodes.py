@@ -1,12 +1,20 @@
 """Navigation sweeps: a grid of conditions (navigator x traffic x map x ...), seeded episodes per cell.
 
-A setting is `navigator` ("hybrid", "planner-only" or "DQN-only", as `rivernav.experiments.navigators`
-builds them), any `EnvConfig` field (`n_obstacles`, `obstacle_speed_ratio`, `mean_current`,
-`map_name`, `max_episode_steps`, ...) or any `NavigatorConfig` field (`vessel_stop`, `land_stop`,
-`plan_batches`, ...). Each episode is `HybridNavigator.navigate` on the DQN's evaluation seeds (held
-out from training and tuning) from one global plan that every navigator of the cell's map and current
-shares, as `run_navigation_comparison` does; the plans are seeded by the episode. MEO-BIT* plans
-with one thread and counted batches, so an episode is the same on any worker under any load.
+A setting is `navigator` (one of `NAVIGATORS`: the paper's three, as `rivernav.experiments.navigators`
+builds them, and the `ABLATIONS` that make the comparison fair), any `EnvConfig` field (`n_obstacles`,
+`obstacle_speed_ratio`, `mean_current`, `map_name`, `traffic` as a dict, ...) or any `NavigatorConfig`
+field (`vessel_stop`, `land_stop`, `plan_batches`, ...). Each episode is `HybridNavigator.navigate` on
+the DQN's evaluation seeds (held out from training and tuning) from one global plan that every
+navigator of the cell's map and current shares, as `run_navigation_comparison` does; the plans are
+seeded by the episode. MEO-BIT* plans with one thread and counted batches, so an episode is the same
+on any worker under any load.
+
+The ablations: "hybrid-unshielded" is the hybrid without its land and vessel shields (`land_stop=0`,
+`vessel_stop=0`); "planner-shielded" the waypoint follower behind the hybrid's vessel shield (a
+`RouteFusion` with flat Q-values: every heading is near-best, so it steers to the route as the waypoint
+follower does, among the headings the shield keeps); "DQN-route" the greedy DQN shown the real planned
+route (and its replans) instead of the straight line to the goal, i.e. the hybrid without its fusion.
+A sweep can also name `regimes`: labelled groups of settings, each crossed with the grid.
 """
 
 from __future__ import annotations
@@ -14,18 +22,22 @@ from __future__ import annotations
 import hashlib
 import itertools
 import os
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from functools import lru_cache, partial
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
+from rivernav.env import ACTION_TURNS
 from rivernav.env.config import EnvConfig
 from rivernav.errors import RivernavError, is_count, lookup
-from rivernav.hybrid import HybridNavigator, NavigatorConfig
+from rivernav.hybrid import HybridNavigator, NavigatorConfig, RouteFusion, VesselShield
 from rivernav.sweeps.engine import Cell, canonical, run_cells
 
-NAVIGATORS = ("hybrid", "planner-only", "DQN-only")
+PAPER_NAVIGATORS = ("hybrid", "planner-only", "DQN-only")
+ABLATIONS = ("hybrid-unshielded", "planner-shielded", "DQN-route")
+NAVIGATORS = PAPER_NAVIGATORS + ABLATIONS
 ENV_SETTINGS = frozenset(f.name for f in fields(EnvConfig))
 NAVIGATOR_SETTINGS = frozenset(f.name for f in fields(NavigatorConfig))
 SETTINGS = frozenset({"navigator"}) | ENV_SETTINGS | NAVIGATOR_SETTINGS
@@ -39,6 +51,8 @@ class EpisodeSweep:
 
     grid: setting -> list of values; the cells are every combination, the first setting varying slowest.
     fixed: settings every cell shares. episodes: per cell, the first `episodes` evaluation seeds.
+    regimes: label -> settings; each regime is crossed with the grid (none: the grid alone), and the
+    table's `regime` column names it. A setting is in at most one of grid, fixed and the regimes.
     per_task: episodes per Dask task. agent: a DQN checkpoint (None: the shipped agent).
     """
 
@@ -48,11 +62,14 @@ class EpisodeSweep:
     fixed: dict = field(default_factory=dict)
     per_task: int = 5
     agent: str | None = None
+    regimes: dict = field(default_factory=dict)
 
     def __post_init__(self):
         if not isinstance(self.grid, dict) or not self.grid:
             raise RivernavError(f"sweep {self.name!r}: grid must be a dict of setting -> list of values")
-        for key in [*self.grid, *self.fixed]:
+        if not isinstance(self.regimes, dict) or not all(isinstance(r, dict) for r in self.regimes.values()):
+            raise RivernavError(f"sweep {self.name!r}: regimes must be a dict of label -> dict of settings")
+        for key in [*self.grid, *self.fixed, *(k for r in self.regimes.values() for k in r)]:
             if key not in SETTINGS:
                 raise RivernavError(f"sweep {self.name!r}: unknown setting {key!r}; a setting is 'navigator', an "
                                     f"EnvConfig field or a NavigatorConfig field")
@@ -61,23 +78,39 @@ class EpisodeSweep:
                 raise RivernavError(f"sweep {self.name!r}: grid[{key!r}] must be a non-empty list, got {values!r}")
         if both := set(self.grid) & set(self.fixed):
             raise RivernavError(f"sweep {self.name!r}: {sorted(both)} both in grid and fixed; keep one")
+        for label, settings in self.regimes.items():
+            if both := set(settings) & (set(self.grid) | set(self.fixed)):
+                raise RivernavError(f"sweep {self.name!r}: regime {label!r} sets {sorted(both)}, which the grid or "
+                                    f"fixed settings set too; keep one")
         for name in ("episodes", "per_task"):
             value = getattr(self, name)
             if not is_count(value, least=1):
                 raise RivernavError(f"sweep {self.name!r}: {name} must be a whole number >= 1, got {value!r}")
-        canonical([self.grid, self.fixed])  # JSON values only: they are hashed and stored
+        canonical([self.grid, self.fixed, self.regimes])  # JSON values only: they are hashed and stored
         for condition in self.conditions():
             split_settings(condition)  # bad values fail here, before any cluster starts
 
     def conditions(self) -> list[dict]:
+        """Every cell's settings: the regimes in order (slowest), then the grid's combinations."""
+        return [settings for _, settings in self.labelled_conditions()]
+
+    def labelled_conditions(self) -> list[tuple[str | None, dict]]:
+        """(regime label or None, settings) of every cell, in cell order."""
         keys = list(self.grid)
-        return [{**self.fixed, **dict(zip(keys, values))} for values in itertools.product(*self.grid.values())]
+        combos = [dict(zip(keys, values)) for values in itertools.product(*self.grid.values())]
+        regimes = self.regimes.items() if self.regimes else [(None, {})]
+        return [(label, {**self.fixed, **settings, **combo}) for label, settings in regimes for combo in combos]
 
     def cells(self) -> list[Cell]:
         from rivernav.dqn.evaluation import evaluation_seeds
 
         seeds = tuple(evaluation_seeds(self.episodes))
         return [Cell(condition, seeds) for condition in self.conditions()]
+
+    def columns(self) -> list[str]:
+        """The settings that tell the table's cells apart: `regime` (if any), each regime's settings, the grid."""
+        regime_keys = list(dict.fromkeys(k for r in self.regimes.values() for k in r))
+        return (["regime"] if self.regimes else []) + regime_keys + list(self.grid)
 
     @property
     def size(self) -> int:
@@ -131,15 +164,36 @@ class SingleThreadNavigator(HybridNavigator):
 
 
 def _navigator(name: str, agent_path: str, env, config: NavigatorConfig):
-    """One of `NAVIGATORS` on `env`, as `rivernav.experiments.navigators` builds them, with `config`."""
+    """One of `NAVIGATORS` on `env`, with `config`: the paper's three as `rivernav.experiments.navigators`
+    builds them, and the ablations (see the module's docstring)."""
     from rivernav.env import WaypointFollower
 
     if name == "planner-only":  # no DQN: such a task never loads torch's weights
         return SingleThreadNavigator(WaypointFollower(env.config.heading_step), env=env, config=config)
+    if name == "planner-shielded":
+        return SingleThreadNavigator(shielded_follower(env, config), env=env, config=config)
     agent = _load_agent(agent_path)
     if name == "hybrid":
         return SingleThreadNavigator.from_agent(agent, env=env, config=config)
+    if name == "hybrid-unshielded":
+        return SingleThreadNavigator.from_agent(agent, env=env, config=replace(config, vessel_stop=0.0, land_stop=0.0))
+    if name == "DQN-route":
+        return SingleThreadNavigator.from_agent(agent, fuse=False, env=env, config=config)
     return SingleThreadNavigator.from_agent(agent, fuse=False, env=env, config=config, use_path=False)
+
+
+def flat_q_values(obs: np.ndarray) -> np.ndarray:
+    """Q-values that rate every action alike: under `RouteFusion` the route alone then picks the heading."""
+    return np.zeros(len(ACTION_TURNS))
+
+
+def shielded_follower(env, config: NavigatorConfig) -> RouteFusion:
+    """The waypoint follower behind the hybrid's vessel shield (`config.vessel_stop`, `vessel_horizon`), no
+    land shield and no DQN: `RouteFusion` over flat Q-values, so among the headings the shield keeps it
+    takes the one closest to the route's next waypoint, as `WaypointFollower` does when nothing is near."""
+    vessel = VesselShield.for_env(env, config.vessel_stop, config.vessel_horizon) if config.vessel_stop > 0 else None
+    return RouteFusion(flat_q_values, env.config.heading_step, env.config.sensor_range, margin=0.0, land_stop=0.0,
+                       vessel=vessel)
 
 
 _PLANS: dict = {}  # per worker process: the episode's global plan, by everything that decides it
@@ -158,10 +212,22 @@ def _shared_plan(navigator, grid, start, goal, seed: int):
     return _PLANS[key]
 
 
+def sweep_routes(grid, seeds, env) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """(seed, start, goal) per episode: as the env draws them, or on the fairway's centreline among fairway
+    traffic (whose vessels keep to the fairway, so a route off it would meet none of them), as notebook 10."""
+    from rivernav.colregs_runs.traffic_runs import fairway_routes
+    from rivernav.env.traffic import traffic_model
+    from rivernav.experiments import episode_routes
+
+    model = traffic_model(env.config)
+    if model is not None and model.kind == "fairway":
+        return fairway_routes(grid, seeds, clearance=env.config.clearance)
+    return episode_routes(grid, seeds, env)
+
+
 def episode_task(condition: dict, seeds: tuple[int, ...], agent: str) -> list[dict]:
     """The episodes of one task: one row per seed, the episode's summary without wall times."""
     from rivernav.env import RiverEnv
-    from rivernav.experiments import episode_routes
     from rivernav.maps import load_map
 
     name, env_config, nav_config = split_settings(condition)
@@ -169,7 +235,7 @@ def episode_task(condition: dict, seeds: tuple[int, ...], agent: str) -> list[di
     grid = load_map(env_config.map_name)
     navigator = _navigator(name, agent, env, nav_config)
     rows = []
-    for seed, start, goal in episode_routes(grid, seeds, env):
+    for seed, start, goal in sweep_routes(grid, seeds, env):
         route = _shared_plan(navigator, grid, start, goal, seed)
         if route is None:
             rows.append({"seed": seed, "success": False, "outcome": "no plan"})
@@ -177,6 +243,11 @@ def episode_task(condition: dict, seeds: tuple[int, ...], agent: str) -> list[di
         summary = navigator.navigate(grid, start, goal, seed=seed, route=route).summary()
         rows.append({k: _plain(v) for k, v in summary.items() if k not in SKIPPED})
     return rows
+
+
+def _shown(value):
+    """A setting as a table cell: a dict (a traffic model) as its JSON text, so the table writes to CSV."""
+    return canonical(value) if isinstance(value, dict) else value
 
 
 def _plain(value):
@@ -198,7 +269,8 @@ def run_sweep(sweep: EpisodeSweep, folder: str | os.PathLike, *, scheduler: str 
     results = run_cells(task, {"kind": "navigation", "agent": agent}, cells, folder, per_task=sweep.per_task,
                         scheduler=scheduler, n_workers=n_workers, client=client, progress=progress,
                         overwrite=overwrite, desc=sweep.name)
-    keys = list(sweep.grid)
-    rows = [{**{k: cell.condition[k] for k in keys}, **row} for cell, cell_rows in zip(cells, results)
-            for row in cell_rows]
+    keys = sweep.columns()
+    labels = [label for label, _ in sweep.labelled_conditions()]
+    rows = [{**{k: _shown({**cell.condition, "regime": label}.get(k)) for k in keys}, **row}
+            for label, cell, cell_rows in zip(labels, cells, results) for row in cell_rows]
     return pd.DataFrame(rows)

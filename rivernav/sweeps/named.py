@@ -1,28 +1,52 @@
-"""The named sweeps `python -m rivernav sweep NAME` runs.
+"""The named sweeps `python -m rivernav sweep NAME` runs (and notebook 09 shows).
 
-"quick": the engine end to end in about a minute on this 2-core machine (two workers): every navigator
-in light and heavy traffic, two episodes per cell. "difficulty": the paper grid's four corners, 20
-episodes per cell: enough to see where each navigator fails, too few to resolve 5 points. "paper": the
-difficulty grid of issue 13 (traffic speed 0.3-1.2x own speed, 5-40 vessels) for the three navigators,
-with enough episodes per cell to resolve a 5-point difference near 90 % success (two-proportion test
-at 95 % and 80 % power: ~500 per arm); about 24,000 episodes, at 2-5 s each a job for a class cluster
-(`--scheduler`).
+"quick": the engine end to end in about a minute on this 2-core machine (two workers): the paper's three
+navigators in light and heavy traffic, two episodes per cell. "difficulty": the paper grid's four corners,
+20 episodes per cell. "claims": the regimes where the navigators can differ (`CLAIM_REGIMES`), for the
+paper's three navigators and the ablations, 20 episodes per cell: 720 episodes, sized for `make
+reproduce` (about 20 minutes on 2 idle local workers at ~3.5 CPU s per episode); "claims-quick" two of
+its regimes at 2 episodes per cell, the CI size of the same notebook cells. "paper": the difficulty grid
+of issue 13 (traffic speed 0.3-1.2x own speed, 5-40 vessels) for the three navigators, with enough
+episodes per cell to resolve a 5-point difference near 90 % success (two-proportion test at 95 % and
+80 % power: ~500 per arm); about 24,000 episodes, at 2-5 s each a job for a class cluster (`--scheduler`).
 """
 
 from __future__ import annotations
 
 from rivernav.errors import lookup
-from rivernav.sweeps.episodes import NAVIGATORS, EpisodeSweep
+from rivernav.sweeps.episodes import NAVIGATORS, PAPER_NAVIGATORS, EpisodeSweep
+
+# Where the navigators can differ, chosen from the difficulty corners (hybrid 70 %, planner-only 50 %,
+# DQN-only 40 % at 1.2x and 40 vessels; 95-100 % in the paper's own traffic): the paper's regime, its
+# traffic four times as dense, and that dense traffic made harder one factor at a time (faster, noisy
+# sensing, the fairway's vessel-like traffic with own ship on the fairway too, a strong current). Our
+# choice of values: observation noise 0.1 of the observation scale (50 m, one safe radius, on positions),
+# a 1.0 m/s current (twice the default).
+DENSE = {"obstacle_speed_ratio": 0.3, "n_obstacles": 40}
+CLAIM_REGIMES = {
+    "paper": {"obstacle_speed_ratio": 0.3, "n_obstacles": 10},
+    "dense": DENSE,
+    "dense fast": {**DENSE, "obstacle_speed_ratio": 1.2},
+    "dense noisy": {**DENSE, "traffic": {"kind": "paper", "observation_noise": 0.1}},
+    "dense fairway": {**DENSE, "traffic": {"kind": "fairway"}},
+    "dense current": {**DENSE, "mean_current": 1.0},
+}
+PAPER_REGIMES = ("paper", "dense")  # the paper's traffic model and speed (0.3x), no sensing noise, the default current
 
 SWEEPS = {
     "quick": EpisodeSweep(
-        "quick", grid={"navigator": list(NAVIGATORS), "n_obstacles": [10, 40]}, episodes=2, per_task=2),
+        "quick", grid={"navigator": list(PAPER_NAVIGATORS), "n_obstacles": [10, 40]}, episodes=2, per_task=2),
     # The paper grid's corners at 20 episodes per cell: 240 episodes, ~12 minutes on 2 local workers here.
     "difficulty": EpisodeSweep(
-        "difficulty", grid={"navigator": list(NAVIGATORS), "obstacle_speed_ratio": [0.3, 1.2],
+        "difficulty", grid={"navigator": list(PAPER_NAVIGATORS), "obstacle_speed_ratio": [0.3, 1.2],
                             "n_obstacles": [10, 40]}, episodes=20, per_task=5),
+    "claims": EpisodeSweep("claims", grid={"navigator": list(NAVIGATORS)}, regimes=CLAIM_REGIMES, episodes=20,
+                           per_task=5),
+    "claims-quick": EpisodeSweep(
+        "claims-quick", grid={"navigator": list(NAVIGATORS)},
+        regimes={k: CLAIM_REGIMES[k] for k in ("paper", "dense fast")}, episodes=2, per_task=2),
     "paper": EpisodeSweep(
-        "paper", grid={"navigator": list(NAVIGATORS), "obstacle_speed_ratio": [0.3, 0.6, 0.9, 1.2],
+        "paper", grid={"navigator": list(PAPER_NAVIGATORS), "obstacle_speed_ratio": [0.3, 0.6, 0.9, 1.2],
                        "n_obstacles": [5, 10, 20, 40]}, episodes=500, per_task=10),
 }
 

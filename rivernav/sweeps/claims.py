@@ -1,0 +1,125 @@
+"""The verdicts of claims 1 and 3 from the sweeps, by rules that can say "no", and the shipped sweep tables.
+
+Claim 3 ("the hybrid is better than either layer alone"): every other navigator against the hybrid per
+regime (`compare_against`), then `robustness_verdict` on the paper's regimes. Claim 1 (MEO-BIT* saves
+energy): `energy_verdict` on `rivernav.sweeps.energy.saving_summary`. A measured sweep table ships as
+`data/sweeps/<name>.csv` with `<name>.json` beside it (the command, commit, date and load it ran with),
+so a notebook can show it without rerunning it.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from datetime import UTC, datetime
+
+import pandas as pd
+
+from rivernav.errors import RivernavError
+from rivernav.sweeps.compare import compare_navigators
+
+PAPER_HALVES = ("planner-only", "DQN-only")  # the paper's baselines: each layer alone
+FAIR_HALVES = ("planner-shielded", "DQN-route")  # each layer alone, with what the hybrid has that it lacked
+
+
+def compare_against(table: pd.DataFrame, by: list[str], a: str = "hybrid", others=None,
+                    alpha: float = 0.05) -> pd.DataFrame:
+    """`compare_navigators(a, b)` for every other navigator b in the table, stacked, with a `versus` column
+    ("a vs b") that `draw_verdicts` can take as its y axis: one heat-map row per navigator pair."""
+    others = [n for n in (others or table.navigator.unique()) if n != a]
+    parts = [compare_navigators(table, by, a, b, alpha).assign(versus=f"{a} vs {b}", other=b) for b in others]
+    return pd.concat(parts, ignore_index=True)
+
+
+def regimes_beating(comparison: pd.DataFrame, navigators, by: str = "regime") -> list:
+    """The values of `by` where the hybrid is significantly better than every one of `navigators`."""
+    better = comparison[comparison.other.isin(navigators) & (comparison.verdict == "better")]
+    counts = better.groupby(by, sort=False).other.nunique()
+    return [regime for regime, n in counts.items() if n == len(set(navigators))]
+
+
+def robustness_verdict(comparison: pd.DataFrame, paper_regimes, by: str = "regime") -> tuple[str, str]:
+    """(verdict, reason) of claim 3 from `compare_against`'s table, by the rule written before the sweep ran.
+
+    Reproduced: in some paper regime the hybrid is significantly better than the paper's halves and the
+    fair halves alike, and in no paper regime significantly worse than any of them. Partly: in some paper
+    regime significantly better than at least one half, worse than none. Otherwise not reproduced.
+    """
+    halves = [*PAPER_HALVES, *FAIR_HALVES]
+    missing = [n for n in halves if n not in set(comparison.other)]
+    if missing:
+        raise RivernavError(f"the comparison lacks {missing}; sweep every navigator of {halves} with the hybrid")
+    paper = comparison[comparison[by].isin(paper_regimes) & comparison.other.isin(halves)]
+    if paper.empty:
+        raise RivernavError(f"no comparison in the paper's regimes {list(paper_regimes)}; the sweep must include them")
+    worse = paper[paper.verdict == "worse"]
+    beats_all = regimes_beating(paper, halves, by)
+    beats_some = paper[paper.verdict == "better"]
+    if len(worse):
+        where = ", ".join(f"{r[by]} (vs {r.other}, {100 * r.difference:+.0f} points)" for _, r in worse.iterrows())
+        return "not reproduced", f"significantly worse in a paper regime: {where}"
+    if beats_all:
+        return "reproduced", f"significantly better than every half in {', '.join(map(str, beats_all))}"
+    if len(beats_some):
+        where = ", ".join(f"{r[by]} vs {r.other}" for _, r in beats_some.iterrows())
+        return "partly", f"significantly better only in {where}; tied with the rest"
+    return "not reproduced", "tied with every half in every paper regime (a tie is not a lead)"
+
+
+def energy_verdict(summary: pd.DataFrame, alpha: float = 0.05) -> tuple[str, str]:
+    """(verdict, reason) of claim 1 from `saving_summary`, by the rule written before the sweep ran.
+
+    Reproduced: in every (map, current) group the median saving is positive and MEO-BIT* saves on
+    significantly more pairs than it loses (sign test). Partly: that holds in some groups and no group is
+    significantly negative. Otherwise not reproduced.
+    """
+    if summary.empty:
+        raise RivernavError("no energy results: run the energy sweep first")
+    good = (summary["median %"] > 0) & (summary.saved > summary.lost) & (summary.sign_p < alpha)
+    bad = (summary["median %"] < 0) & (summary.lost > summary.saved) & (summary.sign_p < alpha)
+    groups = len(summary)
+    if good.all():
+        return "reproduced", f"a significant saving in all {groups} map x current groups"
+    if good.any() and not bad.any():
+        return "partly", f"a significant saving in {int(good.sum())} of {groups} map x current groups, no loss"
+    return "not reproduced", (f"a significant saving in {int(good.sum())} of {groups} groups, a significant loss "
+                              f"in {int(bad.sum())}")
+
+
+def failures(table: pd.DataFrame, by: list[str]) -> pd.DataFrame:
+    """Episodes and outcomes per group and navigator: successes, land and vessel contacts, time-outs, no plan."""
+    counts = table.groupby([*by, "navigator"], sort=False).outcome.value_counts().unstack(fill_value=0)
+    for kind in ("success", "land", "vessel", "timeout"):
+        if kind not in counts:
+            counts[kind] = 0
+    counts.insert(0, "episodes", counts.sum(axis=1))
+    return counts.reset_index()
+
+
+# ----- shipped tables ------------------------------------------------------------------------------
+def shipped_paths(name: str):
+    from rivernav.profiles import ROOT
+
+    folder = ROOT / "data" / "sweeps"
+    return folder / f"{name}.csv", folder / f"{name}.json"
+
+
+def ship_table(table: pd.DataFrame, name: str, command: str, **facts) -> None:
+    """Write `table` to data/sweeps/NAME.csv and what made it (command, commit, date, `facts`) to NAME.json."""
+    from rivernav.profiles import ROOT
+
+    csv, meta = shipped_paths(name)
+    csv.parent.mkdir(parents=True, exist_ok=True)
+    table.to_csv(csv, index=False)
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    meta.write_text(json.dumps({"command": command, "commit": commit, "date": datetime.now(UTC)
+                               .strftime("%Y-%m-%d %H:%M UTC"), "rows": len(table), **facts}, indent=1) + "\n")
+
+
+def load_shipped(name: str) -> tuple[pd.DataFrame, dict]:
+    """(table, what made it) of a shipped sweep table; a RivernavError naming the command if it is missing."""
+    csv, meta = shipped_paths(name)
+    if not csv.is_file() or not meta.is_file():
+        raise RivernavError(f"no shipped sweep table {csv.name} in {csv.parent}; run `python -m rivernav sweep {name}` "
+                            f"and ship it with rivernav.sweeps.claims.ship_table")
+    return pd.read_csv(csv), json.loads(meta.read_text())
