@@ -45,7 +45,7 @@ RULE_HORIZON = 180.0
 RULE_MAX_HORIZON, HORIZON_MARGIN = 360.0, 30.0
 #: deg. The smallest alteration the give-way manoeuvre makes: the compliance check's "substantial"
 #: (rivernav.colregs.SUBSTANTIAL_CHANGE_DEG, Rule 8(b)).
-MIN_ALTERATION_DEG = 30.0
+MIN_ALTERATION_DEG = 45.0
 #: deg. The largest: a turn of half a circle to starboard (a round turn's first half), or 90 deg to port.
 MAX_STARBOARD_DEG, MAX_PORT_DEG = 180.0, 90.0
 #: Steps a committed manoeuvre is held at least (30 s at the env's 5 s): long enough to be apparent.
