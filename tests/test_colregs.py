@@ -281,3 +281,75 @@ def test_an_alteration_on_the_first_step_counts_from_the_initial_heading():
     assert told.max_starboard_deg == pytest.approx(45.0) and told.checks["substantial"]
     untold = assess_track(own, target[:, None], DT, SAFE)  # the first step's course is taken as the one held
     assert all(a.max_starboard_deg == 0.0 for a in untold)
+
+
+# ----- each threshold and check, at its edge (the audit: a wrong rule fails one of these) ------------
+def test_a_collision_risk_starts_under_the_named_dcpa():
+    from rivernav.colregs import RISK_DCPA_RADII
+
+    n, risk = 90, RISK_DCPA_RADII * SAFE
+    own = sail(np.zeros(2), [0.0] * n)
+    for offset, expected in ((risk - 5.0, 1), (risk + 5.0, 0)):  # a reciprocal course passing `offset` m abeam
+        target = sail(np.array([offset, 1200.0]), [180.0] * n)
+        assert len(assess_track(own, target[:, None], DT, SAFE)) == expected, offset
+
+
+def test_an_alteration_under_the_named_minimum_is_no_action():
+    from rivernav.colregs import ACTION_MIN_DEG
+
+    assert crossing_from_starboard({40: ACTION_MIN_DEG - 5.0}).first_action_step is None
+    assert crossing_from_starboard({40: ACTION_MIN_DEG}).first_action_step == 40
+
+
+def test_substantial_is_the_named_alteration():
+    from rivernav.colregs import SUBSTANTIAL_CHANGE_DEG
+
+    assert crossing_from_starboard({40: SUBSTANTIAL_CHANGE_DEG}).checks["substantial"]
+    assert not crossing_from_starboard({40: SUBSTANTIAL_CHANGE_DEG - 5.0}).checks["substantial"]
+
+
+def test_early_is_the_tcpa_at_the_first_alteration_against_the_named_constant():
+    from rivernav.colregs import EARLY_TCPA_S
+
+    seen = set()
+    for step in range(38, 58, 2):  # the target comes into range at step 37
+        a = crossing_from_starboard({step: 60.0})
+        assert a.checks["early"] == (a.tcpa_at_action >= EARLY_TCPA_S)
+        seen.add(a.checks["early"])
+    assert seen == {True, False}  # the edge lies inside the steps tried
+
+
+def test_head_on_starboard_turn_too_small_to_pass_port_to_port_is_not_compliant():
+    # The target a little to starboard; a late 10 deg turn to starboard leaves it on our starboard side.
+    n = 70
+    own = sail(np.zeros(2), schedule(n, {34: 10.0}))
+    target = sail(np.array([30.0, 1200.0]), [180.0] * n)
+    a = only(assess_track(own, target[:, None], DT, SAFE))
+    assert a.kind == HEAD_ON and a.checks["starboard"]
+    assert a.passing_side == "starboard" and not a.checks["port_to_port"] and not a.compliant
+
+
+def test_being_overtaken_from_the_port_quarter_must_not_turn_to_port():
+    n = 60
+    target = sail(np.array([-60.0, -400.0]), [0.0] * n, speed=6.0)
+    to_port = only(assess_track(sail(np.zeros(2), schedule(n, {5: -30.0})), target[:, None], DT, SAFE))
+    to_starboard = only(assess_track(sail(np.zeros(2), schedule(n, {5: 30.0})), target[:, None], DT, SAFE))
+    assert to_port.kind == to_starboard.kind == OVERTAKEN
+    assert not to_port.checks["not_toward_overtaker"] and to_starboard.checks["not_toward_overtaker"]
+
+
+def test_a_designed_class_overrides_the_one_read_at_the_start():
+    own = sail(np.zeros(2), [0.0] * 70)
+    target = sail(np.array([0.0, 1200.0]), [180.0] * 70)
+    (a,) = assess_track(own, target[:, None], DT, SAFE, kinds={0: STAND_ON})
+    assert a.kind == STAND_ON and set(a.checks) == {"safe_pass", "no_port_turn"}
+
+
+def test_starboard_share_is_the_share_of_points_right_of_the_direction_of_travel():
+    from rivernav.colregs import FAIRWAY_STARBOARD_SHARE
+
+    centreline = np.array([[0.0, 0.0], [0.0, 2000.0]])
+    y = np.linspace(100, 1900, 20)
+    track = np.column_stack((np.where(np.arange(20) < 17, 40.0, -40.0), y))  # 17 of 20 points on the east side
+    assert starboard_share(track, centreline) == pytest.approx(0.85)
+    assert (starboard_share(track, centreline) >= FAIRWAY_STARBOARD_SHARE) is True
