@@ -43,8 +43,9 @@ RULE_HORIZON = 180.0
 #: s. The longest look ahead: a slow vessel we overtake closes at a fraction of our speed, so the
 #: manoeuvre looks as far as the give-way targets' TCPA (plus HORIZON_MARGIN s), up to this.
 RULE_MAX_HORIZON, HORIZON_MARGIN = 360.0, 30.0
-#: deg. The smallest alteration the give-way manoeuvre makes: the compliance check's "substantial"
-#: (rivernav.colregs.SUBSTANTIAL_CHANGE_DEG, Rule 8(b)).
+#: deg. The smallest alteration the give-way manoeuvre makes: above the compliance check's "substantial"
+#: (rivernav.colregs.SUBSTANTIAL_CHANGE_DEG, 30 deg, Rule 8(b)), so that the course over ground, which a
+#: current turns less than the heading, still alters by that much (validation episodes on Achao).
 MIN_ALTERATION_DEG = 45.0
 #: deg. The largest: a turn of half a circle to starboard (a round turn's first half), or 90 deg to port.
 MAX_STARBOARD_DEG, MAX_PORT_DEG = 180.0, 90.0
@@ -131,10 +132,12 @@ class RuleAwareFusion:
         return safe
 
     def choose(self, obs, allowed: np.ndarray) -> int:
-        """The base fusion's rule on `allowed`: Q within the margin of the best, then closest to the route."""
+        """The base fusion's rule on `allowed`: Q within the margin of the best, then closest to the route
+        (the angle to the next waypoint's bearing the short way round, as `RouteFusion.route_errors`)."""
         q = np.asarray(self.base.q_values(obs), float)
         near_best = allowed & (q >= q[allowed].max() - self.base.margin)
-        errors = np.where(near_best, self.base.follower.turn_errors(obs), np.inf)
+        errors = self.base.follower.turn_errors(obs)
+        errors = np.where(near_best, np.minimum(errors, 2.0 * np.pi - errors), np.inf)  # the short way round
         ties = np.flatnonzero(np.isclose(errors, errors.min()))
         return int(ties[np.argmax(q[ties])])
 
