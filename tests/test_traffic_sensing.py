@@ -140,3 +140,21 @@ def test_a_sample_for_other_traffic_is_refused_not_misapplied():
     with pytest.raises(RivernavError, match="sensing sample covers"):
         env.sensor.sense(np.zeros((1, 2)), np.zeros((1, 2)))
     assert STUDY_SIGMAS == (0.0, 0.1, 0.3)
+
+
+def test_the_drawn_state_shows_the_traffic_where_it_is_sensed():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rivernav.env.render import draw_state
+
+    env = noisy_env(0.3)
+    fig, ax = plt.subplots()
+    draw_state(ax, env)
+    rings = [c for c in ax.collections if c.get_label() == "as sensed (noise)"]
+    seen = env.last_parts["seen"]
+    sensed, _ = env.sensor.sense(env.traffic.positions, env.traffic.velocities)
+    np.testing.assert_allclose(rings[0].get_offsets(), sensed[seen])
+    plt.close(fig)

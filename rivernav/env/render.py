@@ -23,7 +23,8 @@ def map_image(grid) -> np.ndarray:
 
 
 def draw_state(ax, env, sensed: bool = True, zoom: float | None = None) -> None:
-    """The map, path, waypoints, goal, traffic and vessel; with `sensed`, the rays and seen obstacles too.
+    """The map, path, waypoints, goal, traffic and vessel; with `sensed`, the rays and seen obstacles too
+    (where the vessel senses them: with sensing noise, this step's noisy positions, ringed).
 
     `zoom` (metres) crops to a square of that half-width around the vessel.
     """
@@ -49,8 +50,13 @@ def draw_state(ax, env, sensed: bool = True, zoom: float | None = None) -> None:
         wp = parts["waypoints"]
         if len(wp):
             ax.plot(wp[:, 0], wp[:, 1], "s", color="tab:purple", ms=5, label="next waypoints")
+        sensed, _ = env.sensor.sense(env.traffic.positions, env.traffic.velocities)  # the truth without noise
         for i in parts["seen"]:
-            ax.plot([x, obstacles[i, 0]], [y, obstacles[i, 1]], ":", color="tab:orange", lw=1.2)
+            ax.plot([x, sensed[i, 0]], [y, sensed[i, 1]], ":", color="tab:orange", lw=1.2)
+        if env.sensor.sigma and len(parts["seen"]):
+            seen = sensed[parts["seen"]]
+            ax.scatter(seen[:, 0], seen[:, 1], s=40, facecolor="none", edgecolor="tab:red", zorder=5,
+                       label="as sensed (noise)")
     ax.plot(x, y, "o", color="k", ms=6, label="vessel")
     ax.annotate("", xy=(x + 120 * math.cos(env.heading), y + 120 * math.sin(env.heading)), xytext=(x, y),
                 arrowprops={"arrowstyle": "->", "color": "k", "lw": 1.5})
