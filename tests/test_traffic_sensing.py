@@ -151,6 +151,8 @@ def test_the_drawn_state_shows_the_traffic_where_it_is_sensed():
     from rivernav.env.render import draw_state
 
     env = noisy_env(0.3)
+    while not len(env.last_parts["seen"]):
+        env.step(2)
     fig, ax = plt.subplots()
     draw_state(ax, env)
     rings = [c for c in ax.collections if c.get_label() == "as sensed (noise)"]
