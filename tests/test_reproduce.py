@@ -1,0 +1,68 @@
+"""`make reproduce SCHEDULER=...` / `python -m rivernav reproduce --scheduler`: the address reaches 09's sweeps."""
+
+from __future__ import annotations
+
+import argparse
+import ast
+
+import nbformat
+import pytest
+
+from rivernav import reproduce
+from rivernav.errors import RivernavError
+
+SWEEP_CALLS = ("run_sweep", "run_energy_sweep")
+
+
+def _args(tmp_path, scheduler):
+    return argparse.Namespace(profile="quick", out=str(tmp_path), only=None, force=False, scheduler=scheduler)
+
+
+def _run_capturing(tmp_path, monkeypatch, scheduler) -> dict:
+    """reproduce.run with the notebooks replaced by a recorder: stem -> the parameters it would get."""
+    seen = {}
+    monkeypatch.setattr(reproduce, "run_notebook",
+                        lambda nb, out, parameters, force: (seen.setdefault(nb.stem, parameters), ("ran", 0.0))[1])
+    monkeypatch.setattr(reproduce, "export_html", lambda out, timings: tmp_path / "index.html")
+    assert reproduce.run(_args(tmp_path, scheduler)) == 0
+    return seen
+
+
+def test_the_scheduler_reaches_every_notebook_that_sweeps(tmp_path, monkeypatch):
+    from distributed import Client
+
+    with Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0") as client:
+        address = client.scheduler.address  # a reachable scheduler, as a class cluster's would be
+        seen = _run_capturing(tmp_path, monkeypatch, address)
+    assert seen["09_reproduction"]["scheduler"] == address
+    assert len(seen) > 1
+    for stem, parameters in seen.items():  # exactly the notebooks that declare it get it
+        assert ("scheduler" in parameters) == ("scheduler" in reproduce.notebook_defaults(stem)), stem
+    local = _run_capturing(tmp_path / "local", monkeypatch, None)
+    assert "scheduler" not in local["09_reproduction"]  # no address: the notebook's default, a local cluster
+
+
+def test_notebook_09_declares_the_scheduler_and_passes_it_to_every_sweep():
+    assert reproduce.notebook_defaults("09_reproduction")["scheduler"] is None  # None: a local cluster
+    nb = nbformat.read(reproduce.NOTEBOOKS / "09_reproduction.ipynb", as_version=4)
+    calls = [node for cell in nb.cells if cell.cell_type == "code" for node in ast.walk(ast.parse(cell.source))
+             if isinstance(node, ast.Call) and getattr(node.func, "id", None) in SWEEP_CALLS]
+    assert len(calls) >= 2  # the navigation sweeps and the energy sweep
+    for call in calls:
+        given = {k.arg: ast.unparse(k.value) for k in call.keywords}
+        assert given.get("scheduler") == "scheduler", f"{ast.unparse(call)} does not pass scheduler=scheduler"
+
+
+@pytest.mark.parametrize("address, message", [
+    ("localhost:8786", "tcp://HOST:PORT"),  # not an address: refused before anything starts
+    ("tcp://127.0.0.1:9", "cannot reach the Dask scheduler"),  # nothing listens there
+])
+def test_a_bad_scheduler_is_one_clear_error_before_any_notebook(tmp_path, monkeypatch, address, message):
+    ran = []
+    monkeypatch.setattr(reproduce, "run_notebook", lambda *a: ran.append(a))
+    monkeypatch.setattr(reproduce, "check_scheduler_reachable",
+                        lambda s, timeout="2s", real=reproduce.check_scheduler_reachable: real(s, timeout))
+    with pytest.raises(RivernavError, match=message) as err:
+        reproduce.run(_args(tmp_path, address))
+    assert ran == []
+    assert "local cluster" in str(err.value)  # the fix: start the scheduler, or leave the address out
