@@ -135,7 +135,8 @@ def schedule_widget(total_steps: int = 3000, step_length: float = 15.0):
 
     for slider in sliders.values():
         slider.observe(redraw, names="value")
-    redraw()
+    # No first redraw here: drawing into an Output while the cell runs can leave a headless run (papermill)
+    # waiting for ever (rivernav.teaching.hybrid_widgets); the notebook draws the default schedule itself.
     box = widgets.VBox([widgets.HBox(list(sliders.values())[:3]), widgets.HBox(list(sliders.values())[3:]), output])
     display(box)
     return box
