@@ -63,6 +63,9 @@ class ExplorationState(SimpleNamespace):
     def __call__(self, obs) -> int:
         return DQNAgent.__call__(self, obs)  # the greedy action, through q_values below
 
+    def numpy_greedy(self, obs) -> int:
+        return self(obs)  # the agent's fast greedy path while exploring: here the same counted action
+
     def q_values(self, obs) -> np.ndarray:
         self.greedy_actions += 1
         return np.zeros(self.n_actions)
