@@ -52,6 +52,7 @@ def run_sweep_command(args) -> int:
     table = run_sweep(spec, out, scheduler=args.scheduler, n_workers=args.workers, overwrite=args.force)
     csv = out / f"{spec.name}.csv"
     table.to_csv(csv, index=False)
-    print(success_rates(table, list(spec.grid)).to_string(index=False))
+    by = (["regime"] if spec.regimes else []) + list(spec.grid)  # a regime's settings: in its label
+    print(success_rates(table, by).to_string(index=False))
     print(f"episodes: {csv}")
     return 0
