@@ -354,3 +354,14 @@ def test_robustness_verdict_needs_a_significant_lead_in_a_paper_regime():
     assert robustness_verdict(partly, ["paper"])[0] == "partly"
     behind = compare_against(pd.DataFrame(regime("paper", {**lead, "planner-shielded": 100})), ["regime"])
     assert robustness_verdict(behind, ["paper"])[0] == "not reproduced"
+
+
+def test_convergence_verdict_needs_three_seeds_and_a_narrow_spread():
+    from rivernav.sweeps.claims import convergence_verdict
+
+    with pytest.raises(RivernavError, match=">= 3 training seeds"):
+        convergence_verdict(True, pd.Series({0: 0.9, 1: 0.9}))
+    assert convergence_verdict(True, pd.Series({0: 0.89, 1: 0.84, 2: 0.93}))[0] == "reproduced"
+    assert convergence_verdict(True, pd.Series({0: 0.89, 1: 0.60, 2: 0.93}))[0] == "partly"  # one seed falls short
+    assert convergence_verdict(True, pd.Series({0: 0.5, 1: 0.6, 2: 0.93}))[0] == "not reproduced"
+    assert convergence_verdict(False, pd.Series({0: 0.9, 1: 0.9, 2: 0.9}))[0] == "not reproduced"

@@ -123,3 +123,31 @@ def load_shipped(name: str) -> tuple[pd.DataFrame, dict]:
         raise RivernavError(f"no shipped sweep table {csv.name} in {csv.parent}; run `python -m rivernav sweep {name}` "
                             f"and ship it with rivernav.sweeps.claims.ship_table")
     return pd.read_csv(csv), json.loads(meta.read_text())
+
+
+# ----- claim 4 -------------------------------------------------------------------------------------
+MIN_SEEDS = 3  # training seeds the multi-seed rule needs (issue 13)
+STABLE_SUCCESS = 0.8  # held-out success every seed must reach: the single-agent threshold of the earlier rule
+STABLE_SPREAD = 0.15  # widest max - min held-out success over the seeds
+
+
+def convergence_verdict(table_matches: bool, held_out: pd.Series) -> tuple[str, str]:
+    """(verdict, reason) of claim 4 from the held-out success of each training seed's kept weights.
+
+    Reproduced: Table 1 matched, at least MIN_SEEDS seeds, every one >= STABLE_SUCCESS, spread <=
+    STABLE_SPREAD. Partly: Table 1 matched and the median seed >= STABLE_SUCCESS, but a seed falls short or
+    the spread is wider. Otherwise not reproduced. Fewer seeds than MIN_SEEDS: the rule cannot decide.
+    """
+    if len(held_out) < MIN_SEEDS:
+        raise RivernavError(f"claim 4's rule needs >= {MIN_SEEDS} training seeds, got {len(held_out)}; train them "
+                            f"with `.venv/bin/python benchmarks/training_seeds.py --seeds 0 1 2`")
+    spread = float(held_out.max() - held_out.min())
+    shown = ", ".join(f"seed {s}: {v:.0%}" for s, v in held_out.items())
+    reason = f"held-out success {shown} (spread {100 * spread:.0f} points)"
+    if not table_matches:
+        return "not reproduced", f"Table 1 not matched; {reason}"
+    if (held_out >= STABLE_SUCCESS).all() and spread <= STABLE_SPREAD:
+        return "reproduced", reason
+    if held_out.median() >= STABLE_SUCCESS:
+        return "partly", reason
+    return "not reproduced", reason
