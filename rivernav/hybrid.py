@@ -13,9 +13,10 @@
    decides where it has a clear preference (traffic, land close by). A land shield first drops the
    actions whose tentacle range to land in the new heading is under `land_stop`, then a vessel shield
    (`VesselShield`) those whose closest approach to an observed vessel within `vessel_horizon` is under
-   `vessel_stop` safe radii. While no vessel is in sight (`route_when_clear`) the route decides alone,
-   among the headings the land shield keeps: the DQN's job is the traffic, and with none in its state its
-   Q gaps, learnt on one map, can point anywhere on another (it turns the vessel off its route and round).
+   `vessel_stop` safe radii. While no observed vessel could come within `clear_cpa` safe radii under any
+   heading within `vessel_horizon` (`route_when_clear`), the route decides alone among the headings the
+   land shield keeps: the DQN's job is the traffic, and with no threat in its state its Q gaps, learnt on
+   one map, can point anywhere on another (they turned the vessel off its route and round).
 3. MEO-BIT* replans from the vessel's pose when the vessel has strayed beyond `replan_deviation`
    from the route (after a long evasion, say), or when traffic within sensor range, predicted ahead at
    its current velocity, sits on the route ahead (`blocked`): then the obstacles' predicted discs count as land
@@ -79,11 +80,14 @@ class NavigatorConfig:
     # smallest stop that held at every horizon tried, 60 s the middle horizon.
     vessel_stop: float = 1.5  # safe radii (env safe_radius, 50 m): 75 m
     vessel_horizon: float = 60.0  # s: 12 steps, ~230 m of head-on closing at 3.9 m/s
-    # With no vessel in the state (none within sensor range), the route decides among the land-safe headings
-    # and the DQN's Q-values are not consulted (RouteFusion). False: the DQN's near-best set always binds.
-    # Why: on waterways the agent never saw, its Q gaps in empty water exceed q_margin for no reason in the
-    # state's traffic or land, turn the vessel off its route and circle it (benchmarks/results/unseen_waterways.md).
+    # While no observed vessel threatens, the route decides among the land-safe headings and the DQN's Q-values
+    # are not consulted (RouteFusion). A threat: a vessel whose CPA within vessel_horizon, under any of our five
+    # headings, is under clear_cpa safe radii (3: the env's caution radius, 150 m). False: the DQN's near-best
+    # set always binds. Why: on waterways the agent never saw, its Q gaps with no threat in the state exceed
+    # q_margin for no reason in its traffic or land, turn the vessel off its route and circle it, each time a
+    # harmless vessel comes into sensor range (benchmarks/results/unseen_waterways.md).
     route_when_clear: bool = True
+    clear_cpa: float = 3.0  # safe radii: 150 m
 
     def __post_init__(self):
         for name in ("plan_batches", "replan_batches", "min_replan_interval", "max_replans"):
@@ -92,7 +96,8 @@ class NavigatorConfig:
                 raise RivernavError(f"NavigatorConfig.{name} must be a whole number >= {least}, got {value!r}")
         for name in ("planner_budget", "replan_budget", "lookahead", "block_margin"):
             _check_number(f"NavigatorConfig.{name}", getattr(self, name), positive=True)
-        for name in ("replan_deviation", "horizon", "q_margin", "land_stop", "vessel_stop", "vessel_horizon"):
+        for name in ("replan_deviation", "horizon", "q_margin", "land_stop", "vessel_stop", "vessel_horizon",
+                     "clear_cpa"):
             _check_number(f"NavigatorConfig.{name}", getattr(self, name), positive=False)
         for name in ("energy_cost", "route_when_clear"):
             if not isinstance(getattr(self, name), bool):
@@ -180,8 +185,9 @@ class HybridNavigator:
         if not fuse:
             return cls(agent, env=env, config=cfg, **kw)  # the agent is a Policy: its greedy action
         vessel = VesselShield.for_env(env, cfg.vessel_stop, cfg.vessel_horizon) if cfg.vessel_stop > 0 else None
+        watch = VesselShield.for_env(env, cfg.clear_cpa, cfg.vessel_horizon) if cfg.route_when_clear else None
         fusion = RouteFusion(agent.q_values, env.config.heading_step, env.config.sensor_range, cfg.q_margin,
-                             cfg.land_stop, vessel, route_when_clear=cfg.route_when_clear)
+                             cfg.land_stop, vessel, clear_watch=watch)
         return cls(fusion, env=env, config=cfg, **kw)
 
     # ----- planning --------------------------------------------------------------------------
@@ -344,8 +350,9 @@ class RouteFusion:
        If every action is shielded, none is dropped: the DQN's own judgement is all that is left.
        Then, if a `VesselShield` is given, drop those of the rest that close on a vessel (it keeps the
        least-bad if it would drop them all): land first, because land is certain and traffic a prediction.
-    2. Among the rest, keep those with Q within `margin` of the best of them; with `route_when_clear` and no
-       vessel in the state, keep them all (the route decides where the DQN has no traffic to judge).
+    2. Among the rest, keep those with Q within `margin` of the best of them; with a `clear_watch` and no
+       observed vessel within its stop distance under any heading, keep them all (the route decides where
+       the DQN has no threat to judge).
     3. Take the one turning closest to the next waypoint's bearing (`route_errors`: the angle left between
        the new heading and the bearing, the short way round); ties go to the higher Q.
     `margin=0` is the greedy DQN (shield aside); a huge margin is the waypoint follower.
@@ -353,12 +360,12 @@ class RouteFusion:
 
     def __init__(self, q_values: Callable[[np.ndarray], np.ndarray], heading_step: float, sensor_range: float,
                  margin: float, land_stop: float = 0.0, vessel: VesselShield | None = None,
-                 route_when_clear: bool = False):
+                 clear_watch: VesselShield | None = None):
         if margin < 0 or land_stop < 0:
             raise RivernavError(f"q_margin and land_stop must be >= 0, got {margin} and {land_stop}")
         self.q_values, self.margin, self.land_stop = q_values, float(margin), float(land_stop)
         self.vessel = vessel
-        self.route_when_clear = bool(route_when_clear)
+        self.clear_watch = clear_watch
         self.sensor_range = float(sensor_range)
         self.follower = WaypointFollower(heading_step)
         turns = np.rad2deg(ACTION_TURNS * heading_step)
@@ -376,9 +383,18 @@ class RouteFusion:
         inverse = (1.0 - self.weight) / np.maximum(rays[0], 1e-9) + self.weight / np.maximum(rays[1:], 1e-9)
         return 1.0 / inverse
 
+    @property
+    def route_when_clear(self) -> bool:
+        return self.clear_watch is not None
+
     def route_decides(self, obs: np.ndarray) -> bool:
-        """Whether the route alone picks among the shielded actions: `route_when_clear` and no vessel observed."""
-        return self.route_when_clear and not np.any(obs[SLICES["obstacles"]])
+        """Whether the route alone picks among the shielded actions: a `clear_watch` is kept and no observed
+        vessel's closest approach, under any heading, comes within its stop distance."""
+        if self.clear_watch is None:
+            return False
+        if not np.any(obs[SLICES["obstacles"]]):
+            return True
+        return bool(self.clear_watch.cpa(obs).min() >= self.clear_watch.stop)
 
     def route_errors(self, obs: np.ndarray) -> np.ndarray:
         """Per action, radians between its new heading and the next waypoint's bearing, the short way round.

@@ -229,12 +229,15 @@ def test_with_no_vessel_in_sight_the_route_decides_whatever_the_dqn_prefers():
     turned the vessel off its route; with route_when_clear the route decides until a vessel is in sight."""
     q = [10.0, 10.0, 8.0, 10.0, 13.0]
     clear = fusion_obs(0.0)  # the route says straight on, no vessel observed
-    routed = RouteFusion(lambda obs: np.asarray(q), STEP, RANGE, 0.5, 60.0, route_when_clear=True)
+    routed = RouteFusion(lambda obs: np.asarray(q), STEP, RANGE, 0.5, 60.0, clear_watch=shield(stop=3 * SAFE))
     assert routed.route_decides(clear) and routed(clear) == 2
     assert fusion(q)(clear) == 4  # without it, the DQN's preference binds as before
-    seen = clear.copy()
-    seen[16:20] = 400.0 / RANGE, 300.0 / RANGE, -SPEED / VSCALE, 0.0  # a vessel far off to port, in range
-    assert not routed.route_decides(seen) and routed(seen) == 4  # in traffic the DQN has its say again
+    passing = clear.copy()
+    passing[16:20] = 400.0 / RANGE, 300.0 / RANGE, -SPEED / VSCALE, 0.0  # in range, far off to port, parallel
+    assert routed.route_decides(passing) and routed(passing) == 2  # in sight but no threat: still the route
+    closing = clear.copy()
+    closing[16:20] = 200.0 / RANGE, 0.0, (-SPEED - 0.9) / VSCALE, 0.0  # head-on: we meet in 51 s
+    assert not routed.route_decides(closing) and routed(closing) == 4  # a threat: the DQN has its say again
     # The land shield still binds while the route decides: land 15 m front-right, the route says starboard.
     bank = fusion_obs(-40.0, [500.0, 15.0, 200.0, 500.0, 500.0, 500.0, 500.0, 500.0])
     assert routed(bank) == 2
@@ -261,7 +264,8 @@ def test_the_navigator_hands_the_clear_water_rule_to_its_fusion(env):
             return 0
 
     assert NavigatorConfig().route_when_clear is True
-    assert HybridNavigator.from_agent(FakeAgent(), env=env).policy.route_when_clear is True
+    watch = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(clear_cpa=2.0)).policy.clear_watch
+    assert watch.stop == 2.0 * env.config.safe_radius and watch.horizon == NavigatorConfig().vessel_horizon
     off = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(route_when_clear=False))
     assert off.policy.route_when_clear is False
 
@@ -438,6 +442,7 @@ def test_the_navigator_reads_the_observation_through_its_named_views(env):
     ("lookahead", "600", "lookahead must be a finite number > 0"),
     ("energy_cost", "yes", "energy_cost must be True or False"),
     ("route_when_clear", 1, "route_when_clear must be True or False"),
+    ("clear_cpa", -1.0, "clear_cpa must be a finite number >= 0"),
 ])
 def test_navigator_config_refuses_values_it_cannot_use(field, value, phrase):
     with pytest.raises(RivernavError, match=phrase):
