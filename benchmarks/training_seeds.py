@@ -18,6 +18,7 @@ import argparse
 import json
 import subprocess
 import sys
+from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -60,8 +61,12 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--out", type=Path, default=SEED_RUNS_DIR)
     parser.add_argument("--from-run", type=Path, default=None, help="seed 0 from this `train --out` agent file")
+    parser.add_argument("--learner", choices=("numpy", "torch"), default=None,
+                        help="override the profile's DQNConfig.learner (a comparison run; keep it out of data/)")
     args = parser.parse_args()
     run = PROFILES["paper"].training
+    if args.learner is not None:
+        run = replace(run, config=run.config.replace(learner=args.learner))
     about = {"commit": _commit(), "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
              "command": "python benchmarks/training_seeds.py --seeds " + " ".join(map(str, args.seeds))}
     args.out.mkdir(parents=True, exist_ok=True)

@@ -135,8 +135,8 @@ def draw_seed_curves(runs: SeedRuns, ax=None, smooth_episodes: int = 50):
         val = runs.validation[runs.validation["seed"] == seed]
         ax.plot(val["step"], val["success_rate"], marker="o", ms=3, color=line.get_color(),
                 label=f"seed {seed}: held-out {held[seed]:.0%}")
-    ax.set(xlabel="environment steps", ylabel="success rate", ylim=(-0.02, 1.02),
-           title=f"Table 1 DQN, {len(runs.seeds)} seeds: validation (dots), training episodes "
-                 f"({smooth_episodes}-episode mean, faint)")
+    ax.set(xlabel="environment steps", ylabel="success rate", ylim=(-0.02, 1.02))
+    ax.set_title(f"Table 1 DQN, {len(runs.seeds)} seeds\nvalidation (dots) and training episodes "
+                 f"({smooth_episodes}-episode mean, faint)", fontsize=10)
     ax.legend(loc="lower right", fontsize=8)
     return ax
