@@ -553,3 +553,10 @@ def test_seed_runs_are_written_and_summarised(tmp_path):
     assert again["held_out"] == runs.summaries[1]["held_out"]  # same seed, same answer
     with pytest.raises(RivernavError, match="no seed runs"):
         load_seed_runs(tmp_path / "empty")
+    import matplotlib.pyplot as plt
+
+    from rivernav.dqn.seed_runs import draw_seed_curves
+
+    ax = draw_seed_curves(runs)
+    assert len(ax.lines) == 6 and "seed 1: held-out" in ax.get_legend().get_texts()[1].get_text()
+    plt.close(ax.figure)
