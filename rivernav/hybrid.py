@@ -418,6 +418,21 @@ class RouteFusion:
         return int(ties[np.argmax(q[ties])])
 
 
+def track_loops(trajectory: np.ndarray) -> float:
+    """Full turns a track's course over ground winds up, |sum of its signed course changes| / 2 pi.
+
+    A track that follows a route, zig-zags or doubles back once stays under one; a vessel circling in place n
+    times scores about n, whichever way it circles. `EpisodeRecord.smoothness` sums |heading change| instead, so
+    a zig-zag counts there too: the two together tell circling from weaving.
+    """
+    steps = np.diff(np.asarray(trajectory, float), axis=0)
+    steps = steps[np.hypot(*steps.T) > 1e-9]
+    if len(steps) < 2:
+        return 0.0
+    course = np.arctan2(steps[:, 1], steps[:, 0])
+    return float(abs(np.angle(np.exp(1j * np.diff(course))).sum()) / (2 * np.pi))
+
+
 def heading_changes(speed: float, heading_step: float) -> np.ndarray:
     """(5, 2) m/s, body frame: how each action's new heading changes our velocity through the water,
     speed * (cos t - 1, sin t) for the action's turn t."""

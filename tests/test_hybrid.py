@@ -11,7 +11,7 @@ from rivernav import RivernavError, load_map
 from rivernav.env import ACTION_TURNS, EnvConfig, RiverEnv, WaypointFollower
 from rivernav.env.observation import observe
 from rivernav.experiments import navigators
-from rivernav.hybrid import HybridNavigator, NavigatorConfig, RouteFusion, VesselShield, plan_seed
+from rivernav.hybrid import HybridNavigator, NavigatorConfig, RouteFusion, VesselShield, plan_seed, track_loops
 from rivernav.planning import AStar, Budget, MEOBITStar
 from rivernav.scenarios import encounter_traffic
 
@@ -253,6 +253,16 @@ def test_a_waypoint_behind_is_turned_to_the_short_way_round():
     assert f(obs) == 4
     # With every heading open the fusion turns to starboard, as the waypoint follower does.
     assert fusion([0.0] * 5, margin=10.0)(fusion_obs(-170.0)) == WaypointFollower(STEP)(fusion_obs(-170.0)) == 0
+
+
+def test_track_loops_counts_circles_not_zig_zags():
+    t = np.linspace(0.0, 2 * np.pi * 3, 3 * 36 + 1)
+    circles = np.column_stack((30 * np.cos(t), 30 * np.sin(t)))
+    assert track_loops(circles) == pytest.approx(3.0, abs=0.05)
+    assert track_loops(circles[::-1]) == pytest.approx(3.0, abs=0.05)  # clockwise as well
+    zig = np.column_stack((np.arange(50) * 15.0, 5.0 * (np.arange(50) % 2)))
+    assert track_loops(zig) < 0.1
+    assert track_loops(np.zeros((5, 2))) == 0.0
 
 
 def test_the_navigator_hands_the_clear_water_rule_to_its_fusion(env):
