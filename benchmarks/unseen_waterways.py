@@ -83,13 +83,15 @@ def fix_task(condition: dict, seeds: tuple[int, ...], agent: str) -> list[dict]:
     """Each validation seed sailed from one plan by the fusion before ("before") and after ("after") the fix."""
     from dataclasses import replace
 
+    from rivernav.dqn.agent import DQNAgent
     from rivernav.env import RiverEnv
     from rivernav.experiments import episode_routes
-    from rivernav.sweeps.episodes import SingleThreadNavigator, _load_agent, split_settings
+    from rivernav.profiles import ROOT
+    from rivernav.sweeps.episodes import SingleThreadNavigator, split_settings
 
     _, env_config, nav_config = split_settings(condition)
     env, grid = RiverEnv(env_config), load_map(env_config.map_name)
-    dqn = _load_agent(agent)
+    dqn = DQNAgent.load(ROOT / agent)
     after = SingleThreadNavigator.from_agent(dqn, env=env, config=nav_config)
     before = SingleThreadNavigator.from_agent(dqn, env=env, config=replace(nav_config, route_when_clear=False))
     before.policy.route_errors = UnwrappedErrors(before.policy.follower)
