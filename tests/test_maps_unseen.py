@@ -4,29 +4,20 @@ from __future__ import annotations
 
 import importlib.util
 import inspect
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from build_maps_loader import build_maps_module
 
 from rivernav.env import EnvConfig
 from rivernav.maps import bundled_map_names, grid_sha256, is_held_out, load_map, unseen_map_names
 from rivernav.maps.library import UNSEEN_DIR
 from rivernav.maps.shoreline import LocalTransverseMercator
 
-ROOT = Path(__file__).resolve().parents[1]
 
 
-def _build_maps_module():
-    spec = importlib.util.spec_from_file_location("build_maps", ROOT / "scripts" / "build_maps.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["build_maps"] = module  # dataclasses look their module up while the class is built
-    spec.loader.exec_module(module)
-    return module
-
-
-BUILD = _build_maps_module()
+BUILD = build_maps_module()
 HELD_OUT = [scene for scene in BUILD.SCENES if scene.held_out]
 
 
