@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import importlib.util
 import inspect
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,8 +13,6 @@ from rivernav.env import EnvConfig
 from rivernav.maps import bundled_map_names, grid_sha256, is_held_out, load_map, unseen_map_names
 from rivernav.maps.library import UNSEEN_DIR
 from rivernav.maps.shoreline import LocalTransverseMercator
-
-
 
 BUILD = build_maps_module()
 HELD_OUT = [scene for scene in BUILD.SCENES if scene.held_out]
