@@ -1,6 +1,6 @@
 """`python -m rivernav <command>`: the notebooks' jobs from the command line.
 
-    python -m rivernav train --profile paper        # what `make train` runs: the shipped DQN checkpoint
+    python -m rivernav train --profile paper --out build/train/dqn_achao.pt  # `make train`: Table 1
     python -m rivernav train --profile quick        # the same pipeline in about a minute, into build/
     python -m rivernav plan --map achao --upstream  # an energy-optimal route with MEO-BIT*
     python -m rivernav navigate --episodes 20       # the hybrid on held-out episodes among traffic

@@ -1,8 +1,8 @@
 """Named profiles: one name ("quick" or "paper") sizes a training run, the experiments and the notebooks.
 
-"paper" is the reproduction: the run behind the shipped DQN checkpoint (`make train`: the paper's Table 1,
-the Achao map, ten moving obstacles, a fixed seed, sized to finish well inside 20 minutes on 2 shared
-cores), the experiments at the paper's scale and the notebooks with `notebooks/profiles/paper/NN.json`.
+"paper" is the reproduction: the paper's Table 1 training run (`make train`, into build/train/; the Achao
+map, ten moving obstacles, a fixed seed; a few minutes on one free core) whose earlier trainer made the
+shipped DQN checkpoint, the experiments at the paper's scale and the notebooks with `notebooks/profiles/paper/NN.json`.
 "quick" is the same pipeline in about a minute (written to build/, never over the shipped files), the
 experiments' CI size and the notebooks' own fast defaults. "colregs" (beyond the paper) is the paper's
 training run with the COLREG compliance reward term on, shipped beside it as dqn_colregs.pt.
@@ -32,7 +32,7 @@ class TrainingRun:
     config: DQNConfig
     out: str  # shipped agent file, relative to the repository root
     env: dict = field(default_factory=dict)  # EnvConfig overrides (none: the Achao map, 10 obstacles)
-    seed: int = 0  # our choice: a fixed seed, so `make train` rebuilds the same checkpoint on this machine
+    seed: int = 0  # our choice: a fixed seed, so every `make train` here gives the same agent
     test_episodes: int = 100  # issue 5: success over 100 seeded evaluation episodes
 
 
@@ -104,5 +104,5 @@ def profile(name: str | Profile) -> Profile:
 
 
 def shipped_agent_path() -> Path:
-    """The shipped DQN checkpoint (`make train` writes it): the paper profile's agent."""
+    """The shipped DQN checkpoint: the paper profile's agent (trained 2026-12-14 with the torch learner)."""
     return ROOT / PROFILES["paper"].training.out
