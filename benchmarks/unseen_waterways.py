@@ -52,21 +52,27 @@ def done(out: Path) -> set[tuple[str, str, int]]:
     return {(r["navigator"], r["map_name"], r["seed"]) for r in rows}
 
 
+def sail(task, todo, agent: str, workers: int, out: Path, **labels) -> None:
+    """Run `task(condition, seeds, agent)` for each (condition, seeds) on `workers` processes, appending each
+    finished task's rows (with its condition and `labels`) to `out`, so an interrupted run resumes."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with ProcessPoolExecutor(workers) as pool:
+        futures = {pool.submit(task, condition, seeds, agent): condition for condition, seeds in todo}
+        for future in as_completed(futures):
+            condition = futures[future]
+            with open(out, "a") as f:
+                for row in future.result():
+                    f.write(json.dumps({**condition, **labels, **row}) + "\n")
+            print(f"{condition['map_name']}: task done", flush=True)
+
+
 def run(maps, episodes: int, per_task: int, workers: int, out: Path, navigator: str) -> None:
     agent = agent_identity(None)["path"]
     finished = done(out)
     todo = [(c, s) for c, s in tasks(maps, episodes, per_task, navigator)
             if any((c["navigator"], c["map_name"], seed) not in finished for seed in s)]
     print(f"{len(todo)} tasks to run ({len(finished)} episodes already in {out})", flush=True)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with ProcessPoolExecutor(workers) as pool:
-        futures = {pool.submit(episode_task, condition, seeds, agent): condition for condition, seeds in todo}
-        for future in as_completed(futures):
-            condition = futures[future]
-            with open(out, "a") as f:
-                for row in future.result():
-                    f.write(json.dumps({**condition, **row}) + "\n")
-            print(f"{condition['map_name']}: task done", flush=True)
+    sail(episode_task, todo, agent, workers, out)
 
 
 class UnwrappedErrors:
@@ -118,15 +124,7 @@ def run_fix_comparison(maps, episodes: int, per_task: int, workers: int, out: Pa
     todo = [(map_condition(name), chunk) for chunk in chunks for name in maps
             if any(("fix", name, seed) not in finished for seed in chunk)]
     print(f"{len(todo)} tasks to run", flush=True)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with ProcessPoolExecutor(workers) as pool:
-        futures = {pool.submit(fix_task, condition, seeds, agent): condition for condition, seeds in todo}
-        for future in as_completed(futures):
-            condition = futures[future]
-            with open(out, "a") as f:
-                for row in future.result():
-                    f.write(json.dumps({**condition, "navigator": "fix", **row}) + "\n")
-            print(f"{condition['map_name']}: task done", flush=True)
+    sail(fix_task, todo, agent, workers, out, navigator="fix")
 
 
 def fix_summary(out: Path) -> pd.DataFrame:

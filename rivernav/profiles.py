@@ -104,5 +104,5 @@ def profile(name: str | Profile) -> Profile:
 
 
 def shipped_agent_path() -> Path:
-    """The shipped DQN checkpoint: the paper profile's agent (trained 2026-12-14 with the torch learner)."""
+    """The shipped DQN checkpoint: the paper profile's agent, trained with the torch learner (metrics beside it)."""
     return ROOT / PROFILES["paper"].training.out
