@@ -401,7 +401,7 @@ class RouteFusion:
 
         The waypoint follower's |turn - bearing| is not wrapped: with the waypoint behind (bearing near +-180
         deg) it calls holding course nearer than the full turn away from the blocked side, so a fusion whose
-        other turns are shielded sailed straight away from its route."""
+        other turns are shielded would sail straight away from its route."""
         errors = self.follower.turn_errors(obs)
         return np.minimum(errors, 2.0 * np.pi - errors)
 
