@@ -18,6 +18,8 @@ from notebook_cells import drawing_cells
 # 00 is the first thing a student opens, 03 the algorithm (its batch stepper), 08 the richest widgets
 # (fusion margin and shields replayed, a step slider); 02 and 07 have sliders over plots.
 NOTEBOOKS = ["00_quickstart", "02_energy_model", "03_bitstar", "07_dqn_training", "08_hybrid_navigation"]
+# RIVERNAV_BROWSER_NOTEBOOKS="06_dqn_environment 10_colregs" checks other notebooks the same way (a lecturer's own).
+NOTEBOOKS = os.environ.get("RIVERNAV_BROWSER_NOTEBOOKS", " ".join(NOTEBOOKS)).split()
 WITH_SLIDER = {"02_energy_model", "03_bitstar", "07_dqn_training", "08_hybrid_navigation"}
 RUN_TIMEOUT = float(os.environ.get("RIVERNAV_BROWSER_TIMEOUT", 600))
 
