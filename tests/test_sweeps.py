@@ -250,8 +250,19 @@ def test_verdict_heat_map_marks_each_regime():
     assert grid.loc[5].tolist() == [0, -1] and grid.loc[40].tolist() == [1, 0]  # rows: counts, columns: speeds
     ax = draw_verdicts(comparison, "obstacle_speed_ratio", "n_obstacles")
     assert ax.images[0].get_array().tolist() == grid.to_numpy().tolist()
-    assert sorted(t.get_text() for t in ax.texts) == ["+0", "+20", "+5", "-15"]
+    texts = sorted(t.get_text() for t in ax.texts)
+    assert texts[:4] == ["+0", "+20", "+5", "-15"]
+    assert texts[4:] == sorted(f"res {100 * r:.0f}" for r in comparison.resolvable)  # what each cell resolves
+    assert not ax.patches  # nothing marked
     plt.close(ax.figure)
+    marked = comparison.assign(big=comparison.n_obstacles == 40)
+    ax = draw_verdicts(marked, "obstacle_speed_ratio", "n_obstacles", mark="big", mark_label="hatched: big")
+    hatched = sorted((p.get_x() + 0.5, p.get_y() + 0.5) for p in ax.patches)
+    assert hatched == [(0, 1), (1, 1)] and all(p.get_hatch() for p in ax.patches)  # the 40-vessel row
+    assert "hatched: big" in ax.get_title()
+    plt.close(ax.figure)
+    with pytest.raises(RivernavError, match="mark='large' is not a column"):
+        draw_verdicts(comparison, "obstacle_speed_ratio", "n_obstacles", mark="large")
     with pytest.raises(RivernavError, match="not a column"):
         verdict_grid(comparison, "mean_current", "n_obstacles")
 

@@ -1,7 +1,8 @@
 """The verdicts of claims 1 and 3 from the sweeps, by rules that can say "no", and the shipped sweep tables.
 
 Claim 3 ("the hybrid is better than either layer alone"): every other navigator against the hybrid per
-regime (`compare_against`), then `robustness_verdict` on the paper's regimes. Claim 1 (MEO-BIT* saves
+regime (`compare_against`; with a larger sweep of some regimes and pairs beside it, `compare_combined`
+lets the larger one decide those), then `robustness_verdict` on the paper's regimes. Claim 1 (MEO-BIT* saves
 energy): `energy_verdict` on `rivernav.sweeps.energy.saving_summary`. A measured sweep table ships as
 `data/sweeps/<name>.csv` with `<name>.json` beside it (the command, commit, date and load it ran with),
 so a notebook can show it without rerunning it.
@@ -10,9 +11,12 @@ so a notebook can show it without rerunning it.
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 from datetime import UTC, datetime
+from numbers import Real
 
+import numpy as np
 import pandas as pd
 
 from rivernav.errors import RivernavError
@@ -29,6 +33,55 @@ def compare_against(table: pd.DataFrame, by: list[str], a: str = "hybrid", other
     others = [n for n in (others or table.navigator.unique()) if n != a]
     parts = [compare_navigators(table, by, a, b, alpha).assign(versus=f"{a} vs {b}", other=b) for b in others]
     return pd.concat(parts, ignore_index=True)
+
+
+def compare_combined(small: pd.DataFrame, large: pd.DataFrame, by: str = "regime", a: str = "hybrid",
+                     names: tuple[str, str] = ("claims", "claims-large"), alpha: float = 0.05) -> pd.DataFrame:
+    """`compare_against(small, [by])`, with every (`by`, pair) that `large` holds both navigators of decided
+    by `large` instead: the rule for claim 3 on `claims-large` (benchmarks/results/claims_sweep.md).
+
+    Two more columns: `decided_by` (the name in `names` of the sweep whose episodes decided the row) and
+    `episodes_per_arm` (that sweep's episodes in the row's smaller arm). A `by` value in both tables must
+    have the same settings in both (else a RivernavError: they would not be the same regime).
+    """
+    for name, table in zip(names, (small, large)):
+        if by not in table or a not in set(table.navigator):
+            raise RivernavError(f"sweep table {name!r} needs a {by!r} column and navigator {a!r} in it; give the "
+                                f"table of `python -m rivernav sweep {name}`")
+    _check_same_regimes(small, large, by, names)
+    parts = [compare_against(table, [by], a, alpha=alpha).assign(decided_by=name) for name, table in
+             zip(names, (small, large))]
+    decided = {(r[by], r.other) for _, r in parts[1].iterrows()}
+    kept = parts[0][[(r[by], r.other) not in decided for _, r in parts[0].iterrows()]]
+    order: dict = {}  # the small sweep's row order, then any row only the large one has
+    for key in ((r[by], r.other) for part in parts for _, r in part.iterrows()):
+        order.setdefault(key, len(order))
+    combined = pd.concat([kept, parts[1]], ignore_index=True)
+    combined = combined.iloc[sorted(range(len(combined)), key=lambda i: order[(combined[by][i], combined.other[i])])]
+    arms = [min(r[f"{a}_n"], r[f"{r.other}_n"]) for _, r in combined.iterrows()]
+    return combined.assign(episodes_per_arm=[int(n) for n in arms]).reset_index(drop=True)
+
+
+def _setting(value) -> str:
+    """A setting as text that a live table and its CSV round trip agree on (40 = 40.0, None = NaN = "")."""
+    if value is None or (isinstance(value, Real) and math.isnan(value)):
+        return ""
+    if isinstance(value, Real) and not isinstance(value, (bool, np.bool_)):
+        return f"{float(value):g}"
+    return str(value)
+
+
+def _check_same_regimes(small: pd.DataFrame, large: pd.DataFrame, by: str, names: tuple[str, str]) -> None:
+    """Each `by` value in both tables sets the same settings (the settings columns both tables have)."""
+    from rivernav.sweeps.episodes import SETTINGS
+
+    shared = sorted((set(small) & set(large) & SETTINGS) - {"navigator", by})
+    for value in set(small[by]) & set(large[by]):
+        seen = [table.loc[table[by] == value, shared].map(_setting).drop_duplicates() for table in (small, large)]
+        if len(seen[0]) != 1 or not seen[0].reset_index(drop=True).equals(seen[1].reset_index(drop=True)):
+            raise RivernavError(f"{by} {value!r} has different settings in {names[0]!r} and {names[1]!r} "
+                                f"({seen[0].to_dict('records')} vs {seen[1].to_dict('records')}); combine tables "
+                                f"of the same regimes")
 
 
 def regimes_beating(comparison: pd.DataFrame, navigators, by: str = "regime") -> list:
