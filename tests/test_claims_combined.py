@@ -70,6 +70,14 @@ def test_a_regime_only_the_large_sweep_has_is_added_and_names_are_kept():
     assert set(combined[combined.regime == "paper"].decided_by) == {"claims-rerun"}
 
 
+def test_without_a_large_sweep_the_small_one_decides_every_row():
+    small = small_table()
+    combined = compare_combined(small, None)
+    alone = compare_against(small, ["regime"])
+    assert combined.drop(columns=["decided_by", "episodes_per_arm"]).equals(alone)
+    assert set(combined.decided_by) == {"claims"} and set(combined.episodes_per_arm) == {20}
+
+
 def test_tables_of_different_regimes_or_without_the_hybrid_are_refused():
     small, large = small_table(), large_table()
     with pytest.raises(RivernavError, match="regime 'dense' has different settings"):

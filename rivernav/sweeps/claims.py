@@ -35,22 +35,25 @@ def compare_against(table: pd.DataFrame, by: list[str], a: str = "hybrid", other
     return pd.concat(parts, ignore_index=True)
 
 
-def compare_combined(small: pd.DataFrame, large: pd.DataFrame, by: str = "regime", a: str = "hybrid",
+def compare_combined(small: pd.DataFrame, large: pd.DataFrame | None, by: str = "regime", a: str = "hybrid",
                      names: tuple[str, str] = ("claims", "claims-large"), alpha: float = 0.05) -> pd.DataFrame:
     """`compare_against(small, [by])`, with every (`by`, pair) that `large` holds both navigators of decided
     by `large` instead: the rule for claim 3 on `claims-large` (benchmarks/results/claims_sweep.md).
 
     Two more columns: `decided_by` (the name in `names` of the sweep whose episodes decided the row) and
     `episodes_per_arm` (that sweep's episodes in the row's smaller arm). A `by` value in both tables must
-    have the same settings in both (else a RivernavError: they would not be the same regime).
+    have the same settings in both (else a RivernavError: they would not be the same regime). With `large`
+    None, `small` decides every row.
     """
-    for name, table in zip(names, (small, large)):
+    tables = [(name, table) for name, table in zip(names, (small, large)) if table is not None]
+    for name, table in tables:
         if by not in table or a not in set(table.navigator):
             raise RivernavError(f"sweep table {name!r} needs a {by!r} column and navigator {a!r} in it; give the "
                                 f"table of `python -m rivernav sweep {name}`")
-    _check_same_regimes(small, large, by, names)
-    parts = [compare_against(table, [by], a, alpha=alpha).assign(decided_by=name) for name, table in
-             zip(names, (small, large))]
+    if large is not None:
+        _check_same_regimes(small, large, by, names)
+    parts = [compare_against(table, [by], a, alpha=alpha).assign(decided_by=name) for name, table in tables]
+    parts += [parts[0].iloc[:0]] * (2 - len(parts))
     decided = {(r[by], r.other) for _, r in parts[1].iterrows()}
     kept = parts[0][[(r[by], r.other) not in decided for _, r in parts[0].iterrows()]]
     order: dict = {}  # the small sweep's row order, then any row only the large one has

@@ -115,12 +115,14 @@ VERDICT_CODES = {"worse": -1, "tied": 0, "better": 1}
 
 
 def verdict_grid(comparison: pd.DataFrame, x: str, y: str) -> pd.DataFrame:
-    """The verdicts of `compare_navigators` as a y-by-x grid of codes (-1 worse, 0 tied, 1 better; NaN: no cell)."""
+    """The verdicts of `compare_navigators` as a y-by-x grid of codes (-1 worse, 0 tied, 1 better; NaN: no cell),
+    rows and columns in the order they first appear in the comparison."""
     for name in (x, y):
         if name not in comparison:
             raise RivernavError(f"{name!r} is not a column of the comparison; compare over it first (by=[...])")
     codes = comparison.assign(code=comparison.verdict.map(VERDICT_CODES))
-    return codes.pivot_table(index=y, columns=x, values="code", aggfunc="first")
+    grid = codes.pivot_table(index=y, columns=x, values="code", aggfunc="first")
+    return grid.reindex(index=list(dict.fromkeys(comparison[y])), columns=list(dict.fromkeys(comparison[x])))
 
 
 def draw_verdicts(comparison: pd.DataFrame, x: str, y: str, a: str = "hybrid", b: str = "planner-only", ax=None,
@@ -154,7 +156,7 @@ def draw_verdicts(comparison: pd.DataFrame, x: str, y: str, a: str = "hybrid", b
             raise RivernavError(f"mark={mark!r} is not a column of the comparison; add a boolean column first")
         marked = cells(mark).astype(float).to_numpy()
         for i, j in zip(*(marked == 1).nonzero()):
-            ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="///", edgecolor="#555555", lw=0))
+            ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", edgecolor=(1, 1, 1, 0.7), lw=0))
     ax.set_xticks(range(len(grid.columns)), [f"{v:g}" if isinstance(v, float) else v for v in grid.columns])
     ax.set_yticks(range(len(grid.index)), [f"{v:g}" if isinstance(v, float) else v for v in grid.index])
     ax.set_xlabel(x)
