@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from rivernav.dqn.seed_runs import SEED_RUNS_DIR, seed_run_files, train_seed_run
+from rivernav.dqn.seed_runs import SEED_RUNS_DIR, finals_rows, seed_run_files, train_seed_run
 from rivernav.env import EnvConfig, RiverEnv
 from rivernav.pipeline import outputs
 from rivernav.profiles import PROFILES
@@ -42,11 +42,13 @@ def from_run(agent_file: Path, seed: int, folder: Path, about: dict) -> dict:
     files, mine = outputs(agent_file.resolve()), seed_run_files(folder, seed)
     report = json.loads(files["eval_json"].read_text())
     validation = pd.read_csv(files["metrics"].with_suffix(".eval.csv"))
+    finals_csv = files["metrics"].with_suffix(".finals.csv")
+    finals = pd.read_csv(finals_csv) if finals_csv.exists() else pd.DataFrame()
     validation.to_csv(mine["validation"], index=False)
     pd.read_csv(files["metrics"]).to_csv(mine["episodes"], index=False)
     summary = {
         "seed": seed, "steps": report["steps"], "best_step": report["best_step"],
-        "best_validation_success": float(validation["success_rate"].max()),
+        "best_validation_success": float(validation["success_rate"].max()), "finals": finals_rows(finals),
         "held_out": {"seeds": report["seeds"], **report["policies"]["dqn"]},
         "train_cpu_minutes": report["train_cpu_minutes"], "train_wall_minutes": report["train_minutes"],
         "config": run.config.to_dict(), **about,
@@ -63,6 +65,8 @@ def main() -> None:
     parser.add_argument("--from-run", type=Path, default=None, help="seed 0 from this `train --out` agent file")
     parser.add_argument("--learner", choices=("numpy", "torch"), default=None,
                         help="override the profile's DQNConfig.learner (a comparison run; keep it out of data/)")
+    parser.add_argument("--checkpoints", type=Path, default=None,
+                        help="keep each run's full training checkpoint here (seed_<s>.full.pt: the finalists' weights)")
     args = parser.parse_args()
     run = PROFILES["paper"].training
     if args.learner is not None:
@@ -70,12 +74,15 @@ def main() -> None:
     about = {"commit": _commit(), "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
              "command": "python benchmarks/training_seeds.py --seeds " + " ".join(map(str, args.seeds))}
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.checkpoints:
+        args.checkpoints.mkdir(parents=True, exist_ok=True)
     for seed in args.seeds:
         if args.from_run is not None:
             summary = from_run(args.from_run, seed, args.out, about)
         else:
+            full = args.checkpoints / f"seed_{seed}.full.pt" if args.checkpoints else None
             summary = train_seed_run(lambda: RiverEnv(EnvConfig(**run.env)), run.config, seed, args.out,
-                                     run.test_episodes, **about)
+                                     run.test_episodes, checkpoint_path=full, **about)
         print(f"seed {seed}: held-out success {summary['held_out']['success_rate']:.2f} (best step "
               f"{summary['best_step']}), {summary['train_cpu_minutes']} CPU min of training", flush=True)
 

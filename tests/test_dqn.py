@@ -209,6 +209,10 @@ def test_short_training_run_beats_the_random_policy_clearly():
 def _same_run(a, b):
     pd.testing.assert_frame_equal(a.episodes, b.episodes)
     pd.testing.assert_frame_equal(a.evaluations, b.evaluations)
+    pd.testing.assert_frame_equal(a.finals, b.finals)
+    assert a.best_step == b.best_step and len(a.finals) == 3  # TINY: three validations, all finalists
+    for key, value in a.best_online.items():
+        assert torch.equal(value, b.best_online[key])
     for x, y in zip(a.agent.online.parameters(), b.agent.online.parameters(), strict=True):
         assert torch.equal(x, y)
 
@@ -444,6 +448,9 @@ def test_navigate_refuses_a_foreign_checkpoint_before_any_work(tmp_path, capsys,
     (dict(fused_adam=1), "fused_adam must be a bool"),
     (dict(hidden_sizes=(256.5,)), "hidden_sizes must be whole layer widths"),
     (dict(learning_rate=-1e-3), "learning_rate must be > 0"),
+    (dict(finalist_factor=0), "finalist_factor >= 1"),
+    (dict(finalists=-1), "finalists >= 0"),
+    (dict(eval_episodes=200_000, finalist_factor=3), "validation seed range"),
 ])
 def test_dqn_config_refuses_non_finite_and_mistyped_values(changes, phrase):
     with pytest.raises(RivernavError, match=phrase.replace("(", "\\(").replace(")", "\\)")):
@@ -549,6 +556,10 @@ def test_seed_runs_are_written_and_summarised(tmp_path):
     assert (summary["held_out_min"], summary["held_out_max"]) == (min(held), max(held))
     assert list(runs.curve_spread()["step"]) == [200, 400] and (runs.curve_spread()["count"] == 3).all()
     assert set(runs.episodes["seed"]) == {0, 1, 2} and runs.summaries[1]["commit"] == "abc"
+    finals = runs.summaries[1]["finals"]  # the re-validation that chose the shipped weights: both validations
+    assert [row["step"] for row in finals] == [200, 400] and all(row["episodes"] == 25 for row in finals)
+    assert runs.summaries[1]["best_step"] == max(finals, key=lambda r: (r["success_rate"], r["validation_success"],
+                                                                        r["step"]))["step"]
     again = train_seed_run(Corridor, config, 1, tmp_path / "again", test_episodes=6)
     assert again["held_out"] == runs.summaries[1]["held_out"]  # same seed, same answer
     with pytest.raises(RivernavError, match="no seed runs"):
@@ -560,3 +571,123 @@ def test_seed_runs_are_written_and_summarised(tmp_path):
     ax = draw_seed_curves(runs)
     assert len(ax.lines) == 6 and "seed 1: held-out" in ax.get_legend().get_texts()[1].get_text()
     plt.close(ax.figure)
+
+
+def _closest_to_a_relu_kink(net: QNetwork, obs: np.ndarray) -> float:
+    """The smallest |pre-activation| of any hidden unit on `obs`: where float32 rounding picks the ReLU's side."""
+    x, closest = torch.from_numpy(obs), np.inf
+    with torch.no_grad():
+        for layer in net.linears[:-1]:
+            x = layer(x)
+            closest = min(closest, float(x.abs().min()))
+            x = torch.relu(x)
+    return closest
+
+
+def test_the_numpy_learner_is_torch_adams_step_at_every_state_of_a_table_1_run():
+    """Step by step along 450 Table 1 gradient steps (two target syncs): from the torch learner's weights, target
+    and Adam moments, one NumPy step lands where one autograd + torch.optim.Adam (single-tensor) step does.
+
+    Float32 rounding differs between the two, so a hidden unit whose pre-activation on the batch is within ~1e-9
+    of zero may be on for one and off for the other: that step's gradients then differ in that unit, as they do
+    between torch's fused and single-tensor Adam. Such a step must be one with a unit that close to the kink;
+    every other step must agree to rounding. (Whole runs part at the first such step, as two seeds do.)"""
+    rng = np.random.default_rng(0)
+    torch_agent = DQNAgent(36, 5, DQNConfig(learner="torch", fused_adam=False), seed=1)
+    numpy_agent = DQNAgent(36, 5, DQNConfig(), seed=1)
+    for i in range(2_000):
+        obs = rng.uniform(-1, 1, 36).astype(np.float32)
+        obs[16:28] = 0.0  # empty obstacle slots: inputs whose weights get zero gradients
+        torch_agent.observe(obs, int(rng.integers(5)), float(rng.normal()), rng.uniform(-1, 1, 36).astype(np.float32),
+                            bool(i % 9 == 0), bool(i % 13 == 0))
+    params, learner = list(torch_agent.online.parameters()), numpy_agent.optimizer
+    kinks, worst = [], {"loss": 0.0, "weights": 0.0, "m": 0.0, "v": 0.0}
+    for step in range(450):
+        numpy_agent.online.load_state_dict(torch_agent.online.state_dict())
+        numpy_agent.target.load_state_dict(torch_agent.target.state_dict())
+        if step:
+            states = [torch_agent.optimizer.state[p] for p in params]
+            for m, v, state in zip(learner.m, learner.v, states, strict=True):
+                m[...], v[...] = state["exp_avg"].numpy(), state["exp_avg_sq"].numpy()
+            learner.steps = int(states[0]["step"])
+        numpy_agent.gradient_steps = torch_agent.gradient_steps
+        batch = torch_agent.buffer.sample(32, rng)
+        closest = _closest_to_a_relu_kink(torch_agent.online, batch.obs)
+        losses = numpy_agent.learn(batch), torch_agent.learn(batch)
+        states = [torch_agent.optimizer.state[p] for p in params]
+        gaps = {"loss": abs(losses[0] - losses[1]) / losses[1], "weights": 0.0, "m": 0.0, "v": 0.0}
+        for ours, theirs, m, v, state in zip(numpy_agent.online.parameters(), params, learner.m, learner.v, states,
+                                             strict=True):
+            gaps["weights"] = max(gaps["weights"], float((ours - theirs).detach().abs().max()))
+            gaps["m"] = max(gaps["m"], float(np.abs(m - state["exp_avg"].numpy()).max()))
+            gaps["v"] = max(gaps["v"], float(np.abs(v - state["exp_avg_sq"].numpy()).max()))
+        if gaps["weights"] > 1e-6:
+            kinks.append((step, closest))
+        else:
+            worst = {k: max(worst[k], gaps[k]) for k in worst}
+        if step in (199, 399):  # both synced their target with this gradient step
+            for net in (numpy_agent, torch_agent):
+                assert all(torch.equal(a, b) for a, b in zip(net.target.parameters(), net.online.parameters(),
+                                                              strict=True))
+    # an Adam step moves a weight by ~lr = 1e-3 (lr g / (|g| + eps)): the steps agree to 1e-3 of that, what float32
+    # rounding of a gradient that nearly cancels (|g| ~ eps) leaves; a wrong eps, bias correction or loss scale
+    # moves weights by a large part of lr
+    assert worst["loss"] < 1e-5 and worst["weights"] < 1e-6 and worst["m"] < 1e-7 and worst["v"] < 1e-8, worst
+    assert len(kinks) <= 5 and all(closest < 1e-7 for _, closest in kinks), kinks
+    assert torch_agent.gradient_steps == numpy_agent.gradient_steps == 450
+
+
+class _SeedLog(Corridor):
+    """The Corridor task recording every episode seed it is reset with."""
+
+    seeds: list = []
+
+    def reset(self, *, seed=None, options=None):
+        _SeedLog.seeds.append(seed)
+        return super().reset(seed=seed, options=options)
+
+
+def test_the_shipped_weights_are_the_finalist_with_most_fresh_validation_successes(tmp_path):
+    from rivernav.dqn.evaluation import final_validation_seeds, validation_seeds
+
+    _SeedLog.seeds = []
+    config = TINY.replace(total_steps=1_000, finalists=2, finalist_factor=4)  # 5 validations, 2 finalists, 20 eps
+    result = train(_SeedLog, config, seed=2, progress=False, metrics_path=tmp_path / "m.csv")
+    screened = result.evaluations.sort_values(["success_rate", "step"], ascending=False).head(2)
+    assert sorted(result.finals["step"]) == sorted(screened["step"])
+    assert (result.finals["episodes"] == 20).all()
+    winner = result.finals.sort_values(["success_rate", "validation_success", "step"]).iloc[-1]
+    assert result.best_step == winner["step"]
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "m.finals.csv"), result.finals, check_dtype=False)
+    # the shipped weights are the ones the run had at that step (training ignores validation, so a shorter run
+    # ends there), and the live agent keeps its final weights
+    short = train(Corridor, config.replace(total_steps=int(winner["step"]), eval_interval=0), seed=2, progress=False)
+    for key, value in short.agent.online.state_dict().items():
+        assert torch.equal(result.best_online[key], value)
+    last = train(Corridor, config.replace(eval_interval=0), seed=2, progress=False)
+    assert all(torch.equal(a, b) for a, b in zip(last.agent.online.parameters(), result.agent.online.parameters(),
+                                                  strict=True))
+    # the finals sail validation seeds none of the periodic validations, training or evaluation use
+    periodic, finals = set(validation_seeds(5)), set(final_validation_seeds(20))
+    seen = set(_SeedLog.seeds)
+    assert periodic <= seen and finals <= seen and not periodic & finals
+    assert all(s < 10**9 for s in seen - periodic - finals) and not seen & set(evaluation_seeds(10**4))
+    assert _SeedLog.seeds.count(min(finals)) == 2  # once per finalist
+
+
+def test_without_finalists_the_best_periodic_validation_is_shipped():
+    result = train(Corridor, TINY.replace(total_steps=1_000, finalists=0), seed=2, progress=False)
+    first_best = result.evaluations.loc[result.evaluations["success_rate"].idxmax(), "step"]
+    assert result.finals.empty and result.best_step == first_best
+
+
+def test_the_finalist_pick_prefers_fresh_successes_then_the_periodic_validation_then_the_later_step():
+    from rivernav.dqn.training import pick_finalist
+
+    rows = [{"step": 10, "validation_success": 0.95, "success_rate": 0.84},
+            {"step": 20, "validation_success": 0.85, "success_rate": 0.90},
+            {"step": 30, "validation_success": 0.80, "success_rate": 0.90},
+            {"step": 40, "validation_success": 0.85, "success_rate": 0.88}]
+    assert pick_finalist(rows)["step"] == 20
+    rows[2]["validation_success"] = 0.85
+    assert pick_finalist(rows)["step"] == 30

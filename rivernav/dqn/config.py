@@ -8,6 +8,13 @@ comparison run: benchmarks/results/history.md): the env's dense progress reward 
 already tells the agent where to go, so 10 % random actions explore enough, while the per-episode
 schedule spends most of a 20-minute budget acting near-randomly. `"episode"` is kept for comparison
 (notebook 07).
+
+Which weights are shipped: every `eval_interval` steps the greedy agent sails `eval_episodes`
+validation episodes, and the `finalists` best of those validations keep their weights. At the end each
+finalist sails `finalist_factor` times as many fresh validation episodes (`final_validation_seeds`), and
+the one that succeeds most often is shipped. A 20-episode validation resolves about 7 points at 90 %, so
+the single best of 20 such validations is mostly the luckiest; the finalists' larger sample decides
+among the good ones. No held-out evaluation episode takes part.
 """
 
 from __future__ import annotations
@@ -47,6 +54,10 @@ class DQNConfig:
     total_steps: int = 100_000  # our choice for ad-hoc runs (a few minutes); `make train` runs 200,000 (profiles.py)
     eval_interval: int = 10_000  # our choice: greedy evaluation 10 times per run is cheap and shows progress
     eval_episodes: int = 10  # our choice: validation episodes per evaluation (seeds disjoint from training)
+    finalists: int = 5  # our choice: the best validations whose weights are re-validated at the end (0: the best
+    #                     periodic validation's weights are shipped as they are)
+    finalist_factor: int = 5  # our choice: each finalist sails finalist_factor x eval_episodes fresh validation
+    #                           episodes (paper profile: 100, a ~3-point standard error at 90 %)
     checkpoint_interval: int = 0  # our choice: 0 saves only at the end (and on Ctrl-C); N > 0 every N steps
     fused_adam: bool = True  # our choice, because fused Adam is ~30 % faster on CPU (peers.md) with equal maths
     #                          (torch's Adam, so the "torch" learner only)
@@ -66,6 +77,9 @@ class DQNConfig:
             (self.target_sync_interval >= 1 and self.train_freq >= 1, "target_sync_interval, train_freq >= 1"),
             (self.learning_starts >= 0 and self.total_steps >= 0, "learning_starts and total_steps must be >= 0"),
             (self.eval_interval >= 0 and self.eval_episodes >= 0, "eval_interval, eval_episodes >= 0 (0 = none)"),
+            (self.finalists >= 0 and self.finalist_factor >= 1, "need finalists >= 0 and finalist_factor >= 1"),
+            (self.eval_episodes * max(1, self.finalist_factor) <= 500_000,
+             "eval_episodes x finalist_factor must be <= 500,000 (the validation seed range's halves)"),
             (self.checkpoint_interval >= 0, "checkpoint_interval must be >= 0 (0 = only at the end)"),
             (len(self.hidden_sizes) >= 1 and min(self.hidden_sizes) >= 1, "hidden_sizes needs >= 1 positive size"),
             (self.init in INITS, f"init must be one of {INITS}"),

@@ -2,7 +2,9 @@
 
 Episode seeds come from three disjoint ranges, so no evaluation episode (start, goal, traffic) was
 ever seen in training: training episode k of run seed s uses s * 10**6 + k; the periodic validation
-during training uses 10**9 + i; the reported evaluation uses 2 * 10**9 + i.
+during training uses 10**9 + i; the reported evaluation uses 2 * 10**9 + i. The final re-validation of
+the best checkpoints (`DQNConfig.finalists`) uses 10**9 + 5 * 10**5 + i: validation seeds, apart from
+the periodic ones.
 
 Episodes are rolled by `rivernav.env.run_episode` and named by its outcomes (`rivernav.env.OUTCOMES`).
 """
@@ -17,6 +19,7 @@ from rivernav.errors import RivernavError
 RUN_SEED_STRIDE = 1_000_000
 VALIDATION_SEED_BASE = 1_000_000_000
 EVALUATION_SEED_BASE = 2_000_000_000
+FINAL_SEED_BASE = VALIDATION_SEED_BASE + 500_000  # the validation range's second half: final re-validation
 
 
 def train_episode_seed(seed: int, episode: int) -> int:
@@ -27,6 +30,11 @@ def train_episode_seed(seed: int, episode: int) -> int:
 
 def validation_seeds(n: int) -> list[int]:
     return [VALIDATION_SEED_BASE + i for i in range(n)]
+
+
+def final_validation_seeds(n: int) -> list[int]:
+    """Seeds of the finalists' re-validation: validation seeds, none of them a periodic validation's."""
+    return [FINAL_SEED_BASE + i for i in range(n)]
 
 
 def evaluation_seeds(n: int) -> list[int]:

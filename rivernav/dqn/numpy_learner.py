@@ -15,8 +15,13 @@ Why by hand: with a batch of 32 and layers 256 wide, torch spends several times 
 per-operator overhead (dispatch, the autograd graph, fresh gradient and temporary tensors). Here every
 buffer is allocated once and a step is a few dozen BLAS and in-place NumPy calls. The weights stay torch
 Parameters (the networks, checkpoints and greedy acting are unchanged): the arrays here are views of
-their memory, so each update is in the networks at once. `tests/test_dqn.py` holds a step equal to the
-torch reference's to float32 rounding.
+their memory, so each update is in the networks at once. `tests/test_dqn.py` holds every step of a Table 1
+run equal to the torch reference's (autograd + torch.optim.Adam) to float32 rounding.
+
+Equal steps, not equal runs: where a hidden unit's pre-activation on a sample comes within ~1e-9 of zero,
+float32 rounding decides which side of the ReLU it is on, that step's gradients differ in that unit, and
+Adam (which scales every weight's step to ~lr) carries the difference on. Two runs of the same seed, one
+per learner, then part like two seeds; torch's fused and single-tensor Adam part the same way.
 """
 
 from __future__ import annotations

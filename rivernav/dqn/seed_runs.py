@@ -7,7 +7,8 @@ from every training and validation episode). Per seed a folder holds three small
 - `seed_<s>.validation.csv`  the validation curve: greedy success on the validation episodes every
                              `eval_interval` steps (what picks the shipped weights)
 - `seed_<s>.episodes.csv`    the training curve: one row per training episode (return, success, epsilon)
-- `seed_<s>.json`            the held-out result of the best weights, the best step, the config, time taken
+- `seed_<s>.json`            the held-out result of the shipped weights, their step, the finalists' re-validation
+                             that chose them, the config, time taken
 
 `load_seed_runs` reads them back and `SeedRuns.summary()` gives the spread (median and range of the final
 held-out success), what claim 4 of notebook 09 ("Table 1 trains stably") needs beside the curves.
@@ -39,13 +40,16 @@ def seed_run_files(folder: str | os.PathLike, seed: int) -> dict[str, Path]:
 
 
 def train_seed_run(make_env: Callable, config: DQNConfig, seed: int, folder: str | os.PathLike,
-                   test_episodes: int = 100, progress: bool = False, **about) -> dict:
-    """Train from `seed`, evaluate the best validated weights on `test_episodes` held-out episodes, write the
-    run's three files into `folder`; returns the summary. `about` (e.g. command, commit) goes into the JSON."""
+                   test_episodes: int = 100, progress: bool = False, checkpoint_path: str | os.PathLike | None = None,
+                   **about) -> dict:
+    """Train from `seed`, evaluate the shipped (best finalist's) weights on `test_episodes` held-out episodes, write
+    the run's three files into `folder`; returns the summary. `about` (e.g. command, commit) goes into the JSON.
+    `checkpoint_path`: where the run's full training checkpoint goes (replaced if it exists; default: nowhere)."""
     files = seed_run_files(folder, seed)
     files["summary"].parent.mkdir(parents=True, exist_ok=True)
     started, cpu_started = time.perf_counter(), time.process_time()
-    result = train(make_env, config, seed=seed, progress=progress)
+    result = train(make_env, config, seed=seed, progress=progress, checkpoint_path=checkpoint_path,
+                   overwrite=checkpoint_path is not None)
     agent = result.agent
     if result.best_online is not None:
         agent.online.load_state_dict(result.best_online)
@@ -55,6 +59,7 @@ def train_seed_run(make_env: Callable, config: DQNConfig, seed: int, folder: str
     summary = {
         "seed": seed, "steps": result.steps, "best_step": result.best_step,
         "best_validation_success": float(result.evaluations["success_rate"].max()) if len(result.evaluations) else None,
+        "finals": finals_rows(result.finals),
         "held_out": {"seeds": f"{evaluation_seeds(test_episodes)[0]}..{evaluation_seeds(test_episodes)[-1]}",
                      **held_out},
         "train_cpu_minutes": round(result.total_cpu_seconds / 60, 2),
@@ -64,6 +69,16 @@ def train_seed_run(make_env: Callable, config: DQNConfig, seed: int, folder: str
     }
     files["summary"].write_text(json.dumps(summary, indent=2) + "\n")
     return summary
+
+
+def finals_rows(finals: pd.DataFrame) -> list[dict]:
+    """The finalists' re-validation (step, periodic validation success, re-validation success and episodes),
+    the rows that chose the shipped weights, for a run's JSON."""
+    if finals.empty:
+        return []
+    columns = ["step", "validation_success", "success_rate", "episodes"]
+    return [{k: (int(v) if k in ("step", "episodes") else float(v)) for k, v in row.items()}
+            for row in finals[columns].to_dict("records")]
 
 
 @dataclass

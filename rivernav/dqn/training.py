@@ -1,5 +1,9 @@
 """The training loop (paper Fig. 5): act epsilon-greedily, store, learn, sync, evaluate, checkpoint.
 
+The shipped weights are chosen on validation episodes only: the periodic validations keep the weights of
+their `config.finalists` best, and at the end those finalists are re-validated on more, fresh validation
+seeds (`final_validation_seeds`); the finalist with the most successes there is `best_online`.
+
 Resuming is exact: a training checkpoint holds the agent's whole state (networks, Adam, replay,
 epsilon, RNGs) and the loop's (counters, metrics, best weights), and the episode in progress is
 rebuilt by resetting the environment with that episode's seed and replaying its actions (the
@@ -25,11 +29,18 @@ from tqdm.auto import tqdm
 from rivernav.dqn import checkpoint
 from rivernav.dqn.agent import DQNAgent
 from rivernav.dqn.config import DQNConfig
-from rivernav.dqn.evaluation import evaluate, summarize, train_episode_seed, validation_seeds
+from rivernav.dqn.evaluation import (
+    evaluate,
+    final_validation_seeds,
+    summarize,
+    train_episode_seed,
+    validation_seeds,
+)
 from rivernav.errors import RivernavError
 
 # Fields that may change when a run is resumed (they extend or observe it, they do not alter its past).
-RESUMABLE_CHANGES = frozenset({"total_steps", "eval_interval", "eval_episodes", "checkpoint_interval"})
+RESUMABLE_CHANGES = frozenset({"total_steps", "eval_interval", "eval_episodes", "checkpoint_interval", "finalists",
+                               "finalist_factor"})
 
 
 @dataclass
@@ -37,12 +48,13 @@ class TrainResult:
     agent: DQNAgent
     episodes: pd.DataFrame  # one row per finished training episode
     evaluations: pd.DataFrame  # one row per periodic greedy validation
-    best_online: dict | None  # online weights at the best validation success (None without validation)
+    best_online: dict | None  # the shipped weights: the best finalist's (None without validation)
     best_step: int
     steps: int
     seconds: float  # wall time of this call (not part of the metrics: it differs between runs)
     total_seconds: float = 0.0  # wall time of the whole run, every resumed part included
     total_cpu_seconds: float = 0.0  # CPU time of the whole run, every resumed part included
+    finals: pd.DataFrame = field(default_factory=pd.DataFrame)  # one row per finalist: its re-validation
 
 
 @dataclass
@@ -59,6 +71,9 @@ class _Loop:
     best_success: float = -1.0
     best_step: int = -1
     best_online: dict | None = None
+    candidates: list = field(default_factory=list)  # the best validations: {"step", "success", "weights"}
+    finals: list = field(default_factory=list)  # the finalists' re-validation rows, once the run has ended
+    finals_step: int = -1  # the step the finals were played at (a resumed finished run does not replay them)
     obs: np.ndarray | None = None  # the observation at the checkpoint, to verify the rebuilt episode
     wall_seconds: float = 0.0  # time spent by the earlier parts of a resumed run (timing only, not the result)
     cpu_seconds: float = 0.0
@@ -110,6 +125,8 @@ def train(
             Path(metrics_path).parent.mkdir(parents=True, exist_ok=True)
             pd.DataFrame(loop.episodes).to_csv(metrics_path, index=False)
             pd.DataFrame(loop.evaluations).to_csv(Path(metrics_path).with_suffix(".eval.csv"), index=False)
+            if loop.finals:
+                pd.DataFrame(loop.finals).to_csv(Path(metrics_path).with_suffix(".finals.csv"), index=False)
 
     bar = tqdm(total=config.total_steps, initial=loop.step, disable=not progress, desc="DQN", unit="step")
     with _sigint_sets_flag() as interrupted:
@@ -131,10 +148,12 @@ def train(
                 where = f"; resume with resume=True from {checkpoint_path}" if checkpoint_path else ""
                 raise KeyboardInterrupt(f"training stopped at step {loop.step}{where}")
     bar.close()
+    _play_finals(agent, val_env, config, loop, reset_options)
     save_checkpoint()
     write_metrics()
     return TrainResult(agent, pd.DataFrame(loop.episodes), pd.DataFrame(loop.evaluations), loop.best_online,
-                       loop.best_step, loop.step, time.perf_counter() - started, loop.wall_seconds, loop.cpu_seconds)
+                       loop.best_step, loop.step, time.perf_counter() - started, loop.wall_seconds, loop.cpu_seconds,
+                       pd.DataFrame(loop.finals))
 
 
 
@@ -176,12 +195,45 @@ def _start_episode(env, seed: int, loop: _Loop, options) -> np.ndarray:
 
 
 def _validate(agent: DQNAgent, env, config: DQNConfig, loop: _Loop, options) -> None:
-    """Greedy episodes on validation seeds; keep the online weights when the success rate is a new best."""
+    """Greedy episodes on validation seeds; keep the online weights when the success rate is a new best, and
+    among the finalists when it is one of the `config.finalists` best so far (ties: the later step)."""
     stats = summarize(evaluate(env, agent, validation_seeds(config.eval_episodes), options))
     loop.evaluations.append({"step": loop.step, "episode": loop.episode, "epsilon": agent.epsilon, **stats})
+    weights = None
     if stats["success_rate"] > loop.best_success:
-        loop.best_success, loop.best_step = stats["success_rate"], loop.step
-        loop.best_online = {k: v.clone() for k, v in agent.online.state_dict().items()}
+        weights = {k: v.clone() for k, v in agent.online.state_dict().items()}
+        loop.best_success, loop.best_step, loop.best_online = stats["success_rate"], loop.step, weights
+    if config.finalists:
+        weights = weights or {k: v.clone() for k, v in agent.online.state_dict().items()}
+        loop.candidates.append({"step": loop.step, "success": stats["success_rate"], "weights": weights})
+        loop.candidates.sort(key=lambda c: (c["success"], c["step"]), reverse=True)
+        del loop.candidates[config.finalists:]
+
+
+def _play_finals(agent: DQNAgent, env, config: DQNConfig, loop: _Loop, options) -> None:
+    """Re-validate the finalists on `finalist_factor x eval_episodes` fresh validation seeds; the one with the
+    most successes becomes `loop.best_online` (ties: the better periodic validation, then the later step)."""
+    if not (config.finalists and loop.candidates) or loop.finals_step == loop.step:
+        return
+    seeds = final_validation_seeds(config.finalist_factor * config.eval_episodes)
+    live = {k: v.clone() for k, v in agent.online.state_dict().items()}
+    loop.finals = []
+    try:
+        for candidate in sorted(loop.candidates, key=lambda c: c["step"]):
+            agent.online.load_state_dict(candidate["weights"])  # in place: the learner's views stay valid
+            stats = summarize(evaluate(env, agent, seeds, options))
+            loop.finals.append({"step": candidate["step"], "validation_success": candidate["success"], **stats})
+    finally:
+        agent.online.load_state_dict(live)
+    winner = pick_finalist(loop.finals)
+    loop.best_step = winner["step"]
+    loop.best_online = next(c["weights"] for c in loop.candidates if c["step"] == winner["step"])
+    loop.finals_step = loop.step
+
+
+def pick_finalist(finals: list[dict]) -> dict:
+    """The finalist row to ship: most re-validation successes, then the better periodic validation, then later."""
+    return max(finals, key=lambda row: (row["success_rate"], row["validation_success"], row["step"]))
 
 
 def _restore(path, agent: DQNAgent, config: DQNConfig, seed: int) -> _Loop:
