@@ -104,7 +104,7 @@ def main() -> None:
     if args.learner is not None:
         run = replace(run, config=run.config.replace(learner=args.learner))
     about = {"commit": _commit(), "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
-             "command": "python benchmarks/training_seeds.py --seeds " + " ".join(map(str, args.seeds))}
+             "command": "python benchmarks/training_seeds.py " + " ".join(sys.argv[1:])}
     args.out.mkdir(parents=True, exist_ok=True)
     if args.checkpoints:
         args.checkpoints.mkdir(parents=True, exist_ok=True)
