@@ -158,6 +158,7 @@ def test_lazy_tables_leave_collision_results_to_the_search_which_resolves_them_e
     cache or checks equals the exact segment check, and it checks (and logs) only edges the cache lacks."""
     problem = PlanningProblem(bend, bend.default_start, bend.default_goal, clearance=10.0)
     planner = BITStar(seed=4, batch_size=150)
+    planner.lazy_rows = False  # tables filled up front (rows filled by the search: tests/test_bitstar_rows.py)
     if warm:
         assert planner.plan(problem, Budget(batches=2)).solved
         search = planner._search

@@ -8,6 +8,7 @@ continue the search where it stopped.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -75,13 +76,21 @@ class PlanningProblem:
 
     @property
     def reachable(self) -> bool:
-        """Start and goal lie in the same body of water at this clearance."""
-        return bool(self.grid.connected([self.start], [self.goal], self.clearance)[0])
+        """Start and goal lie in the same body of water at this clearance (`GridMap.connected` for the two)."""
+        labels = self.grid.components(self.clearance)
+        a = _water_body(labels, self.grid.resolution, self.start)
+        return a > 0 and a == _water_body(labels, self.grid.resolution, self.goal)
 
     @property
     def trivial(self) -> bool:
         """Start and goal coincide (as numpy.allclose compares them): the path is the single point."""
         return all(abs(a - b) <= 1e-8 + 1e-5 * abs(b) for a, b in zip(self.start, self.goal))
+
+
+def _water_body(labels: np.ndarray, resolution: float, point) -> int:
+    """The label of the water body holding a point (0: land or off the grid), read as `GridMap.connected` reads it."""
+    col, row = math.floor(point[0] / resolution), labels.shape[0] - 1 - math.floor(point[1] / resolution)
+    return int(labels[row, col]) if 0 <= row < labels.shape[0] and 0 <= col < labels.shape[1] else 0
 
 
 def _numbers(point, name: str) -> np.ndarray:
@@ -246,8 +255,8 @@ def load_compiled_loops() -> None:
         return
     from rivernav import track_time
     from rivernav.maps import raster
-    from rivernav.planning import batch_edges, bitstar_search, edge_cache
+    from rivernav.planning import batch_edges, bitstar_knn, bitstar_search, edge_cache
 
-    for module in (batch_edges, bitstar_search, edge_cache, track_time, raster):
+    for module in (batch_edges, bitstar_knn, bitstar_search, edge_cache, track_time, raster):
         module.warm_up()
     _loaded = True

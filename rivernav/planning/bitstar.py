@@ -60,7 +60,7 @@ from rivernav.planning.base import (
     load_compiled_loops,
 )
 from rivernav.planning.batch_work import BatchWork, SerialWork
-from rivernav.planning.bitstar_batch import EdgeCosts, NeighbourTables, cost_traits
+from rivernav.planning.bitstar_batch import EdgeCosts, LazyRows, NeighbourTables, cost_traits, rows_by_search
 from rivernav.planning.bitstar_queues import SearchQueues
 from rivernav.planning.bitstar_search import DONE, IMPROVED, CompiledQueues
 from rivernav.planning.bitstar_tree import Incumbent, Tree
@@ -173,6 +173,10 @@ class BITStar:
     # cache, or checks it, when it first reads it, as OMPL's BIT* does, instead of the edge pass resolving every
     # useful edge of the table up front. False: the pass resolves them (as it always does for costs it prices).
     lazy_checks = True
+    # Rows filled by the search (lazy checks, an exact bound proportional to length, the search's own thread):
+    # a state's neighbours are found when the search first expands it (`bitstar_batch.LazyRows`), as OMPL's
+    # BIT* does, instead of for every state up front. Same rows where the search reads them, same results.
+    lazy_rows = True
 
     def __init__(self, seed: int | np.random.Generator = 0, config: BITStarConfig | None = None, observer=None, **kw):
         if "max_batches" in kw:
@@ -286,9 +290,12 @@ class BITStar:
         traits = search.edge_costs.traits
         return self.compiled_search and self.observer is None and (not traits.turning or traits.turn_rate is not None)
 
-    def _tables(self, search: _Search) -> NeighbourTables:
+    def _tables(self, search: _Search) -> NeighbourTables | LazyRows:
         """The implicit graph of the search's states as they are now (one batch's neighbour tables)."""
         lazy = self.lazy_checks and self._compiled(search)
+        problem, traits = search.problem, search.edge_costs.traits
+        if lazy and self.lazy_rows and type(self.work) is SerialWork and rows_by_search(traits, problem.cost):
+            return LazyRows(search.tree, problem, self.config, search.sampler, search.cache, traits, search.best.cost)
         tables = NeighbourTables(search.tree, search.problem, self.config, search.sampler, search.cache,
                                  search.edge_costs.traits, search.best.cost, self.work, lazy=lazy)
         search.edges_checked += tables.checked

@@ -9,8 +9,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial import cKDTree
 
+from rivernav.planning import bitstar_knn
 from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass
 
 # Rows of heavy batch work worth a parallel block of their own (our choice): 128 rows of k-NN queries or of
@@ -122,11 +122,21 @@ class EdgeCosts:
 
 
 def nearest(work, points: np.ndarray, k: int, radius: float, also=None) -> tuple[np.ndarray, np.ndarray]:
-    """(distances, indices) of each point's k nearest others (within radius) on `work` (a `BatchWork`);
-    `also` (a callable) runs beside the k-d tree build."""
-    tree = work.share([lambda: cKDTree(points)] + ([also] if also else []))[0]
-    upper = radius if np.isfinite(radius) else np.inf
-    return work.map(lambda q: tree.query(q, k=k + 1, distance_upper_bound=upper), points, min_rows=EDGE_ROWS)
+    """(distances, indices) of each point's k nearest others (within radius; itself in the first of k + 1
+    columns) on `work` (a `BatchWork`), by `bitstar_knn` (what a k-d tree query answers, ties by index);
+    `also` (a callable) runs beside the bucket grid's build."""
+    points = np.ascontiguousarray(points, dtype=float)
+    grid = work.share([lambda: bitstar_knn.build(points, bitstar_knn.PER_CELL)] + ([also] if also else []))[0]
+    upper = float(radius) if np.isfinite(radius) else np.inf
+    return work.map(lambda q: bitstar_knn.query_rows(grid, q, k + 1, upper), points, min_rows=EDGE_ROWS)
+
+
+def neighbourhood(config, sampler, n: int, best: float) -> tuple[int, float]:
+    """(k, radius) of a batch over n states: k-nearest (radius inf) or r-disc (at most `max_radius_neighbours`)."""
+    if config.neighbours == "k":
+        return min(neighbour_count(n, config.rewire_factor), n - 1), np.inf
+    radius = neighbour_radius(n, config.rewire_factor, sampler.informed_area(best))
+    return min(config.max_radius_neighbours, n - 1), radius
 
 
 class NeighbourTables:
@@ -152,11 +162,7 @@ class NeighbourTables:
 
     def _neighbours(self, config, sampler) -> None:
         X, n = self.tree.X, len(self.tree.X)
-        if config.neighbours == "k":
-            k, radius = min(neighbour_count(n, config.rewire_factor), n - 1), np.inf
-        else:
-            k = min(config.max_radius_neighbours, n - 1)
-            radius = neighbour_radius(n, config.rewire_factor, sampler.informed_area(self.best))
+        k, radius = neighbourhood(config, sampler, n, self.best)
         dist, idx = nearest(self.work, X, k, radius, also=self.cache.flush)
         self.raw_dist, self.raw_idx = dist.reshape(n, -1), idx.reshape(n, -1).astype(np.int64, copy=False)
 
@@ -235,3 +241,49 @@ class NeighbourTables:
         keys = cache.key(ids[u], ids[v])
         columns = np.concatenate((cache.column(ids[u], ids[v]), cache.column(ids[v[pair]], ids[u[pair]])))
         return np.concatenate((keys, keys[pair])), columns, np.concatenate((forward, backward[pair]))
+
+
+class LazyRows:
+    """One batch's implicit graph with each state's row filled by the compiled search when it first expands the
+    state (`bitstar_search.fill_row`), as OMPL's BIT* finds a vertex's neighbours when it expands it; for a
+    cost whose lower bound is exact and proportional to length (c^ = per_metre x distance), searched in one
+    thread. A filled row equals `NeighbourTables`'s lazy row (k nearest from `bitstar_knn`, the useful test
+    against the batch's starting c_best, collision results left to the search), so the search pops, connects
+    and checks what it would on tables filled up front; rows of states it never expands are never computed.
+
+    The arrays are `NeighbourTables`'s (knn, c_hat = base_cost, c_plus_h, free, unchecked, h_hat, raw_idx,
+    raw_dist), valid on the rows where `rows` is True; g_hat, the bucket `grid`, `best`, `per_metre` and `upper`
+    are what a row is filled from.
+    """
+
+    lazy = True
+    checked = 0  # the search checks every edge it reads (`CompiledQueues.finish` returns them)
+
+    def __init__(self, tree, problem, config, sampler, cache, traits: CostTraits, best: float):
+        X, n, cost = tree.X, len(tree.X), problem.cost
+        k, self.upper = neighbourhood(config, sampler, n, best)
+        self.tree, self.problem, self.cache, self.traits, self.best = tree, problem, cache, traits, best
+        self.per_metre = float(cost.lower_bound_per_metre)
+        cache.flush()
+        self.grid = bitstar_knn.build(X, bitstar_knn.PER_CELL)
+        shape = (n, k + 1)
+        self.knn, self.raw_idx = np.empty(shape, np.int64), np.empty(shape, np.int64)
+        self.c_hat, self.c_plus_h, self.raw_dist = np.empty(shape), np.empty(shape), np.empty(shape)
+        self.free, self.unchecked, self.rows = np.empty(shape, bool), np.zeros(shape, bool), np.zeros(n, bool)
+        self.base_cost = self.c_hat
+        self.h_hat = cost.lower_bound(X, np.repeat(X[1:2], n, 0))
+        self.g_hat = cost.lower_bound(np.repeat(X[:1], n, 0), X)
+        padded = problem.grid.padded_south_up(problem.clearance)
+        self.blocked = Blocked(padded.flat, padded.h, padded.w)
+        self.ids = tree.ids.astype(np.int64, copy=False)
+        self.cells = problem.grid.to_cell_coords(X)
+
+    @property
+    def useful(self) -> np.ndarray:
+        """(n, k) the edge could still improve c_best (False on rows not filled)."""
+        return self.rows[:, None] & (self.c_plus_h < np.inf)
+
+
+def rows_by_search(traits: CostTraits, cost) -> bool:
+    """Whether a batch's rows can be filled by the search (`LazyRows`): an exact lower bound proportional to length."""
+    return traits.exact and getattr(cost, "lower_bound_per_metre", None) is not None

@@ -10,7 +10,7 @@ them). It serves costs whose turn, if any, is rate x angle (`bitstar_batch.CostT
 and observed runs (which record the first queue) use the Python search.
 
 The loop returns to Python when the tree reaches the goal more cheaply (the caller stamps the time and
-keeps the path), every `PAUSE_POPS` pops (the caller checks its clock), and when a heap or log array is
+keeps the path), every `PAUSE_POPS` pops (the caller checks its clock), and when a heap is
 full (the caller grows it); each return is at a point where the search resumes exactly.
 
 **Lazy collision checks.** Lazy tables (`batch_edges.Tables.unchecked`) leave every collision result to
@@ -29,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from rivernav.maps.raster import segment_clear
+from rivernav.planning.bitstar_knn import PER_CELL, Buckets, build, query_one
 from rivernav.planning.edge_cache import FREE, ID_BITS, EdgeCache, find
 
 DONE, IMPROVED, PAUSED, GROW = 0, 1, 2, 3  # why the loop returned
@@ -68,20 +69,29 @@ class BatchArrays(NamedTuple):
     blocked: np.ndarray  # padded blocked grid, flat
     h: int
     w: int
+    # Rows filled by the search (`bitstar_batch.LazyRows`): a state's row is filled when the search first
+    # expands it; rows (0,): every row was filled before the search (`NeighbourTables`).
+    rows: np.ndarray  # (n,) the row is filled
+    g_hat: np.ndarray  # (n,) lower bound from the start (the useful test)
+    raw_dist: np.ndarray  # (n, k) the neighbours' distances, nearest first
+    raw_idx: np.ndarray  # (n, k) the neighbours (n: none)
+    grid: Buckets  # the states in a bucket grid (`bitstar_knn`)
+    best0: float  # c_best at the batch's start (the useful test)
+    per_metre: float  # c^ = per_metre x distance
+    upper: float  # neighbours closer than this only (inf: k-nearest)
 
 
 class Heaps(NamedTuple):
-    """The queues and logs, kept between calls (the caller grows them on GROW)."""
+    """The queues and the log of checked edges, kept between calls (the caller grows the queues on GROW)."""
 
     vq_f: np.ndarray  # (cap, 2) key, g
     vq_i: np.ndarray  # (cap, 1) v
     eq_f: np.ndarray  # (cap, 3) f, g + c^, g
     eq_i: np.ndarray  # (cap, 2) u, j
-    log: np.ndarray  # (cap, 3) connections made: v, new parent, old parent (-1: v was a sample)
     new_keys: np.ndarray  # (n k,) cache keys of lazily checked edges
     new_free: np.ndarray  # (n k,) their results
     expanded: np.ndarray  # (n,) expanded in this batch
-    counts: np.ndarray  # int64 counters (VQ, EQ, POPPED, PEAK, LOG, NEW, STARTED)
+    counts: np.ndarray  # int64 counters (VQ, EQ, POPPED, PEAK, LOG: connections made, NEW, STARTED)
 
 
 class CompiledQueues:
@@ -98,10 +108,10 @@ class CompiledQueues:
         self.batch = BatchArrays(tables.knn, tables.c_hat, tables.c_plus_h, tables.free, tables.base_cost,
                                  tables.h_hat, tables.unchecked, tables.ids, tables.cache.keys,
                                  tables.cache.values, tables.cells, tables.blocked.flat, tables.blocked.h,
-                                 tables.blocked.w)
+                                 tables.blocked.w, *_row_fields(tables))
         cap = 2 * n + 64
         self.heaps = Heaps(np.empty((cap, 2)), np.empty((cap, 1), np.int64), np.empty((4 * cap, 3)),
-                           np.empty((4 * cap, 2), np.int64), np.empty((cap, 3), np.int64),
+                           np.empty((4 * cap, 2), np.int64),
                            np.empty(n * k if lazy else 0, np.int64), np.empty(n * k if lazy else 0, bool),
                            np.zeros(n, bool), np.zeros(7, np.int64))
         self.expanded = self.heaps.expanded
@@ -128,18 +138,28 @@ class CompiledQueues:
         n, k = self.batch.knn.shape
         vq_f, vq_i = _room(h.vq_f, c[VQ], n + 1), _room(h.vq_i, c[VQ], n + 1)
         eq_f, eq_i = _room(h.eq_f, c[EQ], k), _room(h.eq_i, c[EQ], k)
-        self.heaps = h._replace(vq_f=vq_f, vq_i=vq_i, eq_f=eq_f, eq_i=eq_i, log=_room(h.log, c[LOG], 1))
+        self.heaps = h._replace(vq_f=vq_f, vq_i=vq_i, eq_f=eq_f, eq_i=eq_i)
 
     def finish(self) -> tuple[np.ndarray, np.ndarray]:
-        """After the batch: the connections replayed on the tree's children sets; (keys, results) of the
-        lazily checked edges, for the cache."""
+        """After the batch: the tree told its parents changed (its children sets are rebuilt when asked for);
+        (keys, results) of the lazily checked edges, for the cache."""
         c = self.heaps.counts
-        children = self.tree.children
-        for v, u, old in self.heaps.log[: c[LOG]].tolist():
-            children[u].add(v)
-            if old >= 0:
-                children[old].discard(v)
+        if c[LOG]:
+            self.tree.children_changed()
         return self.heaps.new_keys[: c[NEW]].copy(), self.heaps.new_free[: c[NEW]].copy()
+
+
+_NO_ROWS = (np.zeros(0, bool), np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0), np.int64),
+            Buckets(np.zeros((1, 2)), np.zeros(1, np.int64), np.zeros(2, np.int64), np.zeros(2), 1.0, 1, 1, 0.0),
+            np.inf, 1.0, np.inf)
+
+
+def _row_fields(tables) -> tuple:
+    """The `BatchArrays` fields of rows filled by the search (`LazyRows`), or placeholders (tables filled)."""
+    if getattr(tables, "rows", None) is None:
+        return _NO_ROWS
+    return (tables.rows, tables.g_hat, tables.raw_dist, tables.raw_idx, tables.grid, tables.best, tables.per_metre,
+            tables.upper)
 
 
 def _room(a: np.ndarray, used: int, extra: int) -> np.ndarray:
@@ -246,7 +266,9 @@ def _push_vertex(t, b, hp, v, best):
 
 @njit(nogil=True, cache=True)
 def _expand(t, b, hp, v, best):
-    """Queue v's outgoing edges that could help (`SearchQueues.expand`)."""
+    """Queue v's outgoing edges that could help (`SearchQueues.expand`), its row filled first if need be."""
+    if b.rows.shape[0] > 0 and not b.rows[v]:
+        fill_row(b, v)
     hp.expanded[v] = True
     gv = t.g[v]
     k = b.knn.shape[1]
@@ -301,10 +323,41 @@ def _free(b, hp, u, j, v):
         hp.new_keys[new], hp.new_free[new] = key, ok
         hp.counts[NEW] = new + 1
     b.free[u, j], b.unchecked[u, j] = ok, False
+    if b.rows.shape[0] > 0 and not b.rows[v]:
+        return ok  # v's row is not filled yet: it takes the result when it is (`fill_row`)
     for jr in range(b.knn.shape[1]):
         if b.knn[v, jr] == u and b.unchecked[v, jr]:
             b.free[v, jr], b.unchecked[v, jr] = ok, False
     return ok
+
+
+@njit(nogil=True, cache=True)
+def fill_row(b, u):
+    """Fill u's row as `batch_edges.edge_pass` fills a lazy table's (k nearest from the bucket grid, c^, the
+    useful test against the batch's starting c_best, collision results left unchecked), and take the
+    collision result of each edge whose reverse the search has already resolved (what `_free` would have
+    written into this row had it been filled then)."""
+    b.rows[u] = True
+    n, k = b.knn.shape
+    dist, index = b.raw_dist[u], b.raw_idx[u]
+    query_one(b.grid, b.grid.points[u, 0], b.grid.points[u, 1], k, b.upper * b.upper, dist, index)
+    for j in range(k):
+        v = index[j]
+        dist[j] = math.sqrt(dist[j])
+        valid = v < n and v != u and v != 0 and u != 1
+        b.knn[u, j] = v if valid else 0
+        c = b.per_metre * dist[j] if valid else np.inf
+        b.c_hat[u, j] = c
+        b.free[u, j], b.unchecked[u, j] = False, False
+        if not (valid and b.g_hat[u] + c + b.h_hat[v] < b.best0):
+            b.c_plus_h[u, j] = np.inf
+            continue
+        b.c_plus_h[u, j] = c + b.h_hat[v]
+        b.unchecked[u, j] = True
+        if b.rows[v]:
+            for jr in range(k):
+                if b.knn[v, jr] == u and b.c_plus_h[v, jr] < np.inf and not b.unchecked[v, jr]:
+                    b.free[u, j], b.unchecked[u, j] = b.free[v, jr], False
 
 
 @njit(nogil=True, cache=True)
@@ -348,9 +401,7 @@ def _process_edge(t, b, hp, u, j, best, turning, rate):
     if was_vertex:
         _unlink(t.first_child, t.next_sibling, t.prev_sibling, old, v)
     _link(t.first_child, t.next_sibling, t.prev_sibling, u, v)
-    at = hp.counts[LOG]
-    hp.log[at, 0], hp.log[at, 1], hp.log[at, 2] = v, u, old if was_vertex else -1
-    hp.counts[LOG] = at + 1
+    hp.counts[LOG] += 1
     if was_vertex:
         _propagate(t, b, hp, v, best, turning, rate)
     _push_vertex(t, b, hp, v, best)
@@ -381,7 +432,7 @@ def search_loop(t, b, hp, best, turning, rate, pops):
             _expand(t, b, hp, v, best)
         if c[EQ] == 0:
             return DONE
-        if c[VQ] + n + 1 > len(hp.vq_f) or c[LOG] + 1 > len(hp.log):
+        if c[VQ] + n + 1 > len(hp.vq_f):
             return GROW
         _pop(hp.eq_f, hp.eq_i, c[EQ])
         c[EQ] -= 1
@@ -400,21 +451,27 @@ def search_loop(t, b, hp, best, turning, rate, pops):
 
 def warm_up() -> None:
     """Compile (first run on a machine) or load from numba's disk cache the loop, with exactly the argument
-    types the planner passes, on a start, a goal and one sample in a free 4 x 4 grid."""
+    types the planner passes, on a start, a goal and one sample in a free 4 x 4 grid: tables filled before
+    the search (collision results known, then left unchecked) and rows filled by the search."""
     X = np.array([[0.5, 0.5], [3.5, 0.5], [2.0, 0.5]])
     knn = np.array([[2, 1], [0, 2], [1, 0]], dtype=np.int64)
     c_hat = np.hypot(*(X[knn] - X[:, None, :]).transpose(2, 0, 1))
     h_hat = np.hypot(*(X - X[1]).T)
-    for lazy in (True, False):
+    for mode in ("known", "unchecked", "rows"):
         t = TreeArrays(X, np.array([0.0, np.inf, np.inf]), np.full(3, -1, np.int64), np.zeros(3), np.zeros(3),
                        np.zeros(3, bool), *child_lists(np.full(3, -1, np.int64)))
-        unchecked = np.ones((3, 2), bool) if lazy else np.zeros((0, 0), bool)
-        table = EdgeCache()
-        b = BatchArrays(knn, c_hat, c_hat + h_hat[knn], np.ones((3, 2), bool), c_hat, h_hat, unchecked,
-                        np.arange(3, dtype=np.int64), table.keys, table.values, X.copy(), np.zeros(36, bool), 4, 4)
+        unchecked = np.zeros((0, 0), bool) if mode == "known" else np.ones((3, 2), bool)
+        rows = _NO_ROWS
+        if mode == "rows":
+            rows = (np.zeros(3, bool), np.hypot(*(X - X[0]).T), np.empty((3, 2)), np.empty((3, 2), np.int64),
+                    build(X, PER_CELL), np.inf, 1.0, np.inf)
+        table, c = EdgeCache(), c_hat.copy()
+        b = BatchArrays(knn.copy(), c, c + h_hat[knn], np.ones((3, 2), bool), c, h_hat, unchecked,
+                        np.arange(3, dtype=np.int64), table.keys, table.values, X.copy(), np.zeros(36, bool), 4, 4,
+                        *rows)
         hp = Heaps(np.empty((16, 2)), np.empty((16, 1), np.int64), np.empty((16, 3)), np.empty((16, 2), np.int64),
-                   np.empty((16, 3), np.int64), np.empty(6, np.int64), np.empty(6, bool), np.zeros(3, bool),
+                   np.empty(6, np.int64), np.empty(6, bool), np.zeros(3, bool),
                    np.zeros(7, np.int64))
         best = np.inf
-        while search_loop(t, b, hp, best, lazy, 0.5, 8) != DONE:
+        while search_loop(t, b, hp, best, mode == "unchecked", 0.5, 8) != DONE:
             best = t.g[1]

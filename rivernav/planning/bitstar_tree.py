@@ -25,11 +25,26 @@ class Tree:
         self.edge_base = np.zeros(2)  # the same edge's cost without the turn (to re-cost it when the parent moves)
         self.ids = np.array([0, 1])  # stable id of each state, for the cross-batch collision cache
         self.expanded_before = np.zeros(2, dtype=bool)  # expanded in an earlier batch (BIT*'s V_old)
-        self.children: list[set] = [set(), set()]  # the tree's children of each state
+        self._children: list[set] | None = None  # the tree's children of each state, built when first asked for
         self.next_id = 2
 
     def __len__(self) -> int:
         return len(self.X)
+
+    @property
+    def children(self) -> list[set]:
+        """The tree's children of each state: built from `parent` when first asked for (the compiled search keeps
+        its own, `children_changed` drops these), then kept up to date by `connect` and `prune`."""
+        if self._children is None:
+            kids: list[set] = [set() for _ in range(len(self.parent))]
+            for c in np.flatnonzero(self.parent >= 0).tolist():
+                kids[self.parent[c]].add(c)
+            self._children = kids
+        return self._children
+
+    def children_changed(self) -> None:
+        """Parents changed outside `connect` (a compiled search): the children sets are rebuilt when next asked."""
+        self._children = None
 
     def in_tree(self) -> np.ndarray:
         """True for each state that is a vertex (reached by the tree)."""
@@ -45,22 +60,23 @@ class Tree:
         self.edge_base = np.concatenate((self.edge_base, np.zeros(m)))
         self.ids = np.concatenate((self.ids, np.arange(self.next_id, self.next_id + m)))
         self.expanded_before = np.concatenate((self.expanded_before, np.zeros(m, dtype=bool)))
-        self.children.extend(set() for _ in range(m))
+        if self._children is not None:
+            self._children.extend(set() for _ in range(m))
         self.next_id += m
 
     def connect(self, v: int, u: int, cost: float, base: float) -> bool:
         """Make u the parent of v through an edge of true cost `cost` (turn-free `base`); True if v was
         already a vertex (a rewiring: its subtree still holds the old costs, see `propagate`)."""
-        g = self.g
+        g, children = self.g, self.children
         was_vertex = np.isfinite(g[v])
         old_parent = int(self.parent[v])
         self.parent[v] = u
         self.edge_cost[v] = cost
         self.edge_base[v] = base
         g[v] = g[u] + cost
-        self.children[u].add(v)
+        children[u].add(v)
         if was_vertex:
-            self.children[old_parent].discard(v)
+            children[old_parent].discard(v)
         return was_vertex
 
     def propagate(self, v: int, edge_costs, requeue) -> None:
@@ -104,9 +120,7 @@ class Tree:
         self.edge_cost = np.where(vertex, self.edge_cost[order], 0.0)
         self.edge_base = np.where(vertex, self.edge_base[order], 0.0)
         self.expanded_before = self.expanded_before[order] & vertex
-        self.children = [set() for _ in range(len(order))]
-        for c in np.flatnonzero(self.parent >= 0).tolist():
-            self.children[self.parent[c]].add(c)
+        self._children = None
 
     def path_to(self, v: int) -> np.ndarray:
         """Positions from the start to v along the tree (a copy)."""

@@ -17,7 +17,7 @@ from numba import njit
 
 ID_BITS = 31  # a key packs the edge's two stable state ids, lower first: (low << ID_BITS) | high
 EMPTY = -1  # key of an unused slot (real keys are >= 0)
-MIN_CAPACITY = 1 << 12
+MIN_CAPACITY = 16  # a new table is small (a search's first batch stores nothing until the second); it grows x4
 # Columns of a record: collision free (1.0) or not (0.0); cost low id -> high id; cost high -> low (NaN: unpriced).
 FREE, LOW_TO_HIGH, HIGH_TO_LOW = 0, 1, 2
 
