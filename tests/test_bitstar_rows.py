@@ -13,6 +13,8 @@ from rivernav.planning import bitstar_knn as knn
 from rivernav.planning.batch_work import SerialWork
 from rivernav.planning.bitstar_batch import LazyRows, NeighbourTables, nearest
 from rivernav.planning.bitstar_search import DONE, CompiledQueues, fill_row
+from rivernav.planning.bitstar_tree import Tree
+from rivernav.planning.sampling import jittered
 
 
 def kd_tree(points, k, upper=np.inf):
@@ -200,3 +202,52 @@ def test_reachable_reads_the_water_bodies_as_the_grid_does(bend):
         got = [PlanningProblem(bend, tuple(a), tuple(b), clearance=clearance).reachable for a, b in zip(points, goal)]
         assert got == want.tolist()
         assert not want.all() if clearance else want.all()
+
+
+def test_compiled_jitter_places_points_as_the_numpy_arithmetic_does(bend):
+    """`sampling.jittered` (one compiled loop) against the NumPy expressions it replaces, bit for bit, including
+    jitter one ulp below 1 (the point must stay strictly inside its cell)."""
+    h, w = bend.shape
+    res = float(bend.resolution)
+    rng = np.random.default_rng(5)
+    cells = bend.free_cells(0.0)[rng.integers(0, len(bend.free_cells(0.0)), 3000)]
+    jitter = rng.random((3000, 2))
+    jitter[:100] = np.nextafter(1.0, 0.0)
+    jitter[100:200] = 0.0
+    rows, cols = np.divmod(cells, w)
+    x = np.minimum((cols + jitter[:, 0]) * res, (cols + 1) * res * (1 - 1e-12))
+    y = np.minimum((h - rows - jitter[:, 1]) * res, (h - rows) * res * (1 - 1e-12))
+    got = jittered(cells, jitter, h, w, res)
+    np.testing.assert_array_equal(got, np.column_stack((x, y)))
+    np.testing.assert_array_equal(bend.world_to_cell(got), np.column_stack((rows, cols)))  # inside its own cell
+
+
+def test_tree_rows_grow_and_paths_follow_parents_as_defined():
+    """`Tree.add_samples` (one compiled call) appends samples with fresh ids, and `path_to` follows the parents
+    from the root, as the plain definitions do."""
+    tree = Tree((0.0, 0.0), (9.0, 9.0))
+    pts = np.random.default_rng(1).random((7, 2)) * 9
+    tree.add_samples(pts)
+    tree.add_samples(np.empty((0, 2)))
+    tree.add_samples(pts[:3] + 0.5)
+    assert len(tree) == 12 and tree.next_id == 12
+    np.testing.assert_array_equal(tree.X, np.concatenate(([[0.0, 0.0], [9.0, 9.0]], pts, pts[:3] + 0.5)))
+    np.testing.assert_array_equal(tree.ids, np.arange(12))
+    assert np.isinf(tree.g[1:]).all() and (tree.parent == -1).all() and not tree.expanded_before.any()
+    chain = [0, 4, 7, 2, 1]
+    for parent, child in zip(chain[:-1], chain[1:]):
+        tree.connect(child, parent, 1.0, 1.0)
+    np.testing.assert_array_equal(tree.path_to(1), tree.X[chain])
+    np.testing.assert_array_equal(tree.path_to(0), tree.X[:1])
+    assert tree.children[4] == {7} and tree.children[0] == {4}
+
+
+def test_rows_positions_and_bounds_are_what_the_grid_and_the_cost_give(chonchi):
+    """`LazyRows` computes cell positions and both lower bounds in one pass: equal to `GridMap.to_cell_coords` and
+    to the cost's `lower_bound` called for each bound apart."""
+    planner, search = first_batch(chonchi, seed=0)
+    rows = planner._tables(search)
+    X, n = search.tree.X, len(search.tree)
+    np.testing.assert_array_equal(rows.cells, chonchi.grid.to_cell_coords(X))
+    np.testing.assert_array_equal(rows.h_hat, chonchi.cost.lower_bound(X, np.repeat(X[1:2], n, 0)))
+    np.testing.assert_array_equal(rows.g_hat, chonchi.cost.lower_bound(np.repeat(X[:1], n, 0), X))

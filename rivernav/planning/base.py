@@ -255,8 +255,17 @@ def load_compiled_loops() -> None:
         return
     from rivernav import track_time
     from rivernav.maps import raster
-    from rivernav.planning import batch_edges, bitstar_knn, bitstar_search, edge_cache
+    from rivernav.planning import (
+        batch_edges,
+        bitstar_batch,
+        bitstar_knn,
+        bitstar_search,
+        bitstar_tree,
+        edge_cache,
+        sampling,
+    )
 
-    for module in (batch_edges, bitstar_knn, bitstar_search, edge_cache, track_time, raster):
+    for module in (batch_edges, bitstar_batch, bitstar_knn, bitstar_search, bitstar_tree, edge_cache, sampling,
+                   track_time, raster):
         module.warm_up()
     _loaded = True

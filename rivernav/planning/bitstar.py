@@ -190,6 +190,9 @@ class BITStar:
         self.observer = observer
         self.work: BatchWork = SerialWork()  # who runs the batch's row-parallel work (MEO-BIT*: its threads)
         self._search: _Search | None = None
+        # The generator a search draws from, seeded here, with the planner, as OMPL seeds its planners before
+        # `solve`; each new search starts the seed's stream afresh (a second problem seeds a new generator).
+        self._fresh_rng = None if isinstance(self.seed, np.random.Generator) else np.random.default_rng(self.seed)
 
     # ----- protocol -------------------------------------------------------------------------------
     def plan(self, problem: PlanningProblem, budget: Budget | float | None = None) -> PlanResult:
@@ -217,7 +220,11 @@ class BITStar:
 
     # ----- setup ----------------------------------------------------------------------------------
     def _new_search(self, problem: PlanningProblem) -> _Search:
-        rng = self.seed if isinstance(self.seed, np.random.Generator) else np.random.default_rng(self.seed)
+        if isinstance(self.seed, np.random.Generator):
+            rng = self.seed
+        else:
+            rng = self._fresh_rng or np.random.default_rng(self.seed)
+            self._fresh_rng = None
         sampler = InformedSampler(problem.grid, problem.clearance, problem.cost, problem.start, problem.goal, rng,
                                   mapper=self.work.map)
         tree = Tree(problem.start, problem.goal)

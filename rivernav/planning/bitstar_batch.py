@@ -9,6 +9,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 from rivernav.planning import bitstar_knn
 from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass
@@ -265,23 +266,40 @@ class LazyRows:
         self.tree, self.problem, self.cache, self.traits, self.best = tree, problem, cache, traits, best
         self.per_metre = float(cost.lower_bound_per_metre)
         cache.flush()
-        self.grid = bitstar_knn.build(X, bitstar_knn.PER_CELL)
-        shape = (n, k + 1)
-        self.knn, self.raw_idx = np.empty(shape, np.int64), np.empty(shape, np.int64)
-        self.c_hat, self.c_plus_h, self.raw_dist = np.empty(shape), np.empty(shape), np.empty(shape)
-        self.free, self.unchecked, self.rows = np.empty(shape, bool), np.zeros(shape, bool), np.zeros(n, bool)
+        (self.grid, self.knn, self.raw_idx, self.c_hat, self.c_plus_h, self.raw_dist, self.free, self.unchecked,
+         self.rows, self.cells, a, b) = _new_rows(X, k + 1, bitstar_knn.PER_CELL, float(problem.grid.resolution))
         self.base_cost = self.c_hat
-        self.h_hat = cost.lower_bound(X, np.repeat(X[1:2], n, 0))
-        self.g_hat = cost.lower_bound(np.repeat(X[:1], n, 0), X)
+        bounds = cost.lower_bound(a, b)  # to the goal, then from the start, in one call
+        self.h_hat, self.g_hat = bounds[:n], bounds[n:]
         padded = problem.grid.padded_south_up(problem.clearance)
         self.blocked = Blocked(padded.flat, padded.h, padded.w)
-        self.ids = tree.ids.astype(np.int64, copy=False)
-        self.cells = problem.grid.to_cell_coords(X)
+        self.ids = tree.ids
 
     @property
     def useful(self) -> np.ndarray:
         """(n, k) the edge could still improve c_best (False on rows not filled)."""
         return self.rows[:, None] & (self.c_plus_h < np.inf)
+
+
+@njit(cache=True)
+def _new_rows(X, k, per_cell, resolution):
+    """`LazyRows`'s arrays in one compiled call: the bucket grid, the (n, k) tables (unfilled), the positions in
+    cell units (`GridMap.to_cell_coords`: X / resolution), and the point pairs of h^ (to the goal) and g^ (from
+    the start), stacked."""
+    n = len(X)
+    cells, a, b = np.empty((n, 2)), np.empty((2 * n, 2)), np.empty((2 * n, 2))
+    for i in range(n):
+        cells[i, 0], cells[i, 1] = X[i, 0] / resolution, X[i, 1] / resolution
+        a[i], b[i], a[n + i], b[n + i] = X[i], X[1], X[0], X[i]
+    return (bitstar_knn.build(X, per_cell), np.empty((n, k), np.int64), np.empty((n, k), np.int64), np.empty((n, k)),
+            np.empty((n, k)), np.empty((n, k)), np.empty((n, k), np.bool_), np.zeros((n, k), np.bool_),
+            np.zeros(n, np.bool_), cells, a, b)
+
+
+def warm_up() -> None:
+    """Compile (first run on a machine) or load from numba's disk cache `_new_rows`, with exactly the argument
+    types `LazyRows` passes."""
+    _new_rows(np.array([[0.5, 0.5], [1.5, 0.5]]), 2, bitstar_knn.PER_CELL, 1.0)
 
 
 def rows_by_search(traits: CostTraits, cost) -> bool:

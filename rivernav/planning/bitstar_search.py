@@ -101,19 +101,15 @@ class CompiledQueues:
         self.tree, self.tables = tree, tables
         self.turning, self.turn_rate = turning, 0.0 if turn_rate is None else float(turn_rate)
         n, k = tables.knn.shape
-        first, nxt, prev = child_lists(tree.parent.astype(np.int64, copy=False))
+        lazy = tables.unchecked.shape[0] > 0
+        first, nxt, prev, *heaps = new_heaps(tree.parent, n, k, lazy)
         self.arrays = TreeArrays(tree.X, tree.g, tree.parent, tree.edge_cost, tree.edge_base, tree.expanded_before,
                                  first, nxt, prev)
-        lazy = tables.unchecked.shape[0] > 0
         self.batch = BatchArrays(tables.knn, tables.c_hat, tables.c_plus_h, tables.free, tables.base_cost,
                                  tables.h_hat, tables.unchecked, tables.ids, tables.cache.keys,
                                  tables.cache.values, tables.cells, tables.blocked.flat, tables.blocked.h,
                                  tables.blocked.w, *_row_fields(tables))
-        cap = 2 * n + 64
-        self.heaps = Heaps(np.empty((cap, 2)), np.empty((cap, 1), np.int64), np.empty((4 * cap, 3)),
-                           np.empty((4 * cap, 2), np.int64),
-                           np.empty(n * k if lazy else 0, np.int64), np.empty(n * k if lazy else 0, bool),
-                           np.zeros(n, bool), np.zeros(7, np.int64))
+        self.heaps = Heaps(*heaps)
         self.expanded = self.heaps.expanded
         self.first_queue = np.empty((0, 2, 2))
 
@@ -169,6 +165,16 @@ def _room(a: np.ndarray, used: int, extra: int) -> np.ndarray:
     out = np.empty((max(2 * len(a), used + extra),) + a.shape[1:], a.dtype)
     out[:used] = a[:used]
     return out
+
+
+@njit(nogil=True, cache=True)
+def new_heaps(parent, n, k, lazy):
+    """The tree's child lists and the `Heaps` arrays of a batch over n states with k columns, in one call."""
+    first, nxt, prev = child_lists(parent)
+    cap, log = 2 * n + 64, n * k if lazy else 0
+    return (first, nxt, prev, np.empty((cap, 2)), np.empty((cap, 1), np.int64), np.empty((4 * cap, 3)),
+            np.empty((4 * cap, 2), np.int64), np.empty(log, np.int64), np.empty(log, np.bool_), np.zeros(n, np.bool_),
+            np.zeros(7, np.int64))
 
 
 @njit(nogil=True, cache=True)
@@ -457,6 +463,8 @@ def warm_up() -> None:
     knn = np.array([[2, 1], [0, 2], [1, 0]], dtype=np.int64)
     c_hat = np.hypot(*(X[knn] - X[:, None, :]).transpose(2, 0, 1))
     h_hat = np.hypot(*(X - X[1]).T)
+    for lazy in (False, True):
+        new_heaps(np.full(3, -1, np.int64), 3, 2, lazy)
     for mode in ("known", "unchecked", "rows"):
         t = TreeArrays(X, np.array([0.0, np.inf, np.inf]), np.full(3, -1, np.int64), np.zeros(3), np.zeros(3),
                        np.zeros(3, bool), *child_lists(np.full(3, -1, np.int64)))

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 
 class Tree:
@@ -20,10 +21,10 @@ class Tree:
     def __init__(self, start, goal):
         self.X = np.array([start, goal], dtype=float)  # (n, 2) positions
         self.g = np.array([0.0, np.inf])  # cost-to-come in the tree (inf: a sample)
-        self.parent = np.array([-1, -1])  # parent index (-1: none)
+        self.parent = np.array([-1, -1], dtype=np.int64)  # parent index (-1: none)
         self.edge_cost = np.zeros(2)  # true cost of the tree edge parent -> state (turning at the parent included)
         self.edge_base = np.zeros(2)  # the same edge's cost without the turn (to re-cost it when the parent moves)
-        self.ids = np.array([0, 1])  # stable id of each state, for the cross-batch collision cache
+        self.ids = np.array([0, 1], dtype=np.int64)  # stable id of each state, for the cross-batch collision cache
         self.expanded_before = np.zeros(2, dtype=bool)  # expanded in an earlier batch (BIT*'s V_old)
         self._children: list[set] | None = None  # the tree's children of each state, built when first asked for
         self.next_id = 2
@@ -52,14 +53,11 @@ class Tree:
 
     def add_samples(self, points: np.ndarray) -> None:
         """Append `points` as samples (not in the tree), with new stable ids."""
+        points = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
         m = len(points)
-        self.X = np.concatenate((self.X, points))
-        self.g = np.concatenate((self.g, np.full(m, np.inf)))
-        self.parent = np.concatenate((self.parent, np.full(m, -1)))
-        self.edge_cost = np.concatenate((self.edge_cost, np.zeros(m)))
-        self.edge_base = np.concatenate((self.edge_base, np.zeros(m)))
-        self.ids = np.concatenate((self.ids, np.arange(self.next_id, self.next_id + m)))
-        self.expanded_before = np.concatenate((self.expanded_before, np.zeros(m, dtype=bool)))
+        (self.X, self.g, self.parent, self.edge_cost, self.edge_base, self.ids,
+         self.expanded_before) = _grown(self.X, self.g, self.parent, self.edge_cost, self.edge_base, self.ids,
+                                        self.expanded_before, points, self.next_id)
         if self._children is not None:
             self._children.extend(set() for _ in range(m))
         self.next_id += m
@@ -132,12 +130,44 @@ class Tree:
         return np.stack((self.X[self.parent[child]], self.X[child]), axis=1)
 
 
+@njit(cache=True)
+def _grown(X, g, parent, edge_cost, edge_base, ids, expanded, points, next_id):
+    """The tree's arrays with `points` appended as samples (ids from next_id), in one compiled call."""
+    n, m = len(X), len(points)
+    size = n + m
+    X2, g2, parent2 = np.empty((size, 2)), np.empty(size), np.empty(size, np.int64)
+    cost2, base2, ids2, expanded2 = np.empty(size), np.empty(size), np.empty(size, np.int64), np.empty(size, np.bool_)
+    X2[:n], g2[:n], parent2[:n], cost2[:n], base2[:n], ids2[:n], expanded2[:n] = (
+        X, g, parent, edge_cost, edge_base, ids, expanded)
+    X2[n:], g2[n:], parent2[n:], cost2[n:], base2[n:], expanded2[n:] = points, np.inf, -1, 0.0, 0.0, False
+    for i in range(m):
+        ids2[n + i] = next_id + i
+    return X2, g2, parent2, cost2, base2, ids2, expanded2
+
+
 def extract_path(X: np.ndarray, parent: np.ndarray, v: int) -> np.ndarray:
     """Positions X from the root to v following `parent` (-1: the root), a copy."""
-    chain = [v]
-    while parent[chain[-1]] >= 0:
-        chain.append(int(parent[chain[-1]]))
-    return X[chain[::-1]].copy()
+    return _path(X, np.asarray(parent, dtype=np.int64), v)
+
+
+@njit(cache=True)
+def _path(X, parent, v):
+    m, u = 1, v
+    while parent[u] >= 0:
+        u, m = parent[u], m + 1
+    out = np.empty((m, 2))
+    for i in range(m - 1, -1, -1):
+        out[i] = X[v]
+        v = parent[v]
+    return out
+
+
+def warm_up() -> None:
+    """Compile (first run on a machine) or load from numba's disk cache the tree's loops, with exactly the
+    argument types `Tree` passes."""
+    tree = Tree((0.5, 0.5), (1.5, 0.5))
+    tree.add_samples(np.zeros((1, 2)))
+    tree.path_to(1)
 
 
 def connected_to_root(parent: np.ndarray, keep: np.ndarray) -> np.ndarray:

@@ -15,7 +15,10 @@ of the cell, recomputed only when c_best improves.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from rivernav.errors import RivernavError
 from rivernav.maps import GridMap
@@ -103,23 +106,37 @@ class InformedSampler:
         for _ in range(64):  # acceptance is high (the prefilter is tight); 64 rounds is never reached in practice
             if have >= n or len(cells) == 0:
                 break
-            draw = int(np.ceil((n - have) / max(acceptance, 0.02) * 1.1)) + 8
+            draw = math.ceil((n - have) / max(acceptance, 0.02) * 1.1) + 8
             pts = self._jittered(cells[rng.integers(0, len(cells), size=draw)], rng)
-            if np.isfinite(c_best):
+            if c_best < np.inf:
                 keep = self.focal_sum(pts) < c_best
                 acceptance = max(keep.mean(), 1e-3)
                 pts = pts[keep]
             out.append(pts[: n - have])
             have += len(out[-1])
-        return np.concatenate(out) if out else np.empty((0, 2))
+        return (out[0] if len(out) == 1 else np.concatenate(out)) if out else np.empty((0, 2))
 
     def _jittered(self, cells: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """A uniform point inside each flat-indexed cell, kept strictly inside it at the float edge."""
-        grid = self.grid
-        rows, cols = np.divmod(cells, grid.shape[1])
-        jitter = rng.random((len(cells), 2))
-        x = (cols + jitter[:, 0]) * grid.resolution
-        y = (grid.shape[0] - rows - jitter[:, 1]) * grid.resolution
-        y = np.minimum(y, (grid.shape[0] - rows) * grid.resolution * (1 - 1e-12))
-        x = np.minimum(x, (cols + 1) * grid.resolution * (1 - 1e-12))
-        return np.column_stack((x, y))
+        h, w = self.grid.shape
+        return jittered(cells, rng.random((len(cells), 2)), h, w, float(self.grid.resolution))
+
+
+@njit(nogil=True, cache=True)
+def jittered(cells, jitter, h, w, resolution):
+    """(x, y) of each flat-indexed cell (row-major, row 0 north) moved by jitter in [0, 1)^2 (x east, y south
+    of the cell's north-west corner), strictly inside the cell at the float edge; one compiled loop."""
+    out = np.empty((len(cells), 2))
+    for i in range(len(cells)):
+        row, col = cells[i] // w, cells[i] % w
+        x = (col + jitter[i, 0]) * resolution
+        y = (h - row - jitter[i, 1]) * resolution
+        out[i, 0] = min(x, (col + 1) * resolution * (1 - 1e-12))
+        out[i, 1] = min(y, (h - row) * resolution * (1 - 1e-12))
+    return out
+
+
+def warm_up() -> None:
+    """Compile (first run on a machine) or load from numba's disk cache `jittered`, with exactly the argument
+    types `InformedSampler` passes."""
+    jittered(np.arange(3), np.zeros((3, 2)), 2, 2, 1.0)
