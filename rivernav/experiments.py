@@ -65,35 +65,63 @@ def route_problems(grid: GridMap, flow: FlowField, clearance: float):
 
 
 def run_planner_comparison(profile_name="quick", mean_current: float = MEAN_CURRENT, clearance: float = 50.0,
-                           progress: bool = True) -> pd.DataFrame:
+                           progress: bool = True, folder=None, scheduler: str | None = None,
+                           n_workers: int = 1) -> pd.DataFrame:
     """Length, energy and time of every planner on each map, down- and upstream, over seeds.
 
     Energy-aware planners (MEO-BIT*) minimise `EnergyCost`; the others minimise length, as in the
-    paper's comparison; every route is then scored on both.
+    paper's comparison; every route is then scored on both. Each (map, planner, seed) is one job, planned
+    with counted work, so the routes are the same however the jobs are spread. One local worker runs them
+    here, in order; `n_workers` > 1 or a `scheduler` runs them as Dask tasks (`rivernav.sweeps.engine`),
+    finished jobs cached in `folder` (None: a temporary folder) so an interrupted run resumes. A planner's
+    clock is its process's CPU time, so `time_to_first_s` does not count the other worker's work.
     """
-    from rivernav.planning import PlanningProblem
-
     prof = profile(profile_name)
+    budget = {"batches": prof.planner_budget.batches, "iterations": prof.planner_budget.iterations,
+              "seconds": prof.planner_budget.seconds}
+    jobs = [{"map": m, "planner": key, "seed": seed, "mean_current": float(mean_current),
+             "clearance": float(clearance), "budget": budget}
+            for m in prof.maps for key in PLANNERS for seed in range(prof.seeds)]
+    if n_workers == 1 and scheduler is None:
+        rows = [row for job in tqdm(jobs, desc="planners", disable=not progress) for row in planner_job(job, ())]
+        return pd.DataFrame(rows)
+    return pd.DataFrame(_planner_jobs_on_dask(jobs, folder, scheduler, n_workers, progress))
+
+
+def _planner_jobs_on_dask(jobs, folder, scheduler, n_workers, progress) -> list[dict]:
+    import tempfile
+
+    from rivernav.sweeps.engine import Cell, run_cells
+
+    with tempfile.TemporaryDirectory(prefix="rivernav-planners-") as scratch:
+        cells = [Cell(job) for job in jobs]
+        results = run_cells(planner_job, {"task": "planner comparison"}, cells, folder or scratch, per_task=1,
+                            scheduler=scheduler, n_workers=n_workers, progress=progress, desc="planners")
+    return [row for rows in results for row in rows]
+
+
+def planner_job(job: dict, seeds: tuple[int, ...] = ()) -> list[dict]:
+    """The two rows (downstream, upstream) of one planner with one seed on one map: a comparison job."""
+    from rivernav.planning import Budget, PlanningProblem
+
+    grid = load_map(job["map"])
+    flow = FlowField.from_map(grid, mean_current=job["mean_current"])
+    energy = EnergyCost(flow)
+    entry = PLANNERS[job["planner"]]
     rows = []
-    jobs = [(m, entry, seed) for m in prof.maps for entry in PLANNERS.values() for seed in range(prof.seeds)]
-    for map_name, entry, seed in tqdm(jobs, desc="planners", disable=not progress):
-        grid = load_map(map_name)
-        flow = FlowField.from_map(grid, mean_current=mean_current)
-        energy = EnergyCost(flow)
-        name = entry.name
-        for direction, energy_problem in route_problems(grid, flow, clearance).items():
-            problem = energy_problem if entry.objective == "energy" else PlanningProblem(
-                grid, energy_problem.start, energy_problem.goal, cost=LengthCost(), clearance=clearance)
-            result = entry.make(seed).plan(problem, prof.planner_budget)
-            solved = result.solved
-            rows.append({
-                "map": map_name, "direction": direction, "planner": name, "seed": seed,
-                "success": solved,
-                "length_m": LengthCost().path_cost(result.path) if solved else np.nan,
-                "energy_MJ": energy.path_cost(result.path) / 1e6 if solved else np.nan,
-                "time_to_first_s": result.time_to_first,
-            })
-    return pd.DataFrame(rows)
+    for direction, energy_problem in route_problems(grid, flow, job["clearance"]).items():
+        problem = energy_problem if entry.objective == "energy" else PlanningProblem(
+            grid, energy_problem.start, energy_problem.goal, cost=LengthCost(), clearance=job["clearance"])
+        result = entry.make(job["seed"]).plan(problem, Budget(**job["budget"]))
+        solved = result.solved
+        rows.append({
+            "map": job["map"], "direction": direction, "planner": entry.name, "seed": job["seed"],
+            "success": solved,
+            "length_m": LengthCost().path_cost(result.path) if solved else np.nan,
+            "energy_MJ": energy.path_cost(result.path) / 1e6 if solved else np.nan,
+            "time_to_first_s": result.time_to_first,
+        })
+    return rows
 
 
 def run_thread_speedup(profile_name="quick", map_name: str = "achao", batches: int = 8,

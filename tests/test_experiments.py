@@ -49,3 +49,20 @@ def test_tune_fusion_sails_every_setting_on_validation_seeds_only():
     assert list(table.vessel_stop) == [0.0, 1.5] and set(table.vessel_horizon) == {60.0}
     assert set(table.seed) == set(validation_seeds(1)) and not set(table.seed) & set(evaluation_seeds(100))
     assert {"q_margin", "land_stop", "success", "outcome", "decision_latency"} <= set(table.columns)
+
+
+def test_planner_comparison_on_two_workers_plans_the_same_routes_as_in_order(tmp_path):
+    """Counted work makes every job's route independent of where it ran: only the timings may differ."""
+    from rivernav.experiments import run_planner_comparison
+    from rivernav.planning import Budget
+    from rivernav.profiles import ExperimentSize
+
+    size = ExperimentSize(seeds=2, planner_budget=Budget(batches=2, iterations=300, seconds=30.0), episodes=1,
+                          encounter_episodes=1, maps=("achao",))
+    serial = run_planner_comparison(size, progress=False)
+    spread = run_planner_comparison(size, progress=False, folder=tmp_path / "jobs", n_workers=2)
+    assert len(serial) == 2 * 2 * serial.planner.nunique() and serial.success.all()
+    timing = ["time_to_first_s"]
+    pd.testing.assert_frame_equal(serial.drop(columns=timing), spread.drop(columns=timing))
+    again = run_planner_comparison(size, progress=False, folder=tmp_path / "jobs", n_workers=2)
+    pd.testing.assert_frame_equal(spread, again)  # read back from the folder: the same table, timings included
