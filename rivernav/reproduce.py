@@ -7,9 +7,11 @@
 Executed notebooks go to <out>/notebooks/, figures and tables (each notebook's `report_dir`) to
 <out>/report/, an HTML rendering of each executed notebook and an index page to <out>/report/html/.
 A notebook that already ran with the same source, parameters, library code and data is skipped, so an
-interrupted run resumes where it stopped (`--force` reruns everything). `--scheduler` gives every
-notebook that declares a `scheduler` parameter (09's sweeps) the address of a running Dask scheduler;
-the address is checked, and the scheduler reached once, before the first notebook runs.
+interrupted run resumes where it stopped (`--force` reruns everything). Notebooks that only count their
+work run two at a time, each in its own kernel (`--jobs`, default 2); those that time the machine run
+alone. `--scheduler` gives every notebook that declares a `scheduler` parameter (09's sweeps) the address
+of a running Dask scheduler; the address is checked, and the scheduler reached once, before the first
+notebook runs.
 """
 
 from __future__ import annotations
@@ -18,8 +20,11 @@ import argparse
 import ast
 import hashlib
 import json
+import subprocess
 import sys
+import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from rivernav import profiles
@@ -110,8 +115,6 @@ def kit_digest() -> str:
 
 
 def run_notebook(notebook: Path, out_dir: Path, parameters: dict, force: bool) -> tuple[str, float]:
-    import papermill
-
     output = out_dir / "notebooks" / notebook.name
     stamp = output.with_suffix(".done")
     key = fingerprint(notebook, parameters)
@@ -120,12 +123,36 @@ def run_notebook(notebook: Path, out_dir: Path, parameters: dict, force: bool) -
     output.parent.mkdir(parents=True, exist_ok=True)
     stamp.unlink(missing_ok=True)
     start = time.perf_counter()
-    papermill.execute_notebook(
-        str(notebook), str(output), parameters=parameters, kernel_name="rivernav", cwd=str(NOTEBOOKS),
-        progress_bar=False,
-    )
+    execute(notebook, output, parameters)
     stamp.write_text(key)
     return "ran", time.perf_counter() - start
+
+
+def execute(notebook: Path, output: Path, parameters: dict) -> None:
+    """papermill in its own process (so two notebooks can run side by side), its errors on this terminal."""
+    with tempfile.NamedTemporaryFile("w", suffix=".json", prefix=f"{notebook.stem}-") as given:
+        json.dump(parameters, given)  # JSON is YAML: papermill's parameter file
+        given.flush()
+        done = subprocess.run([sys.executable, "-m", "papermill", str(notebook), str(output), "-f", given.name,
+                               "-k", "rivernav", "--cwd", str(NOTEBOOKS), "--no-progress-bar"])
+    if done.returncode != 0:
+        raise RivernavError(f"notebook {notebook.stem} failed (papermill's traceback is above); the executed copy "
+                            f"with the error is {output}. Fix it and rerun: finished notebooks are skipped")
+
+
+# Notebooks that time work on the wall clock with both cores (MEO-BIT*'s threads, the executors, 09's local
+# cluster and thread timing) run alone; every other notebook counts its work, so two of them can share the
+# machine, each in its own kernel, without changing a result.
+ALONE = frozenset({"04_meo_bitstar", "05_core_scheduler", "09_reproduction"})
+
+
+def stages(notebooks: list[Path], jobs: int) -> list[list[Path]]:
+    """The order of work: one stage of the notebooks that may share the machine (run `jobs` at a time), then
+    each ALONE notebook as a stage of its own; with jobs=1, every notebook alone, in order."""
+    if jobs == 1:
+        return [[nb] for nb in notebooks]
+    shared = [nb for nb in notebooks if nb.stem not in ALONE]
+    return ([shared] if shared else []) + [[nb] for nb in notebooks if nb.stem in ALONE]
 
 
 def export_html(out_dir: Path, timings: dict[str, float]) -> Path:
@@ -156,11 +183,19 @@ def export_html(out_dir: Path, timings: dict[str, float]) -> Path:
     return index
 
 
+def _jobs(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"--jobs takes a whole number >= 1, got {text!r}")
+    return int(text)
+
+
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--profile", default="paper", help="paper (default) or quick (the notebooks' fast defaults)")
     ap.add_argument("--out", default=str(ROOT / "build"), help="output directory (default: build/)")
     ap.add_argument("--only", nargs="*", help="notebook stems to run (default: all, in order)")
     ap.add_argument("--force", action="store_true", help="rerun notebooks that already ran")
+    ap.add_argument("--jobs", type=_jobs, default=2,
+                    help="notebooks run side by side when none of them times the machine (default: 2; 1: in order)")
     ap.add_argument("--scheduler", help="tcp://HOST:PORT of a running Dask scheduler for the notebooks' sweeps "
                                         "(default: each sweep starts a local cluster of 2 workers)")
 
@@ -199,13 +234,18 @@ def run(args) -> int:
                            "report_dir": str(out_dir / "report" / notebook.stem)}
         check_parameters(notebook.stem, every[notebook])
     check_scheduler_reachable(scheduler)
-    timings, start = {}, time.perf_counter()
-    for i, notebook in enumerate(notebooks, 1):
-        parameters = every[notebook]
-        print(f"[{i}/{len(notebooks)}] {notebook.stem} ({args.profile}) ...", flush=True)
-        status, seconds = run_notebook(notebook, out_dir, parameters, args.force)
-        timings[notebook.stem] = seconds
-        print(f"    {status}" + (f" in {seconds:.0f} s" if seconds else ""), flush=True)
+    timings, start, done = {}, time.perf_counter(), 0
+    jobs = getattr(args, "jobs", 2)
+    for stage in stages(notebooks, jobs):
+        print(f"[{done + 1}-{done + len(stage)}/{len(notebooks)}] {', '.join(nb.stem for nb in stage)} "
+              f"({args.profile}{f', {jobs} at a time' if len(stage) > 1 else ''}) ...", flush=True)
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            runs = {nb: pool.submit(run_notebook, nb, out_dir, every[nb], args.force) for nb in stage}
+            for notebook, future in runs.items():
+                status, seconds = future.result()
+                timings[notebook.stem] = seconds
+                print(f"    {notebook.stem}: {status}" + (f" in {seconds:.0f} s" if seconds else ""), flush=True)
+        done += len(stage)
     index = export_html(out_dir, timings)
     print(f"done in {time.perf_counter() - start:.0f} s. Report: {index}")
     return 0

@@ -15,7 +15,7 @@ SWEEP_CALLS = ("run_sweep", "run_energy_sweep")
 
 
 def _args(tmp_path, scheduler):
-    return argparse.Namespace(profile="quick", out=str(tmp_path), only=None, force=False, scheduler=scheduler)
+    return argparse.Namespace(profile="quick", out=str(tmp_path), only=None, force=False, scheduler=scheduler, jobs=2)
 
 
 def _run_capturing(tmp_path, monkeypatch, scheduler) -> dict:
@@ -66,3 +66,26 @@ def test_a_bad_scheduler_is_one_clear_error_before_any_notebook(tmp_path, monkey
         reproduce.run(_args(tmp_path, address))
     assert ran == []
     assert "local cluster" in str(err.value)  # the fix: start the scheduler, or leave the address out
+
+
+def test_notebooks_that_time_the_machine_run_alone_the_others_two_at_a_time():
+    notebooks = sorted(reproduce.NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
+    assert reproduce.ALONE <= {nb.stem for nb in notebooks}
+    plan = reproduce.stages(notebooks, jobs=2)
+    assert [nb.stem for nb in plan[0]] == [nb.stem for nb in notebooks if nb.stem not in reproduce.ALONE]
+    assert all(len(stage) == 1 and stage[0].stem in reproduce.ALONE for stage in plan[1:])
+    assert sorted(nb for stage in plan for nb in stage) == notebooks  # every notebook once
+    assert reproduce.stages(notebooks, jobs=1) == [[nb] for nb in notebooks]  # --jobs 1: in order, one by one
+
+
+def test_two_notebooks_run_side_by_side_and_a_rerun_skips_them(tmp_path, capsys):
+    args = argparse.Namespace(profile="quick", out=str(tmp_path), only=["00_quickstart", "01_waterway_map"],
+                              force=False, scheduler=None, jobs=2)
+    assert reproduce.run(args) == 0
+    for stem in args.only:
+        executed = nbformat.read(tmp_path / "notebooks" / f"{stem}.ipynb", as_version=4)
+        assert all(c.get("outputs") is not None for c in executed.cells if c.cell_type == "code")
+        assert (tmp_path / "notebooks" / f"{stem}.done").is_file()
+    assert "2 at a time" in capsys.readouterr().out
+    assert reproduce.run(args) == 0
+    assert capsys.readouterr().out.count("skipped") == 2
