@@ -212,22 +212,32 @@ def _unlink(first, nxt, prev, p, v):
 @njit(nogil=True, cache=True, inline="always")
 def _less(f, i, a, b):
     """Entry a before entry b: their float columns, then their int columns, compared in order (a tuple's
-    order: (key, g, v) for vertices, (f, g + c^, g, u, j) for edges)."""
-    for c in range(f.shape[1]):
-        if f[a, c] != f[b, c]:
-            return f[a, c] < f[b, c]
-    for c in range(i.shape[1]):
-        if i[a, c] != i[b, c]:
-            return i[a, c] < i[b, c]
-    return False
+    order: (key, g, v) for vertices, (f, g + c^, g, u, j) for edges). Written out for the queues' 1-3 float
+    and 1-2 int columns (a loop over the columns costs twice as much per comparison)."""
+    nf = f.shape[1]
+    if f[a, 0] != f[b, 0]:
+        return f[a, 0] < f[b, 0]
+    if nf > 1 and f[a, 1] != f[b, 1]:
+        return f[a, 1] < f[b, 1]
+    if nf > 2 and f[a, 2] != f[b, 2]:
+        return f[a, 2] < f[b, 2]
+    if i[a, 0] != i[b, 0]:
+        return i[a, 0] < i[b, 0]
+    return i.shape[1] > 1 and i[a, 1] < i[b, 1]
 
 
 @njit(nogil=True, cache=True, inline="always")
 def _swap(f, i, a, b):
-    for c in range(f.shape[1]):
-        f[a, c], f[b, c] = f[b, c], f[a, c]
-    for c in range(i.shape[1]):
-        i[a, c], i[b, c] = i[b, c], i[a, c]
+    """Swap entries a and b (the queues' 1-3 float and 1-2 int columns, as `_less` reads them)."""
+    nf = f.shape[1]
+    f[a, 0], f[b, 0] = f[b, 0], f[a, 0]
+    if nf > 1:
+        f[a, 1], f[b, 1] = f[b, 1], f[a, 1]
+    if nf > 2:
+        f[a, 2], f[b, 2] = f[b, 2], f[a, 2]
+    i[a, 0], i[b, 0] = i[b, 0], i[a, 0]
+    if i.shape[1] > 1:
+        i[a, 1], i[b, 1] = i[b, 1], i[a, 1]
 
 
 @njit(nogil=True, cache=True)
