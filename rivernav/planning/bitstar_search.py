@@ -111,6 +111,7 @@ class CompiledQueues:
                                  tables.blocked.w, *_row_fields(tables))
         self.heaps = Heaps(*heaps)
         self.expanded = self.heaps.expanded
+        self._plain = None
         self.first_queue = np.empty((0, 2, 2))
 
     @property
@@ -123,8 +124,11 @@ class CompiledQueues:
 
     def run(self, best: float, pops: int = PAUSE_POPS) -> int:
         """Search on until DONE, IMPROVED (g(goal) below `best`) or PAUSED (after `pops` pops); grows full arrays."""
+        if self._plain is None:  # the arguments as plain tuples, made once (see `search_plain`)
+            b = self.batch
+            self._plain = tuple(self.arrays), tuple(b[:GRID]), tuple(b.grid), tuple(b[GRID + 1:]), tuple(self.heaps)
         while True:
-            status = search_loop(self.arrays, self.batch, self.heaps, best, self.turning, self.turn_rate, pops)
+            status = search_plain(*self._plain, best, self.turning, self.turn_rate, pops)
             if status != GROW:
                 return status
             self._grow()
@@ -135,6 +139,7 @@ class CompiledQueues:
         vq_f, vq_i = _room(h.vq_f, c[VQ], n + 1), _room(h.vq_i, c[VQ], n + 1)
         eq_f, eq_i = _room(h.eq_f, c[EQ], k), _room(h.eq_i, c[EQ], k)
         self.heaps = h._replace(vq_f=vq_f, vq_i=vq_i, eq_f=eq_f, eq_i=eq_i)
+        self._plain = self._plain[:4] + (tuple(self.heaps),)
 
     def finish(self) -> tuple[np.ndarray, np.ndarray]:
         """After the batch: the tree told its parents changed (its children sets are rebuilt when asked for);
@@ -465,6 +470,17 @@ def search_loop(t, b, hp, best, turning, rate, pops):
     return PAUSED
 
 
+GRID = BatchArrays._fields.index("grid")
+
+
+@njit(nogil=True, cache=True)
+def search_plain(t, b_head, grid, b_tail, hp, best, turning, rate, pops):
+    """`search_loop` with its named tuples passed as plain ones and named again inside: numba types a call's plain
+    tuples of arrays about twice as fast as named ones, and the loop is called at every improvement."""
+    b = BatchArrays(*(b_head + (Buckets(*grid),) + b_tail))
+    return search_loop(TreeArrays(*t), b, Heaps(*hp), best, turning, rate, pops)
+
+
 def warm_up() -> None:
     """Compile (first run on a machine) or load from numba's disk cache the loop, with exactly the argument
     types the planner passes, on a start, a goal and one sample in a free 4 x 4 grid: tables filled before
@@ -493,3 +509,4 @@ def warm_up() -> None:
         best = np.inf
         while search_loop(t, b, hp, best, mode == "unchecked", 0.5, 8) != DONE:
             best = t.g[1]
+        search_plain(tuple(t), tuple(b[:GRID]), tuple(b.grid), tuple(b[GRID + 1:]), tuple(hp), best, False, 0.0, 1)
