@@ -251,3 +251,39 @@ def test_rows_positions_and_bounds_are_what_the_grid_and_the_cost_give(chonchi):
     np.testing.assert_array_equal(rows.cells, chonchi.grid.to_cell_coords(X))
     np.testing.assert_array_equal(rows.h_hat, chonchi.cost.lower_bound(X, np.repeat(X[1:2], n, 0)))
     np.testing.assert_array_equal(rows.g_hat, chonchi.cost.lower_bound(np.repeat(X[:1], n, 0), X))
+
+
+class DoubleLength:
+    """An exact cost that is not LengthCost: twice the length (its bound from its own `lower_bound`)."""
+
+    name, unit = "double length", "m"
+    lower_bound_per_metre = 2.0
+    lower_bound_is_exact = True
+
+    def segment_costs(self, a, b, prev=None):
+        return 2.0 * np.hypot(*(np.asarray(b, float) - np.asarray(a, float)).T)
+
+    def lower_bound(self, a, b):
+        return self.segment_costs(a, b)
+
+    def path_cost(self, path):
+        path = np.asarray(path, float)
+        return float(self.segment_costs(path[:-1], path[1:]).sum())
+
+
+def test_rows_of_another_exact_cost_take_its_bounds_and_plan_as_full_tables_do(bend):
+    """An exact cost other than LengthCost: the rows take h^ and g^ from the cost itself, c^ = per_metre x distance,
+    and the planner's route is the one it finds on tables filled up front."""
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal, cost=DoubleLength())
+    planner, search = first_batch(problem, seed=1, batch_size=120)
+    rows = planner._tables(search)
+    assert isinstance(rows, LazyRows)
+    X, n = search.tree.X, len(search.tree)
+    np.testing.assert_array_equal(rows.h_hat, problem.cost.lower_bound(X, np.repeat(X[1:2], n, 0)))
+    results = []
+    for lazy_rows in (False, True):
+        planner = BITStar(seed=1, batch_size=120)
+        planner.lazy_rows = lazy_rows
+        results.append(planner.plan(problem, Budget(batches=3)))
+    assert results[0].solved and results[0].cost == results[1].cost
+    np.testing.assert_array_equal(results[0].path, results[1].path)

@@ -11,6 +11,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from rivernav.energy import LengthCost
 from rivernav.planning import bitstar_knn
 from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass
 
@@ -266,10 +267,15 @@ class LazyRows:
         self.tree, self.problem, self.cache, self.traits, self.best = tree, problem, cache, traits, best
         self.per_metre = float(cost.lower_bound_per_metre)
         cache.flush()
+        # LengthCost's bound is np.hypot of the difference: computed in the same pass (the same libm hypot, the
+        # same floats); any other cost's bounds come from its own `lower_bound`, both in one call.
+        length = isinstance(cost, LengthCost) and cost.lower_bound_is_exact
         (self.grid, self.knn, self.raw_idx, self.c_hat, self.c_plus_h, self.raw_dist, self.free, self.unchecked,
-         self.rows, self.cells, a, b) = _new_rows(X, k + 1, bitstar_knn.PER_CELL, float(problem.grid.resolution))
+         self.rows, self.cells, bounds, a, b) = _new_rows(X, k + 1, bitstar_knn.PER_CELL,
+                                                          float(problem.grid.resolution), length)
         self.base_cost = self.c_hat
-        bounds = cost.lower_bound(a, b)  # to the goal, then from the start, in one call
+        if not length:
+            bounds = cost.lower_bound(a, b)  # to the goal, then from the start
         self.h_hat, self.g_hat = bounds[:n], bounds[n:]
         padded = problem.grid.padded_south_up(problem.clearance)
         self.blocked = Blocked(padded.flat, padded.h, padded.w)
@@ -282,24 +288,31 @@ class LazyRows:
 
 
 @njit(cache=True)
-def _new_rows(X, k, per_cell, resolution):
+def _new_rows(X, k, per_cell, resolution, length):
     """`LazyRows`'s arrays in one compiled call: the bucket grid, the (n, k) tables (unfilled), the positions in
-    cell units (`GridMap.to_cell_coords`: X / resolution), and the point pairs of h^ (to the goal) and g^ (from
-    the start), stacked."""
+    cell units (`GridMap.to_cell_coords`: X / resolution), and h^ (to the goal) then g^ (from the start) as
+    LengthCost gives them (`length`: hypot of b - a) or the point pairs to ask the cost for them."""
     n = len(X)
-    cells, a, b = np.empty((n, 2)), np.empty((2 * n, 2)), np.empty((2 * n, 2))
+    cells, bounds = np.empty((n, 2)), np.empty(2 * n)
+    m = 0 if length else 2 * n
+    a, b = np.empty((m, 2)), np.empty((m, 2))
     for i in range(n):
         cells[i, 0], cells[i, 1] = X[i, 0] / resolution, X[i, 1] / resolution
-        a[i], b[i], a[n + i], b[n + i] = X[i], X[1], X[0], X[i]
+        if length:
+            bounds[i] = math.hypot(X[1, 0] - X[i, 0], X[1, 1] - X[i, 1])
+            bounds[n + i] = math.hypot(X[i, 0] - X[0, 0], X[i, 1] - X[0, 1])
+        else:
+            a[i], b[i], a[n + i], b[n + i] = X[i], X[1], X[0], X[i]
     return (bitstar_knn.build(X, per_cell), np.empty((n, k), np.int64), np.empty((n, k), np.int64), np.empty((n, k)),
             np.empty((n, k)), np.empty((n, k)), np.empty((n, k), np.bool_), np.zeros((n, k), np.bool_),
-            np.zeros(n, np.bool_), cells, a, b)
+            np.zeros(n, np.bool_), cells, bounds, a, b)
 
 
 def warm_up() -> None:
     """Compile (first run on a machine) or load from numba's disk cache `_new_rows`, with exactly the argument
     types `LazyRows` passes."""
-    _new_rows(np.array([[0.5, 0.5], [1.5, 0.5]]), 2, bitstar_knn.PER_CELL, 1.0)
+    for length in (False, True):
+        _new_rows(np.array([[0.5, 0.5], [1.5, 0.5]]), 2, bitstar_knn.PER_CELL, 1.0, length)
 
 
 def rows_by_search(traits: CostTraits, cost) -> bool:
