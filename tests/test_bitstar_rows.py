@@ -210,14 +210,15 @@ def test_compiled_jitter_places_points_as_the_numpy_arithmetic_does(bend):
     h, w = bend.shape
     res = float(bend.resolution)
     rng = np.random.default_rng(5)
-    cells = bend.free_cells(0.0)[rng.integers(0, len(bend.free_cells(0.0)), 3000)]
+    pick = rng.integers(0, len(bend.free_cells(0.0)), 3000)
+    cells = bend.free_cells(0.0)[pick]
     jitter = rng.random((3000, 2))
     jitter[:100] = np.nextafter(1.0, 0.0)
     jitter[100:200] = 0.0
     rows, cols = np.divmod(cells, w)
     x = np.minimum((cols + jitter[:, 0]) * res, (cols + 1) * res * (1 - 1e-12))
     y = np.minimum((h - rows - jitter[:, 1]) * res, (h - rows) * res * (1 - 1e-12))
-    got = jittered(cells, jitter, h, w, res)
+    got = jittered(bend.free_cells(0.0), pick, jitter, h, w, res)
     np.testing.assert_array_equal(got, np.column_stack((x, y)))
     np.testing.assert_array_equal(bend.world_to_cell(got), np.column_stack((rows, cols)))  # inside its own cell
 

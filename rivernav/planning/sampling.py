@@ -107,7 +107,7 @@ class InformedSampler:
             if have >= n or len(cells) == 0:
                 break
             draw = math.ceil((n - have) / max(acceptance, 0.02) * 1.1) + 8
-            pts = self._jittered(cells[rng.integers(0, len(cells), size=draw)], rng)
+            pts = self._jittered(cells, rng.integers(0, len(cells), size=draw), rng)
             if c_best < np.inf:
                 keep = self.focal_sum(pts) < c_best
                 acceptance = max(keep.mean(), 1e-3)
@@ -116,19 +116,20 @@ class InformedSampler:
             have += len(out[-1])
         return (out[0] if len(out) == 1 else np.concatenate(out)) if out else np.empty((0, 2))
 
-    def _jittered(self, cells: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """A uniform point inside each flat-indexed cell, kept strictly inside it at the float edge."""
+    def _jittered(self, cells: np.ndarray, pick: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """A uniform point inside each picked flat-indexed cell, kept strictly inside it at the float edge."""
         h, w = self.grid.shape
-        return jittered(cells, rng.random((len(cells), 2)), h, w, float(self.grid.resolution))
+        return jittered(cells, pick, rng.random((len(pick), 2)), h, w, float(self.grid.resolution))
 
 
 @njit(nogil=True, cache=True)
-def jittered(cells, jitter, h, w, resolution):
-    """(x, y) of each flat-indexed cell (row-major, row 0 north) moved by jitter in [0, 1)^2 (x east, y south
-    of the cell's north-west corner), strictly inside the cell at the float edge; one compiled loop."""
-    out = np.empty((len(cells), 2))
-    for i in range(len(cells)):
-        row, col = cells[i] // w, cells[i] % w
+def jittered(cells, pick, jitter, h, w, resolution):
+    """(x, y) of each picked flat-indexed cell cells[pick[i]] (row-major, row 0 north) moved by jitter in
+    [0, 1)^2 (x east, y south of the cell's north-west corner), strictly inside the cell at the float edge."""
+    out = np.empty((len(pick), 2))
+    for i in range(len(pick)):
+        cell = cells[pick[i]]
+        row, col = cell // w, cell % w
         x = (col + jitter[i, 0]) * resolution
         y = (h - row - jitter[i, 1]) * resolution
         out[i, 0] = min(x, (col + 1) * resolution * (1 - 1e-12))
@@ -139,4 +140,4 @@ def jittered(cells, jitter, h, w, resolution):
 def warm_up() -> None:
     """Compile (first run on a machine) or load from numba's disk cache `jittered`, with exactly the argument
     types `InformedSampler` passes."""
-    jittered(np.arange(3), np.zeros((3, 2)), 2, 2, 1.0)
+    jittered(np.arange(3), np.arange(3), np.zeros((3, 2)), 2, 2, 1.0)
