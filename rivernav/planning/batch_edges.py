@@ -29,7 +29,7 @@ FORWARD, BOTH = 0, 1
 
 
 class Neighbours(NamedTuple):
-    """The k-d tree's raw (n, k) answer and how to read c^ from it."""
+    """The k-nearest query's raw (n, k) answer (`bitstar_knn`) and how to read c^ from it."""
 
     idx: np.ndarray  # (n, k) int64 neighbour indices; n: no neighbour
     dist: np.ndarray  # (n, k) straight-line lengths

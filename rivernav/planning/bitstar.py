@@ -19,15 +19,18 @@ the calling thread, MEO-BIT* on its threads.
 Where this kit differs from OMPL, and why:
 
 * **Batched work.** Within a batch the set of states is fixed, so all k-nearest neighbourhoods come
-  from one `cKDTree` query, and one compiled pass over the n x k neighbour table (`batch_edges`)
+  from one compiled query (`bitstar_knn`: a bucket grid; a k-d tree's answer, ties by index), and one
+  compiled pass over the n x k neighbour table (`batch_edges`)
   gives every edge its heuristic cost and whether it could still help (g^(u) + c^(u,v) + h^(v) < c_best).
   For a cost it must price (not its own lower bound, e.g. energy) the pass also gives each such edge its
   collision result and turn-free true cost: looked up in a cache kept across batches (`edge_cache`), or
   checked exactly and priced now, once per undirected edge, in one vectorised call for the batch. For
   a cost whose lower bound is exact (length) nothing needs pricing, and the collision results are left
   to the search, which looks an edge up in the cache or checks it when it first reads it, as OMPL's BIT*
-  does (`lazy_checks`): a batch then checks the edges its search reaches, not the whole table. The cheap
-  tests run, in order, at pop time.
+  does (`lazy_checks`): a batch then checks the edges its search reaches, not the whole table. Searched in
+  one thread, such a batch also finds a state's neighbours only when the search first expands it
+  (`lazy_rows`, `bitstar_batch.LazyRows`), as OMPL's BIT* does: the same rows where the search reads them.
+  The cheap tests run, in order, at pop time.
 * **The search is compiled** (`bitstar_search`): the queues, the cheap tests, rewiring and propagation
   run as one loop that returns to Python only at an improvement (to stamp its time), for the clock and
   to grow its arrays; same pops, tree and path as the Python queues, which serve observed runs (the
@@ -72,7 +75,7 @@ from rivernav.planning.sampling import InformedSampler
 class BITStarConfig:
     """BIT*'s knobs. Defaults follow OMPL's BITstar unless noted."""
 
-    batch_size: int = 200  # samples per batch; our choice (OMPL: 100): the batch's k-d tree query and tables cover
+    batch_size: int = 200  # samples per batch; our choice (OMPL: 100): the batch's k-nearest query and tables cover
     # every state, so fewer, larger batches cost less per sample, while the first batch's size sets the time to
     # a first route (runs: benchmarks/results/bitstar_history.md and bitstar_first_route_profile.md).
     rewire_factor: float = 1.1  # OMPL's default; scales the RGG k or radius above its asymptotic minimum

@@ -142,13 +142,13 @@ def neighbourhood(config, sampler, n: int, best: float) -> tuple[int, float]:
 
 
 class NeighbourTables:
-    """One batch's implicit graph: n x k neighbour tables over the batch's states, from one k-d tree query
+    """One batch's implicit graph: n x k neighbour tables over the batch's states, from one k-nearest query
     and one compiled pass (`batch_edges.edge_pass`) by blocks of rows on a `BatchWork`.
 
     knn[u, j]: u's j-th neighbour v (0 in an invalid slot); c_hat: the heuristic edge cost (inf: invalid);
     useful: the edge could still improve c_best; free: collision-free; c_plus_h: c^ + h^(v); base_cost: the
     turn-free true cost (the c_hat array itself when the lower bound is exact); h_hat (n,): lower bound to
-    the goal. raw_idx, raw_dist: the k-d tree's answer. lazy (only for an exact lower bound): the collision
+    the goal. raw_idx, raw_dist: the k-nearest query's answer. lazy (only for an exact lower bound): the collision
     results of useful edges are left `unchecked`, for the search to look up or check when it reads them;
     ids, cells, blocked and the cache are what it does that with.
     """
@@ -177,7 +177,7 @@ class NeighbourTables:
         self.h_hat = work.map(cost.lower_bound, X, np.repeat(X[1:2], n, 0))
         g_hat = work.map(cost.lower_bound, np.repeat(X[0:1], n, 0), X)
         # A bound proportional to straight-line length (LengthCost's, EnergyCost's) comes from the lengths the
-        # k-d tree already measured: no pass over the ~10^5 edges.
+        # k-nearest query already measured: no pass over the ~10^5 edges.
         per_metre = getattr(cost, "lower_bound_per_metre", None)
         c_hat_in = self.raw_dist if per_metre is not None else self._lower_bounds(X)
         nb = Neighbours(self.raw_idx, self.raw_dist, c_hat_in, -1.0 if per_metre is None else float(per_metre))
@@ -216,7 +216,7 @@ class NeighbourTables:
     def _lower_bounds(self, X: np.ndarray) -> np.ndarray:
         """c^ of every neighbour edge through the cost's `lower_bound` (for costs not proportional to length)."""
         rows = np.repeat(np.arange(len(X)), self.raw_idx.shape[1])
-        cols = np.minimum(self.raw_idx.ravel(), len(X) - 1)  # k-d tree misses (index n) are invalid slots anyway
+        cols = np.minimum(self.raw_idx.ravel(), len(X) - 1)  # misses (index n) are invalid slots anyway
         return self.work.map(self.problem.cost.lower_bound, X[rows], X[cols]).reshape(self.raw_idx.shape)
 
     def _price(self, X: np.ndarray, ids: np.ndarray, jobs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -50,7 +50,7 @@ class EdgeCache:
     def stage(self, checked: np.ndarray, free: np.ndarray, priced: np.ndarray, columns: np.ndarray,
               costs: np.ndarray) -> None:
         """Hold a batch's new collision results and costs until `flush` (MEO-BIT* flushes on one thread
-        while another builds the next batch's k-d tree)."""
+        while another builds the next batch's neighbour grid)."""
         self.pending.append((checked, free, priced, columns, costs))
 
     def flush(self) -> None:
