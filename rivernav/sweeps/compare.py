@@ -150,7 +150,7 @@ def draw_verdicts(comparison: pd.DataFrame, x: str, y: str, a: str = "hybrid", b
         ax.text(j, i + (0.12 if resolvable else 0), f"{100 * value:+.0f}", ha="center", va="center", fontsize=9)
     if resolvable:
         for (i, j), value in pd.DataFrame(cells("resolvable").to_numpy()).stack().items():
-            ax.text(j, i - 0.2, f"res {100 * value:.0f}", ha="center", va="center", fontsize=7, color="#333333")
+            ax.text(j, i - 0.2, f"res {100 * value:.0f}", ha="center", va="center", fontsize=8, color="#333333")
     if mark is not None:
         if mark not in comparison:
             raise RivernavError(f"mark={mark!r} is not a column of the comparison; add a boolean column first")
