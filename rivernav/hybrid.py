@@ -221,7 +221,7 @@ class HybridNavigator:
         clearance = self.env.config.clearance
         plan_grid = grid
         if extra_land is not None and extra_land.any():
-            plan_grid = GridMap(grid.occupancy | extra_land, grid.resolution, name=f"{grid.name}+traffic")
+            plan_grid = grid.with_extra_land(extra_land, name=f"{grid.name}+traffic")
         try:
             problem = PlanningProblem(plan_grid, tuple(start), tuple(goal), cost=self._cost(grid), clearance=clearance)
         except ValueError:

@@ -181,3 +181,30 @@ def test_bad_input_errors_name_the_problem():
         GridMap.from_array(np.zeros(10), 1.0)
     with pytest.raises(RivernavError, match="resolution"):
         GridMap.from_array(np.zeros((5, 5)), -1.0)
+
+
+@pytest.mark.parametrize("clearance", [0.0, 25.0, 50.0, 120.0])
+def test_extra_land_blocks_exactly_the_cells_of_the_merged_map(clearance):
+    """A replan's map (vessels stamped in) blocks what a map built from the merged occupancy blocks."""
+    from rivernav.maps import load_map
+
+    grid = load_map("achao")
+    rng = np.random.default_rng(int(clearance))
+    for _ in range(4):
+        extra = np.zeros(grid.shape, dtype=bool)
+        for r, c in zip(rng.integers(0, grid.shape[0], 6), rng.integers(0, grid.shape[1], 6)):
+            extra[max(r - 2, 0): r + 3, max(c - 2, 0): c + 3] = True  # discs near the edges too
+        fast = grid.with_extra_land(extra)
+        slow = GridMap(grid.occupancy | extra, grid.resolution)
+        np.testing.assert_array_equal(fast.occupancy, slow.occupancy)
+        np.testing.assert_array_equal(fast.blocked(clearance), slow.blocked(clearance))
+        np.testing.assert_array_equal(fast.distance_field, slow.distance_field)  # still exact if asked for
+
+
+def test_extra_land_of_another_shape_is_one_clear_error():
+    from rivernav.maps import load_map
+
+    grid = load_map("achao")
+    with pytest.raises(RivernavError, match="the map's shape"):
+        grid.with_extra_land(np.zeros((3, 3), dtype=bool))
+    assert grid.with_extra_land(np.zeros(grid.shape, dtype=bool)).blocked(50.0).sum() == grid.blocked(50.0).sum()

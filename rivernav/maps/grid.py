@@ -43,6 +43,22 @@ def _check_clearance(clearance: float) -> float:
     return clearance
 
 
+def _near(cells: np.ndarray, clearance: float, resolution: float) -> np.ndarray:
+    """Cells whose centre lies within `clearance` metres of a True cell's centre (the True cells included).
+
+    The distance transform runs on the True cells' bounding box grown by more than `clearance`: every True
+    cell lies inside it, so distances there are exact, and every cell outside is farther than `clearance`.
+    """
+    rows, cols = np.nonzero(cells)
+    margin = int(np.floor(clearance / resolution)) + 1
+    r0, c0 = max(rows.min() - margin, 0), max(cols.min() - margin, 0)
+    r1, c1 = min(rows.max() + margin + 1, cells.shape[0]), min(cols.max() + margin + 1, cells.shape[1])
+    window = ndimage.distance_transform_edt(~cells[r0:r1, c0:c1]) * resolution
+    out = np.zeros(cells.shape, dtype=bool)
+    out[r0:r1, c0:c1] = ~(window > clearance)
+    return out
+
+
 @dataclass(eq=False)
 class GridMap:
     """A waterway as a boolean occupancy grid (True = land) with `resolution` metres per cell."""
@@ -75,6 +91,23 @@ class GridMap:
         self._components_cache: dict[float, np.ndarray] = {}
         self._free_cache: dict[float, np.ndarray] = {}
         self._padded_cache: dict[float, raster.PaddedGrid] = {}
+        self._overlay: tuple[GridMap, np.ndarray] | None = None  # (base map, extra land): see `with_extra_land`
+
+    def with_extra_land(self, extra: np.ndarray, name: str | None = None) -> GridMap:
+        """This map with the cells of `extra` (HxW bool) made land, e.g. vessels stamped in for a replan.
+
+        Its blocked cells come from this map's (cached) ones and the extra cells' neighbourhood alone, so a
+        replan does not pay for a distance transform of the whole map; they equal those of
+        `GridMap(occupancy | extra)`, whose full distance field is still computed if asked for.
+        """
+        extra = np.asarray(extra, dtype=bool)
+        if extra.shape != self.shape:
+            raise RivernavError(f"extra land must have the map's shape {self.shape}, got {extra.shape}")
+        merged = GridMap(self.occupancy | extra, self.resolution, name=name or f"{self.name}+extra",
+                         default_start=self.default_start, default_goal=self.default_goal)
+        if extra.any():
+            merged._overlay = (self, extra)
+        return merged
 
     @classmethod
     def from_array(cls, occupancy, resolution: float, name: str = "unnamed", **kw) -> GridMap:
@@ -139,7 +172,11 @@ class GridMap:
         """Cells that are land or within `clearance` metres of land (cached per clearance)."""
         clearance = _check_clearance(clearance)
         if clearance not in self._blocked_cache:
-            mask = ~(self.distance_field > clearance)
+            if self._overlay is None:
+                mask = ~(self.distance_field > clearance)
+            else:
+                base, extra = self._overlay
+                mask = base.blocked(clearance) | _near(extra, clearance, self.resolution)
             mask.setflags(write=False)
             self._blocked_cache[clearance] = mask
         return self._blocked_cache[clearance]
