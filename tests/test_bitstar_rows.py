@@ -288,3 +288,18 @@ def test_rows_of_another_exact_cost_take_its_bounds_and_plan_as_full_tables_do(b
         results.append(planner.plan(problem, Budget(batches=3)))
     assert results[0].solved and results[0].cost == results[1].cost
     np.testing.assert_array_equal(results[0].path, results[1].path)
+
+
+def test_the_generator_seeded_with_the_planner_starts_each_new_search_afresh(bend):
+    """The generator made with the planner serves its first search only: a second problem, or a seed changed after
+    construction, plans what a new planner with that seed plans."""
+    a = PlanningProblem(bend, bend.default_start, bend.default_goal)
+    b = PlanningProblem(bend, bend.default_start, bend.default_goal, clearance=10.0)
+    budget = Budget(batches=2)
+    planner = BITStar(seed=3, batch_size=80)
+    first, second = planner.plan(a, budget), planner.plan(b, budget)
+    np.testing.assert_array_equal(first.path, BITStar(seed=3, batch_size=80).plan(a, budget).path)
+    np.testing.assert_array_equal(second.path, BITStar(seed=3, batch_size=80).plan(b, budget).path)
+    changed = BITStar(seed=3, batch_size=80)
+    changed.seed = 5
+    np.testing.assert_array_equal(changed.plan(a, budget).path, BITStar(seed=5, batch_size=80).plan(a, budget).path)

@@ -195,7 +195,8 @@ class BITStar:
         self._search: _Search | None = None
         # The generator a search draws from, seeded here, with the planner, as OMPL seeds its planners before
         # `solve`; each new search starts the seed's stream afresh (a second problem seeds a new generator).
-        self._fresh_rng = None if isinstance(self.seed, np.random.Generator) else np.random.default_rng(self.seed)
+        seeded = not isinstance(self.seed, np.random.Generator)
+        self._fresh_rng = (self.seed, np.random.default_rng(self.seed)) if seeded else None
 
     # ----- protocol -------------------------------------------------------------------------------
     def plan(self, problem: PlanningProblem, budget: Budget | float | None = None) -> PlanResult:
@@ -226,8 +227,8 @@ class BITStar:
         if isinstance(self.seed, np.random.Generator):
             rng = self.seed
         else:
-            rng = self._fresh_rng or np.random.default_rng(self.seed)
-            self._fresh_rng = None
+            fresh, self._fresh_rng = self._fresh_rng, None
+            rng = fresh[1] if fresh is not None and fresh[0] == self.seed else np.random.default_rng(self.seed)
         sampler = InformedSampler(problem.grid, problem.clearance, problem.cost, problem.start, problem.goal, rng,
                                   mapper=self.work.map)
         tree = Tree(problem.start, problem.goal)
