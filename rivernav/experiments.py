@@ -65,39 +65,26 @@ def route_problems(grid: GridMap, flow: FlowField, clearance: float):
 
 
 def run_planner_comparison(profile_name="quick", mean_current: float = MEAN_CURRENT, clearance: float = 50.0,
-                           progress: bool = True, folder=None, scheduler: str | None = None,
-                           n_workers: int = 1) -> pd.DataFrame:
+                           progress: bool = True) -> pd.DataFrame:
     """Length, energy and time of every planner on each map, down- and upstream, over seeds.
 
     Energy-aware planners (MEO-BIT*) minimise `EnergyCost`; the others minimise length, as in the
-    paper's comparison; every route is then scored on both. Each (map, planner, seed) is one job, planned
-    with counted work, so the routes are the same however the jobs are spread. One local worker runs them
-    here, in order; `n_workers` > 1 or a `scheduler` runs them as Dask tasks (`rivernav.sweeps.engine`),
-    finished jobs cached in `folder` (None: a temporary folder) so an interrupted run resumes. A planner's
-    clock is its process's CPU time, so `time_to_first_s` does not count the other worker's work.
+    paper's comparison; every route is then scored on both. Each (map, planner, seed) is one job
+    (`planner_jobs`), planned with counted work, so `rivernav.sweeps.run_planner_sweep` runs the same
+    jobs on Dask workers and gets the same routes.
     """
+    jobs = planner_jobs(profile_name, mean_current, clearance)
+    return pd.DataFrame([row for job in tqdm(jobs, desc="planners", disable=not progress) for row in planner_job(job)])
+
+
+def planner_jobs(profile_name="quick", mean_current: float = MEAN_CURRENT, clearance: float = 50.0) -> list[dict]:
+    """The planner comparison's jobs, one JSON-able dict per (map, planner, seed), in the table's order."""
     prof = profile(profile_name)
     budget = {"batches": prof.planner_budget.batches, "iterations": prof.planner_budget.iterations,
               "seconds": prof.planner_budget.seconds}
-    jobs = [{"map": m, "planner": key, "seed": seed, "mean_current": float(mean_current),
+    return [{"map": m, "planner": key, "seed": seed, "mean_current": float(mean_current),
              "clearance": float(clearance), "budget": budget}
             for m in prof.maps for key in PLANNERS for seed in range(prof.seeds)]
-    if n_workers == 1 and scheduler is None:
-        rows = [row for job in tqdm(jobs, desc="planners", disable=not progress) for row in planner_job(job, ())]
-        return pd.DataFrame(rows)
-    return pd.DataFrame(_planner_jobs_on_dask(jobs, folder, scheduler, n_workers, progress))
-
-
-def _planner_jobs_on_dask(jobs, folder, scheduler, n_workers, progress) -> list[dict]:
-    import tempfile
-
-    from rivernav.sweeps.engine import Cell, run_cells
-
-    with tempfile.TemporaryDirectory(prefix="rivernav-planners-") as scratch:
-        cells = [Cell(job) for job in jobs]
-        results = run_cells(planner_job, {"task": "planner comparison"}, cells, folder or scratch, per_task=1,
-                            scheduler=scheduler, n_workers=n_workers, progress=progress, desc="planners")
-    return [row for rows in results for row in rows]
 
 
 def planner_job(job: dict, seeds: tuple[int, ...] = ()) -> list[dict]:

@@ -56,13 +56,14 @@ def test_planner_comparison_on_two_workers_plans_the_same_routes_as_in_order(tmp
     from rivernav.experiments import run_planner_comparison
     from rivernav.planning import Budget
     from rivernav.profiles import ExperimentSize
+    from rivernav.sweeps import run_planner_sweep
 
     size = ExperimentSize(seeds=2, planner_budget=Budget(batches=2, iterations=300, seconds=30.0), episodes=1,
                           encounter_episodes=1, maps=("achao",))
     serial = run_planner_comparison(size, progress=False)
-    spread = run_planner_comparison(size, progress=False, folder=tmp_path / "jobs", n_workers=2)
+    spread = run_planner_sweep(size, tmp_path / "jobs", n_workers=2, progress=False)
     assert len(serial) == 2 * 2 * serial.planner.nunique() and serial.success.all()
     timing = ["time_to_first_s"]
     pd.testing.assert_frame_equal(serial.drop(columns=timing), spread.drop(columns=timing))
-    again = run_planner_comparison(size, progress=False, folder=tmp_path / "jobs", n_workers=2)
+    again = run_planner_sweep(size, tmp_path / "jobs", n_workers=2, progress=False)
     pd.testing.assert_frame_equal(spread, again)  # read back from the folder: the same table, timings included
