@@ -4,26 +4,26 @@ The search is BIT*'s (`bitstar.py`), unchanged: it minimises whatever `problem.c
 `EnergyCost` (current, hull resistance, turning) its heuristic and informed set come from the cost's
 admissible `lower_bound`, so the informed set stays correct for energy. What MEO-BIT* adds is *where*
 the batch work runs, handed to BIT* as its `work` (a `ThreadedWork`, see `batch_work.BatchWork`): at
-each batch start the k-d tree queries, the compiled edge pass (validity, heuristic costs, the useful
-test, cached or exact collision checks: `batch_edges.edge_pass`), the true edge costs and the
-informed-set prefilter run in chunks of rows on a `concurrent.futures.Executor`
+each batch start the k-nearest queries (`bitstar_knn`: a KD-tree's answer), the compiled edge pass
+(validity, heuristic costs, the useful test, cached or exact collision checks: `batch_edges.edge_pass`),
+the true edge costs and the informed-set prefilter run in chunks of rows on a `concurrent.futures.Executor`
 (default: a `ThreadPoolExecutor` of `workers - 1` threads beside the calling one, `workers=2`; the
 core-affinity `rivernav.scheduler.AffinityExecutor` plugs in, receiving the work as `kind="compute"`
-tasks), and the previous batch's cache update runs beside the k-d tree build.
+tasks), and the previous batch's cache update runs beside the neighbour grid's build.
 
 What runs in parallel and what the GIL keeps serial: the edge pass, the collision checks inside it and
 the along-track current integral behind the energy costs (`rivernav.track_time`) are compiled loops that
-hold no GIL for a whole chunk, and `cKDTree.query` releases it inside SciPy. Serial in a plain plan:
-sampling (small NumPy work that holds the GIL: split over threads it runs slower, not faster), the k-d
-tree build, the lower bounds of the start and goal, and the search itself (queue pops, rewiring:
+hold no GIL for a whole chunk, the k-nearest query's included. Serial in a plain plan:
+sampling (small NumPy work that holds the GIL: split over threads it runs slower, not faster), the
+neighbour grid's build, the lower bounds of the start and goal, and the search itself (queue pops, rewiring:
 sequential by nature), while the second thread waits. Chunks shrink as the work runs out
 (`guided_bounds`) and the calling thread claims them too, so no thread waits long for another.
 
 **The lookahead** (`lookahead=True`, see `Lookahead`): batch b + 1's whole preparation (sampling, the
-prune mask, the k-d tree, the edge pass and its pricing) runs on the calling thread while batch b's search
+prune mask, the neighbour grid, the edge pass and its pricing) runs on the calling thread while batch b's search
 runs on a pool thread; a chunked job's helper task queues behind the search and joins the preparation the
 moment the search is done (a helper that never started is cancelled, not waited for). The search is then
-the only serial part of the plan, and sampling and the k-d tree build, a few per cent of a plan, run beside
+the only serial part of the plan, and sampling and the neighbour grid's build, a few per cent of a plan, run beside
 it instead of being split. The price: each batch's informed set is the one of the batch before (still
 correct, a little less focused), so a lookahead plan is not BIT*'s batch for batch.
 
