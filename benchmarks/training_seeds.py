@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import subprocess
 import sys
 from dataclasses import replace
@@ -97,6 +98,9 @@ def main() -> None:
                         help="override the profile's DQNConfig.learner (a comparison run; keep it out of data/)")
     parser.add_argument("--second-opinion", type=int, default=0, metavar="N",
                         help="with --checkpoints: the finalist and the old pick on N further validation seeds")
+    parser.add_argument("--extend-to", type=int, default=0, metavar="STEPS",
+                        help="with --checkpoints: continue each seed's saved run (seed_<s>.full.pt, kept) to STEPS "
+                             "steps in a copy, seed_<s>.<STEPS>.full.pt (the same run as one of STEPS from the start)")
     parser.add_argument("--checkpoints", type=Path, default=None,
                         help="keep each run's full training checkpoint here (seed_<s>.full.pt: the finalists' weights)")
     args = parser.parse_args()
@@ -114,8 +118,12 @@ def main() -> None:
             summary = from_run(args.from_run, seed, args.out, about)
         else:
             full = args.checkpoints / f"seed_{seed}.full.pt" if args.checkpoints else None
-            summary = train_seed_run(lambda: RiverEnv(EnvConfig(**run.env)), run.config, seed, args.out,
-                                     run.test_episodes, checkpoint_path=full, **about)
+            config = run.config
+            if args.extend_to and full is not None:
+                config = config.replace(total_steps=args.extend_to)
+                full = Path(shutil.copy(full, args.checkpoints / f"seed_{seed}.{args.extend_to}.full.pt"))
+            summary = train_seed_run(lambda: RiverEnv(EnvConfig(**run.env)), config, seed, args.out,
+                                     run.test_episodes, checkpoint_path=full, resume=bool(args.extend_to), **about)
         print(f"seed {seed}: held-out success {summary['held_out']['success_rate']:.2f} (best step "
               f"{summary['best_step']}), {summary['train_cpu_minutes']} CPU min of training", flush=True)
         if args.second_opinion and full is not None:

@@ -41,15 +41,16 @@ def seed_run_files(folder: str | os.PathLike, seed: int) -> dict[str, Path]:
 
 def train_seed_run(make_env: Callable, config: DQNConfig, seed: int, folder: str | os.PathLike,
                    test_episodes: int = 100, progress: bool = False, checkpoint_path: str | os.PathLike | None = None,
-                   **about) -> dict:
+                   resume: bool = False, **about) -> dict:
     """Train from `seed`, evaluate the shipped (best finalist's) weights on `test_episodes` held-out episodes, write
     the run's three files into `folder`; returns the summary. `about` (e.g. command, commit) goes into the JSON.
-    `checkpoint_path`: where the run's full training checkpoint goes (replaced if it exists; default: nowhere)."""
+    `checkpoint_path`: where the run's full training checkpoint goes (replaced if it exists; default: nowhere);
+    `resume`: continue the run saved there instead (e.g. to a larger `config.total_steps`)."""
     files = seed_run_files(folder, seed)
     files["summary"].parent.mkdir(parents=True, exist_ok=True)
     started, cpu_started = time.perf_counter(), time.process_time()
-    result = train(make_env, config, seed=seed, progress=progress, checkpoint_path=checkpoint_path,
-                   overwrite=checkpoint_path is not None)
+    result = train(make_env, config, seed=seed, progress=progress, checkpoint_path=checkpoint_path, resume=resume,
+                   overwrite=checkpoint_path is not None and not resume)
     agent = result.agent
     if result.best_online is not None:
         agent.online.load_state_dict(result.best_online)
