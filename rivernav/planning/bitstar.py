@@ -164,6 +164,11 @@ class BITStar:
 
     `observer`, if given, is called with a `BatchSnapshot` after every batch (for teaching figures;
     the algorithm itself draws nothing). Calling `plan` again with the same problem resumes the search.
+
+    `setup(problem)` does the problem's seed-independent preparation (the sampler, tree, cost traits, edge cache
+    and search state; no random draw) before any clock, as OMPL's `Planner::setup()` does before `solve()`;
+    `plan` calls it when it has not been done for that problem, so `setup` then `plan` plans what `plan` alone
+    plans. Setting up or planning another problem replaces the search (a re-setup; the seed's stream starts afresh).
     """
 
     name = "BIT*"
@@ -205,14 +210,14 @@ class BITStar:
         budget.work_for("batches", self.name)
         load_compiled_loops()  # once per process, before the clock: JIT compilation is not planning
         clock = budget.stopwatch(self.clock)
-        search = self._search
-        if search is None or search.problem is not problem:
+        if not self.is_setup_for(problem):
             if problem.trivial:
                 return self._trivial(problem)
             if not problem.reachable:
                 extra = self._extra_unreachable()
                 return PlanResult(self.name, Status.UNREACHABLE, elapsed=clock.elapsed(), extra=extra)
-            search = self._search = self._new_search(problem)
+            self._search = self._new_search(problem)
+        search = self._search
         self._run(search, clock, budget.batches)
         search.elapsed += clock.elapsed()
         return self._result(search)
@@ -223,13 +228,29 @@ class BITStar:
         return np.empty((0, 2)) if self._search is None else self._search.best.path.copy()
 
     # ----- setup ----------------------------------------------------------------------------------
+    def setup(self, problem: PlanningProblem) -> None:
+        """Prepare the search of `problem` without drawing from the generator (OMPL's `setup()`, before the clock).
+
+        A no-op when this planner is already set up for (or searching) this problem object; another problem
+        replaces the search. Trivial and unreachable problems need no search: `plan` answers them directly.
+        """
+        load_compiled_loops()
+        if self.is_setup_for(problem) or problem.trivial or not problem.reachable:
+            return
+        self._search = self._new_search(problem)
+
+    def is_setup_for(self, problem: PlanningProblem) -> bool:
+        """Whether the planner holds a search of this very problem object (set up, or resumed by `plan`)."""
+        return self._search is not None and self._search.problem is problem
+
     def _new_search(self, problem: PlanningProblem) -> _Search:
         if isinstance(self.seed, np.random.Generator):
             rng = self.seed
         else:
             fresh, self._fresh_rng = self._fresh_rng, None
             rng = fresh[1] if fresh is not None and fresh[0] == self.seed else np.random.default_rng(self.seed)
-        sampler = InformedSampler(problem.grid, problem.clearance, problem.cost, problem.start, problem.goal, rng,
+        # rng=None: the sampler draws its probe cells at its first sample, inside `plan`'s clock, first in the stream
+        sampler = InformedSampler(problem.grid, problem.clearance, problem.cost, problem.start, problem.goal, None,
                                   mapper=self.work.map)
         tree = Tree(problem.start, problem.goal)
         traits = cost_traits(problem.cost, tree.X[:2])

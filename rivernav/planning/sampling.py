@@ -43,10 +43,15 @@ def cost_lipschitz(cost, grid: GridMap, probes: np.ndarray) -> float:
 class InformedSampler:
     """Samples uniform over the water free at `clearance` and inside the informed set of `c_best`.
 
-    `lower_bound` is the cost's admissible bound; the start and goal are the informed set's foci.
+    `lower_bound` is the cost's admissible bound; the start and goal are the informed set's foci. The
+    sampler's one random choice of its own (32 probe cells for the prefilter's slack) is drawn from `rng` when
+    it is made, or, with `rng=None`, from the generator of the first `sample` call, before that call's points:
+    either way it comes first in the stream, so a planner can build its sampler in a setup phase that draws
+    nothing (`BITStar.setup`) and plan what it would have planned.
     """
 
-    def __init__(self, grid: GridMap, clearance: float, cost, start, goal, rng: np.random.Generator, mapper=None):
+    def __init__(self, grid: GridMap, clearance: float, cost, start, goal, rng: np.random.Generator | None,
+                 mapper=None):
         self.grid = grid
         self.clearance = clearance
         self.cost = cost
@@ -60,11 +65,19 @@ class InformedSampler:
         self.mapper = mapper or (lambda fn, *arrays: fn(*arrays))
         # The prefilter (focal sum at every free cell's centre) is only needed once a solution exists:
         # it is built on first use, so planning to a first solution never pays for it. The probe cells
-        # are drawn now, so the generator's stream does not depend on when that happens.
-        self._probe_cells = self.cells[rng.choice(len(self.cells), size=min(32, len(self.cells)), replace=False)]
+        # are drawn first (now, or at the first `sample`), so the generator's stream does not depend on when
+        # the prefilter is built.
+        self._probe_cells: np.ndarray | None = None
+        if rng is not None:
+            self.draw_probes(rng)
         self._prefilter: np.ndarray | None = None
         self._candidates = self.cells
         self._candidates_for = np.inf
+
+    def draw_probes(self, rng: np.random.Generator) -> None:
+        """Draw the prefilter's probe cells (once; later calls draw nothing)."""
+        if self._probe_cells is None:
+            self._probe_cells = self.cells[rng.choice(len(self.cells), size=min(32, len(self.cells)), replace=False)]
 
     def _centres(self, cells: np.ndarray) -> np.ndarray:
         rows, cols = np.divmod(cells, self.grid.shape[1])
@@ -73,6 +86,9 @@ class InformedSampler:
     def prefilter(self) -> np.ndarray:
         """The least focal sum any point of each free cell can have: its centre's, minus a slack. Built once."""
         if self._prefilter is None:
+            if self._probe_cells is None:
+                raise RivernavError("the sampler's probe cells are drawn by its first sample(); draw a sample (or "
+                                    "pass rng when making the sampler) before asking for the prefilter")
             # Any point of a cell lies within half a diagonal of its centre; each of the two bounds moves by
             # at most L per metre, so the focal sum by 2 L per metre.
             half_diagonal = self.grid.resolution * np.sqrt(0.5)
@@ -100,6 +116,7 @@ class InformedSampler:
 
     def sample(self, n: int, rng: np.random.Generator, c_best: float = np.inf) -> np.ndarray:
         """n points uniform over the informed free water (fewer only if that set is empty)."""
+        self.draw_probes(rng)
         cells = self.candidates(c_best)
         out: list[np.ndarray] = []
         have, acceptance = 0, 1.0
