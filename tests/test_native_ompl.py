@@ -103,3 +103,18 @@ def test_exact_motion_check_equals_segments_free(problem_and_file):
     expected = grid.segments_free(a, b, problem.clearance) & grid.is_free(a, problem.clearance)
     assert 0.2 < expected.mean() < 0.98
     np.testing.assert_array_equal(native, expected)
+
+
+@pytest.mark.parametrize("planner", ["BITstar", "ABITstar"])
+def test_a_block_of_seeds_in_one_process_routes_each_seed_as_its_own_process(tmp_path, planner):
+    """`worker plans` (the benchmark's blocks: one process, a discarded warm-up, then the seeds) reseeds OMPL for
+    every run: each seed's first route is the one a process of its own finds, and differs between seeds."""
+    problem = native_ompl.problem_for("chonchi")
+    grid_file = native_ompl.write_grid(problem, tmp_path / "chonchi.grid")
+    seeds = [0, 1, 2, 3]
+    block = native_ompl.run_native_block(grid_file, planner, seeds, 0.02, warm_up=9)
+    alone = [native_ompl.run_native(grid_file, planner, seed, 0.02) for seed in seeds]
+    assert len(block) == len(seeds) and all(run["seed"] == seed for run, seed in zip(block, seeds))
+    firsts = [run["history"][0] for run in block]
+    assert [c for _, c in firsts] == [run["history"][0][1] for run in alone]
+    assert len({c for _, c in firsts}) > 1  # the seeds' routes differ

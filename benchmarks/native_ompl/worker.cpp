@@ -1,6 +1,10 @@
 // Native OMPL on a rivernav grid: OMPL's planners with a C++ validity checker, no Python in the loop.
 //
 //   worker plan  GRID PLANNER SEED SECONDS [MOTION]   one run; prints one JSON line
+//   worker plans GRID PLANNER SECONDS MOTION SEED...  one run per seed, in turn, in this one process (as OMPL's
+//                                          Benchmark runs a planner's runs); one JSON line each. Every run
+//                                          reseeds OMPL's seed generator and makes its space, problem and
+//                                          planner anew, so a seed plans what `plan` plans for it.
 //   worker check GRID [MOTION] < queries   validity of points ("p x y") and motions ("s x1 y1 x2 y2"),
 //                                          one 0/1 per query line, by the same checker the planners use
 //
@@ -193,7 +197,11 @@ std::string json_number(double v) {
 }
 
 int plan(const Grid &g, const std::string &name, unsigned seed, double seconds, const std::string &motion) {
-    ompl::RNG::setSeed(seed + 1);  // before any sampler exists; OMPL refuses seed 0
+    // Before any sampler of this run exists; OMPL refuses seed 0. Once a run has drawn seeds, OMPL logs that
+    // reseeding "will not lead to deterministic sampling": true of RNGs made before it, and this run makes all
+    // of its own after it, so the message is silenced here (`plans` checks seed for seed against `plan`).
+    ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+    ompl::RNG::setSeed(seed + 1);
     ompl::msg::setLogLevel(ompl::msg::LOG_ERROR);
     auto si = space_for(g, motion);
     auto pdef = std::make_shared<ob::ProblemDefinition>(si);
@@ -300,8 +308,16 @@ int main(int argc, char **argv) {
         if (mode == "plan" && (argc == 6 || argc == 7))
             return plan(read_grid(argv[2]), argv[3], static_cast<unsigned>(std::stoul(argv[4])), std::stod(argv[5]),
                         argc == 7 ? argv[6] : "sampled");
+        if (mode == "plans" && argc >= 7) {
+            const Grid g = read_grid(argv[2]);
+            for (int i = 6; i < argc; ++i)
+                if (const int rc = plan(g, argv[3], static_cast<unsigned>(std::stoul(argv[i])), std::stod(argv[4]), argv[5]))
+                    return rc;
+            return 0;
+        }
         if (mode == "check" && (argc == 3 || argc == 4)) return check(read_grid(argv[2]), argc == 4 ? argv[3] : "sampled");
-        std::cerr << "usage: worker plan GRID PLANNER SEED SECONDS [sampled|exact] | worker check GRID [sampled|exact] < queries\n";
+        std::cerr << "usage: worker plan GRID PLANNER SEED SECONDS [sampled|exact] | worker plans GRID PLANNER SECONDS "
+                     "sampled|exact SEED... | worker check GRID [sampled|exact] < queries\n";
         return 2;
     } catch (const std::exception &e) {
         std::cerr << "native OMPL worker: " << e.what() << "\n";
