@@ -5,9 +5,10 @@
 
 Each part of the planner is wrapped in a CPU-time counter (`time.process_time`) for the measured calls only;
 the compiled loops are loaded and each map's validity grids built before any clock, as in
-benchmarks/native_ompl.py. First route: for each seed, `plan` is called one batch at a time until a route
-exists; the table gives each part's median over seeds (medians of parts need not add up to the median
-total). With --seconds: one plan of that CPU budget per seed, each part's share of the plan's time.
+benchmarks/native_ompl.py. First route: for each seed, `setup` (outside the time to first route, as in
+native_ompl.py) and then `plan` one batch at a time until a route exists; the table gives each part's median
+over seeds (medians of parts need not add up to the median total). With --seconds: one plan of that CPU
+budget per seed, each part's share of the plan's time.
 Results: benchmarks/results/bitstar_first_route_profile.md.
 """
 
@@ -26,9 +27,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from native_ompl import problem_for  # noqa: E402
 
 PARTS = (  # (owner module or class path, attribute, label); nested parts are also inside their parents
-    ("bitstar.BITStar", "_new_search", "setup: sampler, cost traits, tree"),
-    ("sampling.InformedSampler", "__init__", "- informed sampler (its probe cells: one rng.choice)"),
+    ("bitstar.BITStar", "_new_search", "setup (BITStar.setup, before the clock): sampler, cost traits, tree"),
+    ("sampling.InformedSampler", "__init__", "- informed sampler"),
     ("bitstar.BITStar", "_draw", "sampling (informed, from water cells)"),
+    ("sampling.InformedSampler", "draw_probes", "- the sampler's probe cells (one rng.choice, at its first sample)"),
     ("bitstar.BITStar", "_add_samples", "tree rows for the samples"),
     ("bitstar.BITStar", "_prune", "pruning"),
     ("bitstar_batch.LazyRows", "__init__", "rows filled by the search: bucket grid, arrays, h^ and g^"),
@@ -74,6 +76,7 @@ def first_route(problem, seed: int, counter: collections.Counter) -> dict:
     counter.clear()
     planner = BITStar(seed=seed)
     tic = time.process_time()
+    planner.setup(problem)  # before plan's clock: in "total", not in "time to first route"
     result = planner.plan(problem, Budget(batches=1))
     while not result.solved:
         result = planner.plan(problem, Budget(batches=1))
