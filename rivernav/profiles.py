@@ -73,7 +73,8 @@ PROFILES = {
     ),
     # Table 1 throughout; ours: one gradient step per 4 env steps (SB3's default train_freq), so 200,000 steps
     # (~960 episodes) fit the 20-minute budget (benchmarks/results/history.md); greedy validation on 20 held-out
-    # episodes every 10,000 steps picks the shipped weights.
+    # episodes every 10,000 steps; the 5 best are re-validated on 100 fresh episodes each (DQNConfig.finalists)
+    # and the best of those is kept.
     "paper": Profile(
         "paper",
         TrainingRun(DQNConfig(total_steps=200_000, train_freq=4, eval_interval=10_000, eval_episodes=20,
