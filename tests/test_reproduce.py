@@ -11,7 +11,7 @@ import pytest
 from rivernav import reproduce
 from rivernav.errors import RivernavError
 
-SWEEP_CALLS = ("run_sweep", "run_energy_sweep")
+SWEEP_CALLS = ("run_sweep", "run_energy_sweep", "run_planner_sweep")
 
 
 def _args(tmp_path, scheduler):
@@ -47,7 +47,7 @@ def test_notebook_09_declares_the_scheduler_and_passes_it_to_every_sweep():
     nb = nbformat.read(reproduce.NOTEBOOKS / "09_reproduction.ipynb", as_version=4)
     calls = [node for cell in nb.cells if cell.cell_type == "code" for node in ast.walk(ast.parse(cell.source))
              if isinstance(node, ast.Call) and getattr(node.func, "id", None) in SWEEP_CALLS]
-    assert len(calls) >= 2  # the navigation sweeps and the energy sweep
+    assert len(calls) >= 3  # the navigation sweeps, the energy sweep and the planner comparison
     for call in calls:
         given = {k.arg: ast.unparse(k.value) for k in call.keywords}
         assert given.get("scheduler") == "scheduler", f"{ast.unparse(call)} does not pass scheduler=scheduler"
