@@ -1,9 +1,10 @@
 """The planner comparison of `rivernav.experiments` as Dask tasks: one task per (map, planner, seed).
 
 Each job plans with counted work, so the routes, lengths and energies equal `run_planner_comparison`'s
-in-order run on any number of workers. A planner's clock is its own process's CPU time, so
-`time_to_first_s` does not count the other workers' work. Finished jobs are cached in the folder, so an
-interrupted comparison resumes.
+in-order run on any number of workers. BIT*, A* and the RRTs time themselves in their process's CPU
+seconds, which another worker does not inflate; MEO-BIT* times itself on the wall clock, so its
+`time_to_first_s` does see a busy neighbour. Finished jobs are cached in the folder, so an interrupted
+comparison resumes.
 """
 
 from __future__ import annotations
