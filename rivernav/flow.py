@@ -89,6 +89,8 @@ class FlowField:
             object.__setattr__(self, name, arr)
         # Cell values padded by one still-water ring, stacked for a single gather in `velocity`.
         object.__setattr__(self, "_padded", np.pad(np.stack((u, v), axis=-1), ((1, 1), (1, 1), (0, 0))))
+        # The field never changes, so its peak is found once: every EnergyCost reads it (a replan makes one).
+        object.__setattr__(self, "_max_speed", float(np.hypot(u, v).max()))
 
     # ----- constructors ----------------------------------------------------------------------
     @classmethod
@@ -146,7 +148,7 @@ class FlowField:
     @property
     def max_speed(self) -> float:
         """An upper bound of |velocity(p)| over the whole map (bilinear weights never exceed the corners)."""
-        return float(self.speed.max())
+        return self._max_speed
 
     def discharge_mean_speed(self) -> float:
         """Discharge-weighted mean speed over the water, sum |u|^2 / sum |u| (m/s; 0 for still water)."""

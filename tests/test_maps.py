@@ -201,6 +201,31 @@ def test_extra_land_blocks_exactly_the_cells_of_the_merged_map(clearance):
         np.testing.assert_array_equal(fast.distance_field, slow.distance_field)  # still exact if asked for
 
 
+@pytest.mark.parametrize("clearance", [0.0, 25.0, 50.0, 120.0])
+def test_a_few_points_on_a_replan_map_are_judged_as_its_blocked_cells_judge_them(clearance):
+    """`is_free` of a few points on a map with extra land (asked per point, no whole-map mask) equals the mask's
+    answer, for points in, beside and far from the extra cells, on land and off the map."""
+    from rivernav.maps import load_map
+
+    grid = load_map("achao")
+    rng = np.random.default_rng(7 + int(clearance))
+    for _ in range(6):
+        extra = np.zeros(grid.shape, dtype=bool)
+        centres = list(zip(rng.integers(0, grid.shape[0], 5), rng.integers(0, grid.shape[1], 5)))
+        for r, c in centres:
+            extra[max(r - 2, 0): r + 3, max(c - 2, 0): c + 3] = True
+        offsets = ((1, -1), (0, 4), (3, 3), (-5, 0))  # inside a disc, beside it, off its corner, farther
+        near = [grid.cell_to_world([[r + dr, c + dc]])[0] for r, c in centres for dr, dc in offsets]
+        points = np.vstack([near, rng.uniform(-200, grid.width + 200, (6, 2))])
+        for chunk in np.array_split(points, 2):  # 13 points each: both per point (<= 16)
+            pointwise = grid.with_extra_land(extra).is_free(chunk, clearance)
+            whole = ~grid.with_extra_land(extra).blocked(clearance)[tuple(np.clip(grid.world_to_cell(chunk), 0,
+                                                                                  np.array(grid.shape) - 1).T)]
+            whole &= grid.inside(chunk)
+            np.testing.assert_array_equal(pointwise, whole)
+        assert grid.with_extra_land(extra).is_free(points, clearance).any()  # not vacuous: some points are free
+
+
 def test_extra_land_of_another_shape_is_one_clear_error():
     from rivernav.maps import load_map
 

@@ -59,6 +59,24 @@ def _near(cells: np.ndarray, clearance: float, resolution: float) -> np.ndarray:
     return out
 
 
+def _near_points(cells: np.ndarray, rc: np.ndarray, clearance: float, resolution: float) -> np.ndarray:
+    """For each (row, col) in `rc`, whether a True cell's centre lies within `clearance` metres of its centre:
+    `_near(cells, ...)[rc]` (the same Euclidean distances, the same comparison), from a window round each cell."""
+    h, w = cells.shape
+    margin = int(np.floor(clearance / resolution)) + 1
+    out = np.zeros(len(rc), dtype=bool)
+    for i, (r, c) in enumerate(rc):
+        r0, c0 = max(r - margin, 0), max(c - margin, 0)
+        rows, cols = np.nonzero(cells[r0:min(r + margin + 1, h), c0:min(c + margin + 1, w)])
+        if len(rows) and 0 <= r < h and 0 <= c < w:
+            distance = np.sqrt(((rows + r0 - r) ** 2 + (cols + c0 - c) ** 2).astype(float)) * resolution
+            out[i] = bool((~(distance > clearance)).any())
+    return out
+
+
+_POINTWISE = 16  # up to this many points, `is_free` on a map with extra land asks per point
+
+
 @dataclass(eq=False)
 class GridMap:
     """A waterway as a boolean occupancy grid (True = land) with `resolution` metres per cell."""
@@ -196,6 +214,12 @@ class GridMap:
     def is_free(self, points, clearance: float = 0.0) -> np.ndarray:
         """True where a point lies on water more than `clearance` metres from land."""
         rc = self.world_to_cell(points)
+        clearance = _check_clearance(clearance)
+        if self._overlay is not None and clearance not in self._blocked_cache and len(rc) <= _POINTWISE:
+            # A few points on a replan's map (its start and goal): asked of the base map and the extra cells
+            # near each point, without blocking the whole map (a replan refused here never needs that mask).
+            base, extra = self._overlay
+            return base.is_free(points, clearance) & ~_near_points(extra, rc, clearance, self.resolution)
         return ~raster.lookup(self.blocked(clearance), rc[:, 0], rc[:, 1])
 
     def clearance(self, points) -> np.ndarray:
