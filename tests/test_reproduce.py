@@ -89,3 +89,15 @@ def test_two_notebooks_run_side_by_side_and_a_rerun_skips_them(tmp_path, capsys)
     assert "2 at a time" in capsys.readouterr().out
     assert reproduce.run(args) == 0
     assert capsys.readouterr().out.count("skipped") == 2
+
+
+@pytest.mark.parametrize("notebook", sorted(reproduce.NOTEBOOKS.glob("[0-9][0-9]_*.ipynb")), ids=lambda p: p.stem)
+def test_papermill_reads_every_parameter_a_notebook_declares(notebook, caplog):
+    """papermill's own parser (what `papermill --help-notebook` and its run log use) sees each declared parameter,
+    without its "Unable to parse line" warning (a help comment holding a second `=` triggers it)."""
+    import papermill
+
+    with caplog.at_level("WARNING", logger="papermill"):
+        seen = papermill.inspect_notebook(str(notebook))
+    assert not [r.message for r in caplog.records if "Unable to parse" in r.message]
+    assert set(seen) == set(reproduce.notebook_defaults(notebook.stem))
