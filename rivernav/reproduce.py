@@ -129,15 +129,20 @@ def run_notebook(notebook: Path, out_dir: Path, parameters: dict, force: bool) -
 
 
 def execute(notebook: Path, output: Path, parameters: dict) -> None:
-    """papermill in its own process (so two notebooks can run side by side), its errors on this terminal."""
-    with tempfile.NamedTemporaryFile("w", suffix=".json", prefix=f"{notebook.stem}-") as given:
+    """papermill in its own process (so two notebooks can run side by side). Its log (with the kernel's start-up
+    and shutdown chatter) goes to a file beside the executed copy; a failure prints the log's end here."""
+    log = output.with_suffix(".log")
+    with tempfile.NamedTemporaryFile("w", suffix=".json", prefix=f"{notebook.stem}-") as given, log.open("w") as sink:
         json.dump(parameters, given)  # JSON is YAML: papermill's parameter file
         given.flush()
         done = subprocess.run([sys.executable, "-m", "papermill", str(notebook), str(output), "-f", given.name,
-                               "-k", "rivernav", "--cwd", str(NOTEBOOKS), "--no-progress-bar"])
+                               "-k", "rivernav", "--cwd", str(NOTEBOOKS), "--no-progress-bar"],
+                              stdout=sink, stderr=subprocess.STDOUT)
     if done.returncode != 0:
-        raise RivernavError(f"notebook {notebook.stem} failed (papermill's traceback is above); the executed copy "
-                            f"with the error is {output}. Fix it and rerun: finished notebooks are skipped")
+        tail = "\n".join(log.read_text(errors="replace").splitlines()[-40:])
+        raise RivernavError(f"notebook {notebook.stem} failed; the end of papermill's log ({log}):\n{tail}\n"
+                            f"The executed copy with the error is {output}. Fix it and rerun: finished notebooks "
+                            f"are skipped")
 
 
 # Notebooks that time work on the wall clock with both cores (MEO-BIT*'s threads, the executors, 09's local

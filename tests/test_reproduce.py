@@ -78,7 +78,7 @@ def test_notebooks_that_time_the_machine_run_alone_the_others_two_at_a_time():
     assert reproduce.stages(notebooks, jobs=1) == [[nb] for nb in notebooks]  # --jobs 1: in order, one by one
 
 
-def test_two_notebooks_run_side_by_side_and_a_rerun_skips_them(tmp_path, capsys):
+def test_two_notebooks_run_side_by_side_and_a_rerun_skips_them(tmp_path, capfd):
     args = argparse.Namespace(profile="quick", out=str(tmp_path), only=["00_quickstart", "01_waterway_map"],
                               force=False, scheduler=None, jobs=2)
     assert reproduce.run(args) == 0
@@ -86,9 +86,23 @@ def test_two_notebooks_run_side_by_side_and_a_rerun_skips_them(tmp_path, capsys)
         executed = nbformat.read(tmp_path / "notebooks" / f"{stem}.ipynb", as_version=4)
         assert all(c.get("outputs") is not None for c in executed.cells if c.cell_type == "code")
         assert (tmp_path / "notebooks" / f"{stem}.done").is_file()
-    assert "2 at a time" in capsys.readouterr().out
+    out = capfd.readouterr()  # the file descriptors: what the papermill processes print lands there too
+    assert "2 at a time" in out.out
+    assert "IPKernelApp" not in out.out + out.err  # the kernels' chatter stays in the logs beside the notebooks
+    assert (tmp_path / "notebooks" / "00_quickstart.log").is_file()
     assert reproduce.run(args) == 0
-    assert capsys.readouterr().out.count("skipped") == 2
+    assert capfd.readouterr().out.count("skipped") == 2
+
+
+def test_a_failing_notebook_names_its_error_and_the_executed_copy(tmp_path):
+    notebook = tmp_path / "broken.ipynb"
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("raise ValueError('the cell says no')")])
+    nbformat.write(nb, notebook)
+    output = tmp_path / "out" / "broken.ipynb"
+    output.parent.mkdir()
+    with pytest.raises(RivernavError, match="(?s)notebook broken failed.*the cell says no.*executed copy"):
+        reproduce.execute(notebook, output, {})
+    assert output.is_file()
 
 
 @pytest.mark.parametrize("notebook", sorted(reproduce.NOTEBOOKS.glob("[0-9][0-9]_*.ipynb")), ids=lambda p: p.stem)
