@@ -24,7 +24,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 from rivernav import profiles
@@ -151,12 +151,18 @@ def execute(notebook: Path, output: Path, parameters: dict) -> None:
 ALONE = frozenset({"04_meo_bitstar", "05_core_scheduler", "09_reproduction"})
 
 
+# The shared stage starts its longest notebooks first (at paper scale), so the last one to finish is a short
+# one and the slots end together (longest processing time first); the rest follow in order.
+SLOWEST_FIRST = ("10_colregs", "07_dqn_training", "06_dqn_environment")
+
+
 def stages(notebooks: list[Path], jobs: int) -> list[list[Path]]:
-    """The order of work: one stage of the notebooks that may share the machine (run `jobs` at a time), then
-    each ALONE notebook as a stage of its own; with jobs=1, every notebook alone, in order."""
+    """The order of work: one stage of the notebooks that may share the machine (run `jobs` at a time, slowest
+    first), then each ALONE notebook as a stage of its own; with jobs=1, every notebook alone, in order."""
     if jobs == 1:
         return [[nb] for nb in notebooks]
-    shared = [nb for nb in notebooks if nb.stem not in ALONE]
+    rank = {stem: i for i, stem in enumerate(SLOWEST_FIRST)}
+    shared = sorted((nb for nb in notebooks if nb.stem not in ALONE), key=lambda nb: rank.get(nb.stem, len(rank)))
     return ([shared] if shared else []) + [[nb] for nb in notebooks if nb.stem in ALONE]
 
 
@@ -245,9 +251,9 @@ def run(args) -> int:
         print(f"[{done + 1}-{done + len(stage)}/{len(notebooks)}] {', '.join(nb.stem for nb in stage)} "
               f"({args.profile}{f', {jobs} at a time' if len(stage) > 1 else ''}) ...", flush=True)
         with ThreadPoolExecutor(max_workers=jobs) as pool:
-            runs = {nb: pool.submit(run_notebook, nb, out_dir, every[nb], args.force) for nb in stage}
-            for notebook, future in runs.items():
-                status, seconds = future.result()
+            runs = {pool.submit(run_notebook, nb, out_dir, every[nb], args.force): nb for nb in stage}
+            for future in as_completed(runs):  # each notebook reported as it finishes
+                notebook, (status, seconds) = runs[future], future.result()
                 timings[notebook.stem] = seconds
                 print(f"    {notebook.stem}: {status}" + (f" in {seconds:.0f} s" if seconds else ""), flush=True)
         done += len(stage)

@@ -72,7 +72,11 @@ def test_notebooks_that_time_the_machine_run_alone_the_others_two_at_a_time():
     notebooks = sorted(reproduce.NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
     assert reproduce.ALONE <= {nb.stem for nb in notebooks}
     plan = reproduce.stages(notebooks, jobs=2)
-    assert [nb.stem for nb in plan[0]] == [nb.stem for nb in notebooks if nb.stem not in reproduce.ALONE]
+    shared = [nb.stem for nb in plan[0]]
+    assert sorted(shared) == [nb.stem for nb in notebooks if nb.stem not in reproduce.ALONE]
+    slowest = list(reproduce.SLOWEST_FIRST)
+    assert shared[:len(slowest)] == slowest  # the longest start first, so both slots end together
+    assert shared[len(slowest):] == sorted(shared[len(slowest):])  # the rest in order
     assert all(len(stage) == 1 and stage[0].stem in reproduce.ALONE for stage in plan[1:])
     assert sorted(nb for stage in plan for nb in stage) == notebooks  # every notebook once
     assert reproduce.stages(notebooks, jobs=1) == [[nb] for nb in notebooks]  # --jobs 1: in order, one by one
