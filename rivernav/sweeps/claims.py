@@ -2,7 +2,8 @@
 
 Claim 3 ("the hybrid is better than either layer alone"): every other navigator against the hybrid per
 regime (`compare_against`; with a larger sweep of some regimes and pairs beside it, `compare_combined`
-lets the larger one decide those), then `robustness_verdict` on the paper's regimes. Claim 1 (MEO-BIT* saves
+lets the larger one decide those), then `robustness_verdict` on the paper's regimes; `paired_against` reads
+the same seeds as pairs beside it (and decides nothing). Claim 1 (MEO-BIT* saves
 energy): `energy_verdict` on `rivernav.sweeps.energy.saving_summary`. A measured sweep table ships as
 `data/sweeps/<name>.csv` with `<name>.json` beside it (the command, commit, date and load it ran with),
 so a notebook can show it without rerunning it.
@@ -20,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from rivernav.errors import RivernavError
-from rivernav.sweeps.compare import compare_navigators
+from rivernav.sweeps.compare import compare_navigators, compare_paired
 
 PAPER_HALVES = ("planner-only", "DQN-only")  # the paper's baselines: each layer alone
 FAIR_HALVES = ("planner-shielded", "DQN-route")  # each layer alone, with what the hybrid has that it lacked
@@ -32,6 +33,16 @@ def compare_against(table: pd.DataFrame, by: list[str], a: str = "hybrid", other
     ("a vs b") that `draw_verdicts` can take as its y axis: one heat-map row per navigator pair."""
     others = [n for n in (others or table.navigator.unique()) if n != a]
     parts = [compare_navigators(table, by, a, b, alpha).assign(versus=f"{a} vs {b}", other=b) for b in others]
+    return pd.concat(parts, ignore_index=True)
+
+
+def paired_against(table: pd.DataFrame, by: list[str], a: str = "hybrid", others=None) -> pd.DataFrame:
+    """`compare_paired(a, b)` for every other navigator b in the table, stacked, with `versus` ("a vs b")
+    and `other` (b) columns, b's success rate in `other_success`: the paired look beside `compare_against`.
+    It decides no verdict (the rules read `compare_against`'s two-proportion tests)."""
+    others = [n for n in (others or table.navigator.unique()) if n != a]
+    parts = [compare_paired(table, by, a, b).rename(columns={b: "other_success"}).assign(versus=f"{a} vs {b}", other=b)
+             for b in others]
     return pd.concat(parts, ignore_index=True)
 
 

@@ -4,6 +4,10 @@ A lead counts only when it is significant: "better" or "worse" at level `alpha` 
 two-proportion z-test (pooled), else "tied". Each rate carries its 95 % Wilson interval
 (`rivernav.experiments.wilson_interval`), and each comparison the smallest difference its episodes
 resolve (`resolvable_difference`), so a tie reads either "no gap of that size" or "too few episodes".
+
+Where both navigators sail the same seeds, `compare_paired` reads the pairs instead: McNemar's exact test on
+the seeds where only one succeeded, Newcombe's interval of the paired difference and what the pairs
+resolve at their discordance (`paired_resolvable_difference`, Connor 1987). It decides no verdict.
 """
 
 from __future__ import annotations
@@ -12,6 +16,8 @@ import math
 from statistics import NormalDist
 
 import pandas as pd
+from scipy.optimize import brentq
+from scipy.stats import binomtest
 
 from rivernav.errors import RivernavError, is_count
 
@@ -110,6 +116,149 @@ def compare_navigators(table: pd.DataFrame, by: list[str], a: str = "hybrid", b:
         rows.append({**row, "difference": diff, "p_value": p, "verdict": verdict, "resolvable": resolvable})
     return pd.DataFrame(rows)
 
+
+
+# ----- paired: both navigators on the same seeds ------------------------------------------------------
+def mcnemar_exact(a_only: int, b_only: int) -> float:
+    """Two-sided p of McNemar's exact test: under "no difference" each of the d = a_only + b_only discordant
+    pairs (one navigator succeeds, the other fails) goes either way with probability 1/2, so
+
+        p = min(1, 2 P(X <= min(a_only, b_only))),  X ~ Binomial(d, 1/2)
+
+    (`scipy.stats.binomtest`). Pairs where both succeed or both fail say nothing. p = 1 with d = 0."""
+    if not (is_count(a_only) and is_count(b_only)):
+        raise RivernavError(f"discordant counts must be whole numbers >= 0, got {a_only!r} and {b_only!r}")
+    if a_only + b_only == 0:
+        return 1.0
+    return float(binomtest(a_only, a_only + b_only, 0.5).pvalue)
+
+
+def paired_interval(both: int, a_only: int, b_only: int, neither: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % interval of the paired difference (a_only - b_only) / n by Newcombe's method 10 (Newcombe 1998,
+    Stat. Med. 17:2635; as in Fagerland, Lydersen & Laake 2014, Stat. Med. 33:2850): the Wilson intervals
+    (l_1, u_1) of p_1 = (both + a_only) / n and (l_2, u_2) of p_2 = (both + b_only) / n, squared and added
+    with their correlation phi,
+
+        lower = D - sqrt((p_1 - l_1)^2 + (u_2 - p_2)^2 - 2 phi (p_1 - l_1)(u_2 - p_2)),
+        upper = D + sqrt((p_2 - l_2)^2 + (u_1 - p_1)^2 - 2 phi (p_2 - l_2)(u_1 - p_1)),
+
+    phi = C / sqrt(product of the four margins), C = A - n/2 if A > n/2, 0 if 0 <= A <= n/2, else A, where
+    A = both * neither - a_only * b_only (phi = 0 when a margin is 0). It stays inside [-1, 1] and keeps
+    a width at 0 discordant pairs and at 0 % or 100 %."""
+    from rivernav.experiments import wilson_interval
+
+    counts = (both, a_only, b_only, neither)
+    if not all(is_count(k) for k in counts) or sum(counts) == 0:
+        raise RivernavError(f"a paired interval needs whole counts >= 0 and at least one pair, got {counts}")
+    n = sum(counts)
+    p1, p2 = (both + a_only) / n, (both + b_only) / n
+    (l1, u1), (l2, u2) = wilson_interval(both + a_only, n, z), wilson_interval(both + b_only, n, z)
+    margins = (both + a_only) * (b_only + neither) * (both + b_only) * (a_only + neither)
+    cross = both * neither - a_only * b_only
+    corrected = cross - n / 2 if cross > n / 2 else (0 if cross >= 0 else cross)
+    phi = corrected / math.sqrt(margins) if margins else 0.0
+    diff = p1 - p2
+    lower = diff - math.sqrt((p1 - l1) ** 2 + (u2 - p2) ** 2 - 2 * phi * (p1 - l1) * (u2 - p2))
+    upper = diff + math.sqrt((p2 - l2) ** 2 + (u1 - p1) ** 2 - 2 * phi * (p2 - l2) * (u1 - p1))
+    return float(lower), float(upper)
+
+
+def connor_pairs(difference: float, discordance: float, alpha: float = 0.05, power: float = 0.8) -> float:
+    """Pairs McNemar's test needs to find a true paired difference delta with probability `power` at level
+    `alpha` when a share psi of the pairs is discordant (Connor 1987, Biometrics 43:207):
+
+        n = (z_{1 - alpha/2} sqrt(psi) + z_{power} sqrt(psi - delta^2))^2 / delta^2,
+
+    with psi = max(discordance, delta): a difference delta needs at least a share delta of discordant
+    pairs (all of them won by one side), so a lower observed discordance cannot make it cheaper."""
+    if not 0 < difference <= 1:
+        raise RivernavError(f"difference must lie in (0, 1] (a fraction, 0.05 = 5 points), got {difference!r}")
+    if not 0 <= discordance <= 1:
+        raise RivernavError(f"discordance must be a share of the pairs in [0, 1], got {discordance!r}")
+    _check_level("alpha", alpha)
+    _check_level("power", power)
+    psi = max(discordance, difference)
+    z_a, z_b = NormalDist().inv_cdf(1 - alpha / 2), NormalDist().inv_cdf(power)
+    return (z_a * math.sqrt(psi) + z_b * math.sqrt(psi - difference**2)) ** 2 / difference**2
+
+
+def paired_resolvable_difference(discordant: int, n: int, alpha: float = 0.05, power: float = 0.8) -> float:
+    """The smallest paired difference delta that n pairs with `discordant` of them discordant resolve:
+    `connor_pairs`(delta, discordant / n) = n solved for delta (its pairs fall as delta grows). Where the
+    answer is at most psi = discordant / n, that is Connor's formula solved in closed form,
+
+        delta = sqrt(psi) (z_a sqrt(n) + z_b sqrt(n - z_a^2 + z_b^2)) / (n + z_b^2),
+
+    z_a = z_{1 - alpha/2}, z_b = z_{power}; else (few discordant pairs, none at all included) psi = delta.
+    Fewer pairs than McNemar's exact test needs to reach `alpha` at all (k with 2 / 2^k < alpha: 6 at 5 %)
+    resolve no difference: inf."""
+    if not (is_count(n, least=1) and is_count(discordant) and discordant <= n):
+        raise RivernavError(f"need n >= 1 pairs and 0 <= discordant <= n, got discordant={discordant!r}, n={n!r}")
+    _check_level("alpha", alpha)
+    if n <= math.log2(2 / alpha):  # even n pairs all won by one side give p = 2 / 2^n >= alpha
+        return math.inf
+    psi = discordant / n
+
+    def excess(delta):
+        return connor_pairs(delta, psi, alpha, power) - n
+
+    return float(brentq(excess, 1e-9, 1.0, xtol=1e-12))
+
+
+def paired_episodes(discordance: float, difference: float, alpha: float = 0.05, power: float = 0.8) -> int:
+    """Pairs (episodes per navigator, on shared seeds) for `paired_resolvable_difference` to reach
+    `difference` at a discordant share `discordance`: `connor_pairs`, rounded up."""
+    return math.ceil(connor_pairs(difference, discordance, alpha, power) - 1e-9)
+
+
+def _paired_outcomes(group: pd.DataFrame, a: str, b: str, where: str) -> pd.DataFrame:
+    """Per seed, a's and b's success (columns a, b), from one group's rows; one RivernavError if the
+    navigators did not sail the same seeds once each."""
+    sides = {name: group[group.navigator == name] for name in (a, b)}
+    for name, rows in sides.items():
+        repeated = sorted(set(rows.seed[rows.seed.duplicated()]))
+        if repeated:
+            raise RivernavError(f"navigator {name!r} sails seed(s) {repeated[:5]} more than once{where}; add the "
+                                f"setting that tells those episodes apart to `by`")
+    seeds = [set(rows.seed) for rows in sides.values()]
+    if seeds[0] != seeds[1]:
+        odd = sorted(seeds[0] ^ seeds[1])
+        raise RivernavError(f"{a!r} and {b!r} did not sail the same seeds{where} ({len(odd)} seed(s) only one has, "
+                            f"e.g. {odd[:5]}); pair navigators from one sweep (same episodes), or compare them "
+                            f"unpaired with compare_navigators")
+    return pd.DataFrame({name: rows.set_index("seed").success.astype(bool) for name, rows in sides.items()})
+
+
+def compare_paired(table: pd.DataFrame, by: list[str], a: str = "hybrid", b: str = "planner-only",
+                   alpha: float = 0.05, power: float = 0.8) -> pd.DataFrame:
+    """One row per cell of `by`, a against b on the seeds both sailed (rows paired by `seed`): both success
+    rates, `pairs`, `a_only` and `b_only` (seeds only a, or only b, succeeded on), the difference
+    (a_only - b_only) / pairs, McNemar's exact `p_value`, its 95 % interval `diff_lo`, `diff_hi`
+    (`paired_interval`) and `resolvable`, the smallest difference these pairs resolve at their
+    discordance (`paired_resolvable_difference`, at `alpha` and `power`). Decides no verdict."""
+    for column in ("navigator", "seed", "success", *by):
+        if column not in table:
+            raise RivernavError(f"a paired comparison needs a {column!r} column; give a sweep table (run_sweep)")
+    for name in (a, b):
+        if name not in set(table.navigator):
+            raise RivernavError(f"navigator {name!r} is not in the table; it has {sorted(set(table.navigator))}")
+    rows = []
+    for key, group in table[table.navigator.isin([a, b])].groupby(by, sort=False):
+        key = key if isinstance(key, tuple) else (key,)
+        if group.navigator.nunique() < 2:
+            continue
+        where = " in " + ", ".join(f"{k}={v!r}" for k, v in zip(by, key))
+        pairs = _paired_outcomes(group, a, b, where)
+        wins_a, wins_b = pairs[a], pairs[b]
+        both, a_only = int((wins_a & wins_b).sum()), int((wins_a & ~wins_b).sum())
+        b_only, neither = int((~wins_a & wins_b).sum()), int((~wins_a & ~wins_b).sum())
+        n = len(pairs)
+        lo, hi = paired_interval(both, a_only, b_only, neither)
+        rows.append({**dict(zip(by, key)), a: wins_a.mean(), b: wins_b.mean(), "pairs": n, "a_only": a_only,
+                     "b_only": b_only, "difference": (a_only - b_only) / n, "p_value": mcnemar_exact(a_only, b_only),
+                     "diff_lo": lo, "diff_hi": hi,
+                     "resolvable": paired_resolvable_difference(a_only + b_only, n, alpha, power)})
+    return pd.DataFrame(rows)
 
 VERDICT_CODES = {"worse": -1, "tied": 0, "better": 1}
 
