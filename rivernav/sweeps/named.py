@@ -8,7 +8,9 @@ reproduce` (about 20 minutes on 2 idle local workers at ~3.5 CPU s per episode);
 its regimes at 2 episodes per cell, the CI size of the same notebook cells. "claims-large": the three
 dense regimes in which `claims` found the widest gaps, for the hybrid, the paper's two halves and the
 planner behind the hybrid's shield, at 100 episodes per cell (1,200 episodes, about an hour on 2 idle local
-workers): enough to resolve the 15-20 point gaps `claims` could not. "paper": the difficulty grid
+workers): enough to resolve the 15-20 point gaps `claims` could not. "claims-5pt": the paper's two regimes
+(`PAPER_REGIMES`) for the same four navigators at 500 episodes per cell (4,000 episodes), enough for the
+two-proportion test to resolve 5 points at the 90-100 % success they reach there. "paper": the difficulty grid
 of issue 13 (traffic speed 0.3-1.2x own speed, 5-40 vessels) for the three navigators, with enough
 episodes per cell to resolve a 5-point difference near 90 % success (two-proportion test at 95 % and
 80 % power: ~500 per arm); about 24,000 episodes, at 2-5 s each a job for a class cluster (`--scheduler`).
@@ -51,6 +53,9 @@ SWEEPS = {
     "claims-large": EpisodeSweep(
         "claims-large", grid={"navigator": ["hybrid", "planner-only", "DQN-only", "planner-shielded"]},
         regimes={k: CLAIM_REGIMES[k] for k in ("dense", "dense fast", "dense noisy")}, episodes=100, per_task=5),
+    "claims-5pt": EpisodeSweep(
+        "claims-5pt", grid={"navigator": ["hybrid", "planner-only", "DQN-only", "planner-shielded"]},
+        regimes={k: CLAIM_REGIMES[k] for k in PAPER_REGIMES}, episodes=500, per_task=10),
     "paper": EpisodeSweep(
         "paper", grid={"navigator": list(PAPER_NAVIGATORS), "obstacle_speed_ratio": [0.3, 0.6, 0.9, 1.2],
                        "n_obstacles": [5, 10, 20, 40]}, episodes=500, per_task=10),
