@@ -1,4 +1,5 @@
-"""Claim 3 on `claims` and `claims-large` together: the large sweep decides every pair it holds both sides of."""
+"""Claim 3 on `claims`, `claims-large` and `claims-5pt` together: the sweep with the most episodes in a pair's
+smaller arm decides every pair it holds both sides of."""
 
 from __future__ import annotations
 
@@ -104,3 +105,26 @@ def test_the_shipped_claims_table_combines_with_a_subset_of_itself():
     columns = ["regime", "other", "verdict", "difference", "p_value"]
     assert combined[columns].equals(alone[columns])  # the same episodes decide alike, whichever table holds them
     assert (combined.decided_by == "claims-large").sum() == 3 * 3
+
+
+def test_of_three_sweeps_the_one_with_the_most_episodes_per_arm_decides_each_pair():
+    small, large = small_table(), large_table()
+    huge = pd.DataFrame(regime("paper", {"hybrid": 500, "planner-only": 470, "DQN-only": 450}, 500)
+                        + regime("dense", {"hybrid": 475, "planner-only": 475}, 500))
+    combined = compare_combined(small, large, huge)
+    decided = {(r.regime, r.other): (r.decided_by, r.episodes_per_arm, r.verdict) for _, r in combined.iterrows()}
+    assert decided[("paper", "planner-only")] == ("claims-5pt", 500, "better")  # 100 % vs 94 % at 500 per arm
+    assert decided[("paper", "planner-shielded")] == ("claims", 20, "tied")  # only the small sweep has it
+    assert decided[("dense", "planner-only")] == ("claims-5pt", 500, "tied")  # 95 vs 95: overrides claims-large
+    assert decided[("dense", "DQN-only")] == ("claims-large", 100, "better")  # claims-5pt lacks DQN-only in dense
+    assert combined[["regime", "other"]].values.tolist() == compare_against(small, ["regime"])[
+        ["regime", "other"]].values.tolist()  # one row per pair, in the small sweep's order
+    equal = compare_combined(small, large, large.assign(), names=("claims", "first", "second"))
+    assert set(equal[equal.regime == "dense"].decided_by) == {"second"}  # as many episodes: the later one
+    reordered = compare_combined(small, huge, large, names=("claims", "claims-5pt", "claims-large"))
+    assert reordered.loc[(reordered.regime == "dense") & (reordered.other == "planner-only"), "decided_by"].item() \
+        == "claims-5pt"  # the most episodes decide, not the place in the list
+    skipped = compare_combined(small, None, huge)
+    assert set(skipped.decided_by) == {"claims", "claims-5pt"}  # an absent table is left out, names keep their places
+    with pytest.raises(RivernavError, match="name every table"):
+        compare_combined(small, large, huge, names=("a", "b"))

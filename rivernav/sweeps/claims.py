@@ -46,34 +46,49 @@ def paired_against(table: pd.DataFrame, by: list[str], a: str = "hybrid", others
     return pd.concat(parts, ignore_index=True)
 
 
-def compare_combined(small: pd.DataFrame, large: pd.DataFrame | None, by: str = "regime", a: str = "hybrid",
-                     names: tuple[str, str] = ("claims", "claims-large"), alpha: float = 0.05) -> pd.DataFrame:
-    """`compare_against(small, [by])`, with every (`by`, pair) that `large` holds both navigators of decided
-    by `large` instead: the rule for claim 3 on `claims-large` (benchmarks/results/claims_sweep.md).
+SWEEP_NAMES = ("claims", "claims-large", "claims-5pt")  # claim 3's sweeps, smallest first: `compare_combined`'s names
 
-    Two more columns: `decided_by` (the name in `names` of the sweep whose episodes decided the row) and
-    `episodes_per_arm` (that sweep's episodes in the row's smaller arm). A `by` value in both tables must
-    have the same settings in both (else a RivernavError: they would not be the same regime). With `large`
-    None, `small` decides every row.
+
+def compare_combined(small: pd.DataFrame, *larger: pd.DataFrame | None, by: str = "regime", a: str = "hybrid",
+                     names: tuple[str, ...] | None = None, alpha: float = 0.05) -> pd.DataFrame:
+    """`compare_against` on every sweep table, each (`by`, pair) decided by the table that holds both of its
+    navigators with the most episodes in the smaller arm (a tie: the later table): the rule for claim 3 on
+    `claims`, `claims-large` and `claims-5pt` (benchmarks/results/claims_sweep.md). Episodes of different
+    tables are not pooled.
+
+    `names` name the tables in order (default `SWEEP_NAMES`); a table given as None is left out. Two more
+    columns: `decided_by` (the deciding table's name) and `episodes_per_arm` (its episodes in the row's smaller
+    arm). Rows come in the first table's order, then any row only a later table has. A `by` value in two tables
+    must have the same settings in both (else a RivernavError: they would not be the same regime).
     """
-    tables = [(name, table) for name, table in zip(names, (small, large)) if table is not None]
+    names = tuple(names or SWEEP_NAMES)
+    if len(names) < 1 + len(larger):
+        raise RivernavError(f"{1 + len(larger)} tables but only the names {names}; name every table")
+    tables = [(name, table) for name, table in zip(names, (small, *larger)) if table is not None]
     for name, table in tables:
         if by not in table or a not in set(table.navigator):
             raise RivernavError(f"sweep table {name!r} needs a {by!r} column and navigator {a!r} in it; give the "
                                 f"table of `python -m rivernav sweep {name}`")
-    if large is not None:
-        _check_same_regimes(small, large, by, names)
-    parts = [compare_against(table, [by], a, alpha=alpha).assign(decided_by=name) for name, table in tables]
-    parts += [parts[0].iloc[:0]] * (2 - len(parts))
-    decided = {(r[by], r.other) for _, r in parts[1].iterrows()}
-    kept = parts[0][[(r[by], r.other) not in decided for _, r in parts[0].iterrows()]]
-    order: dict = {}  # the small sweep's row order, then any row only the large one has
-    for key in ((r[by], r.other) for part in parts for _, r in part.iterrows()):
-        order.setdefault(key, len(order))
-    combined = pd.concat([kept, parts[1]], ignore_index=True)
-    combined = combined.iloc[sorted(range(len(combined)), key=lambda i: order[(combined[by][i], combined.other[i])])]
-    arms = [min(r[f"{a}_n"], r[f"{r.other}_n"]) for _, r in combined.iterrows()]
-    return combined.assign(episodes_per_arm=[int(n) for n in arms]).reset_index(drop=True)
+    for k, (name, table) in enumerate(tables[1:], 1):
+        for other_name, other in tables[:k]:
+            _check_same_regimes(other, table, by, (other_name, name))
+    parts = [_with_arms(compare_against(table, [by], a, alpha=alpha), a).assign(decided_by=name)
+             for name, table in tables]
+    rows = pd.concat(parts, ignore_index=True)
+    keys = list(zip(rows[by], rows.other))
+    order = {key: i for i, key in enumerate(dict.fromkeys(keys))}  # first seen, first shown
+    deciding: dict = {}
+    for i, key in enumerate(keys):  # later tables come later, so `>=` lets a tie go to the later one
+        if key not in deciding or rows.episodes_per_arm[i] >= rows.episodes_per_arm[deciding[key]]:
+            deciding[key] = i
+    chosen = sorted(deciding.values(), key=lambda i: order[keys[i]])
+    return rows.iloc[chosen].reset_index(drop=True)
+
+
+def _with_arms(comparison: pd.DataFrame, a: str) -> pd.DataFrame:
+    """The comparison with `episodes_per_arm`: the episodes of each row's smaller arm."""
+    arms = [int(min(r[f"{a}_n"], r[f"{r.other}_n"])) for _, r in comparison.iterrows()]
+    return comparison.assign(episodes_per_arm=arms)
 
 
 def _setting(value) -> str:
