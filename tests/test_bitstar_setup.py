@@ -113,3 +113,26 @@ def test_sampler_without_a_generator_draws_its_probes_first_at_its_first_sample(
     np.testing.assert_array_equal(later._probe_cells, made_with._probe_cells)
     np.testing.assert_array_equal(later.prefilter(), made_with.prefilter())
     assert rng_a.bit_generator.state == rng_b.bit_generator.state
+
+
+@pytest.mark.parametrize("water", [1, 2, 5, 31, 32, 33, 100, 1500])
+def test_first_sample_draws_what_choice_then_the_sampling_round_draws(water):
+    """A sampler made without a generator draws its probe cells and first points from one `rng.integers` call
+    (`InformedSampler._first_sample`): the same probe cells, points and generator state as `rng.choice` for the
+    probes followed by the sampling round, over seeds, sample sizes, water areas and generator states (a 32-bit
+    half left over or not)."""
+    occ = np.ones((40, 40), bool)
+    occ.flat[np.random.default_rng(water).choice(occ.size, water, replace=False)] = False
+    grid = GridMap.from_array(occ, 10.0, name="specks")
+    free = grid.free_cells()
+    start = goal = tuple(grid.cell_to_world(np.array([divmod(int(free[0]), 40)]))[0])
+    for seed in range(40):
+        for n in (1, 7, 200):
+            rng_a, rng_b = np.random.default_rng(seed), np.random.default_rng(seed)
+            for rng in (rng_a, rng_b):  # a used stream: after an odd number of 32-bit draws, or none
+                rng.integers(0, 1000, size=seed % 3)
+            made_with = InformedSampler(grid, 0.0, LengthCost(), start, goal, rng_a)  # rng.choice, then the round
+            later = InformedSampler(grid, 0.0, LengthCost(), start, goal, None)
+            np.testing.assert_array_equal(later.sample(n, rng_b), made_with.sample(n, rng_a))
+            np.testing.assert_array_equal(later._probe_cells, made_with._probe_cells)
+            assert rng_a.bit_generator.state == rng_b.bit_generator.state

@@ -270,9 +270,15 @@ class LazyRows:
         # LengthCost's bound is np.hypot of the difference: computed in the same pass (the same libm hypot, the
         # same floats); any other cost's bounds come from its own `lower_bound`, both in one call.
         length = isinstance(cost, LengthCost) and cost.lower_bound_is_exact
-        (self.grid, self.knn, self.raw_idx, self.c_hat, self.c_plus_h, self.raw_dist, self.free, self.unchecked,
-         self.rows, self.cells, bounds, a, b) = _new_rows(X, k + 1, bitstar_knn.PER_CELL,
-                                                          float(problem.grid.resolution), length)
+        # The (n, k) tables unfilled, made by NumPy in three blocks (an array made inside compiled code costs a
+        # Python call of numba's to hand back, several times what `np.empty` costs).
+        shape = (n, k + 1)
+        self.knn, self.raw_idx = np.empty((2, *shape), np.int64)
+        self.c_hat, self.c_plus_h, self.raw_dist = np.empty((3, *shape))
+        self.free, self.unchecked = np.zeros((2, *shape), np.bool_)
+        self.rows, self.cells, bounds = np.zeros(n, np.bool_), np.empty((n, 2)), np.empty(2 * n)
+        a, b = np.empty((2, 0 if length else 2 * n, 2))
+        self.grid = _row_inputs(X, float(problem.grid.resolution), length, self.cells, bounds, a, b)
         self.base_cost = self.c_hat
         if not length:
             bounds = cost.lower_bound(a, b)  # to the goal, then from the start
@@ -287,15 +293,25 @@ class LazyRows:
         return self.rows[:, None] & (self.c_plus_h < np.inf)
 
 
-@njit(cache=True)
-def _new_rows(X, k, per_cell, resolution, length):
-    """`LazyRows`'s arrays in one compiled call: the bucket grid, the (n, k) tables (unfilled), the positions in
-    cell units (`GridMap.to_cell_coords`: X / resolution), and h^ (to the goal) then g^ (from the start) as
-    LengthCost gives them (`length`: hypot of b - a) or the point pairs to ask the cost for them."""
+def _row_inputs(X, resolution: float, length: bool, cells, bounds, a, b) -> bitstar_knn.Buckets:
+    """What `LazyRows`'s rows are filled from, in one compiled call (`_fill_inputs`) into arrays made here: the bucket
+    grid (returned), the positions in cell units (`GridMap.to_cell_coords`: X / resolution) into `cells`, and h^ (to
+    the goal) then g^ (from the start) into `bounds` as LengthCost gives them (`length`: hypot of b - a) or else
+    the point pairs to ask the cost for them into a and b."""
     n = len(X)
-    cells, bounds = np.empty((n, 2)), np.empty(2 * n)
-    m = 0 if length else 2 * n
-    a, b = np.empty((m, 2)), np.empty((m, 2))
+    order, start = np.empty((2, 2 * n + 8), np.int64)  # a grid of about n / PER_CELL cells has fewer than 2 n + 8
+    origin = np.empty(2)
+    side, nx, ny, slack = _fill_inputs(X, bitstar_knn.PER_CELL, resolution, length, cells, bounds, a, b, order, start,
+                                       origin)
+    if nx == 0:  # more cells than `start` holds (not expected, see above): the grid made by `build`
+        return bitstar_knn.build(X, bitstar_knn.PER_CELL)
+    return bitstar_knn.Buckets(X, order[:n], start[: nx * ny + 1], origin, side, nx, ny, slack)
+
+
+@njit(cache=True)
+def _fill_inputs(X, per_cell, resolution, length, cells, bounds, a, b, order, start, origin):
+    """`_row_inputs`'s compiled part; returns `bitstar_knn.build_into`'s (side, nx, ny, slack)."""
+    n = len(X)
     for i in range(n):
         cells[i, 0], cells[i, 1] = X[i, 0] / resolution, X[i, 1] / resolution
         if length:
@@ -303,16 +319,16 @@ def _new_rows(X, k, per_cell, resolution, length):
             bounds[n + i] = math.hypot(X[i, 0] - X[0, 0], X[i, 1] - X[0, 1])
         else:
             a[i], b[i], a[n + i], b[n + i] = X[i], X[1], X[0], X[i]
-    return (bitstar_knn.build(X, per_cell), np.empty((n, k), np.int64), np.empty((n, k), np.int64), np.empty((n, k)),
-            np.empty((n, k)), np.empty((n, k)), np.empty((n, k), np.bool_), np.zeros((n, k), np.bool_),
-            np.zeros(n, np.bool_), cells, bounds, a, b)
+    return bitstar_knn.build_into(X, per_cell, order, start, origin)
 
 
 def warm_up() -> None:
-    """Compile (first run on a machine) or load from numba's disk cache `_new_rows`, with exactly the argument
+    """Compile (first run on a machine) or load from numba's disk cache `_fill_inputs`, with exactly the argument
     types `LazyRows` passes."""
+    X = np.array([[0.5, 0.5], [1.5, 0.5]])
     for length in (False, True):
-        _new_rows(np.array([[0.5, 0.5], [1.5, 0.5]]), 2, bitstar_knn.PER_CELL, 1.0, length)
+        a, b = np.empty((2, 0 if length else 4, 2))
+        _row_inputs(X, 1.0, length, np.empty((2, 2)), np.empty(4), a, b)
 
 
 def rows_by_search(traits: CostTraits, cost) -> bool:

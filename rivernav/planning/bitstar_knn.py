@@ -45,8 +45,8 @@ class Buckets(NamedTuple):
 
 
 @njit(nogil=True, cache=True)
-def build(points, per_cell):
-    """The `Buckets` of `points` (n >= 1), with about `per_cell` points per cell over their bounding box."""
+def _box(points, per_cell):
+    """(x0, y0, width, height, side, nx, ny) of the grid over `points` (n >= 1), ~`per_cell` points per cell."""
     n = len(points)
     x0, x1, y0, y1 = points[0, 0], points[0, 0], points[0, 1], points[0, 1]
     for i in range(1, n):
@@ -60,8 +60,19 @@ def build(points, per_cell):
     if (wx / side) > n or (wy / side) > n:  # cap the cell count on extreme aspect ratios
         side = max(wx, wy) / n
         nx, ny = int(wx / side) + 1, int(wy / side) + 1
+    return x0, y0, wx, wy, side, nx, ny
+
+
+@njit(nogil=True, cache=True)
+def build_into(points, per_cell, order, start, origin):
+    """`build` into arrays the caller made: order (n,), start (at least nx * ny + 1; its first nx * ny + 1 are
+    the grid's), origin (2,); returns (side, nx, ny, slack), or nx = ny = 0 when `start` is too short."""
+    n = len(points)
+    x0, y0, wx, wy, side, nx, ny = _box(points, per_cell)
+    if nx * ny + 1 > len(start):
+        return side, 0, 0, 0.0
     cell = np.empty(n, np.int64)
-    start = np.zeros(nx * ny + 1, np.int64)
+    start[: nx * ny + 1] = 0
     for i in range(n):
         cx = min(int((points[i, 0] - x0) / side), nx - 1)
         cy = min(int((points[i, 1] - y0) / side), ny - 1)
@@ -69,13 +80,21 @@ def build(points, per_cell):
         start[cell[i] + 1] += 1
     for c in range(nx * ny):
         start[c + 1] += start[c]
-    order = np.empty(n, np.int64)
-    fill = start[:-1].copy()
+    fill = start[: nx * ny].copy()
     for i in range(n):
         order[fill[cell[i]]] = i
         fill[cell[i]] += 1
-    slack = 1e-9 * (abs(x0) + abs(y0) + wx + wy + side)
-    return Buckets(points, order, start, np.array([x0, y0]), side, nx, ny, slack)
+    origin[0], origin[1] = x0, y0
+    return side, nx, ny, 1e-9 * (abs(x0) + abs(y0) + wx + wy + side)
+
+
+@njit(nogil=True, cache=True)
+def build(points, per_cell):
+    """The `Buckets` of `points` (n >= 1), with about `per_cell` points per cell over their bounding box."""
+    _, _, _, _, _, nx, ny = _box(points, per_cell)
+    order, start, origin = np.empty(len(points), np.int64), np.empty(nx * ny + 1, np.int64), np.empty(2)
+    side, nx, ny, slack = build_into(points, per_cell, order, start, origin)
+    return Buckets(points, order, start, origin, side, nx, ny, slack)
 
 
 @njit(nogil=True, cache=True, inline="always")

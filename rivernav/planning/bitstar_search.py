@@ -94,39 +94,50 @@ class Heaps(NamedTuple):
     counts: np.ndarray  # int64 counters (VQ, EQ, POPPED, PEAK, LOG: connections made, NEW, STARTED)
 
 
+NEW_KEYS, NEW_FREE, EXPANDED, COUNTS = (Heaps._fields.index(f) for f in ("new_keys", "new_free", "expanded", "counts"))
+
+
 class CompiledQueues:
-    """One batch searched by `search_loop`; the attributes `bitstar.BITStar` reads of `SearchQueues`."""
+    """One batch searched by `search_loop`; the attributes `bitstar.BITStar` reads of `SearchQueues`.
+
+    The loop's arguments are kept as the plain tuples `search_plain` takes (`TreeArrays`, `BatchArrays` in three
+    parts, `Heaps`), made once per batch: the named tuples are made inside the compiled call.
+    """
 
     def __init__(self, tree, tables, turn_rate: float | None, turning: bool):
         self.tree, self.tables = tree, tables
         self.turning, self.turn_rate = turning, 0.0 if turn_rate is None else float(turn_rate)
         n, k = tables.knn.shape
         lazy = tables.unchecked.shape[0] > 0
-        first, nxt, prev, *heaps = new_heaps(tree.parent, n, k, lazy)
-        self.arrays = TreeArrays(tree.X, tree.g, tree.parent, tree.edge_cost, tree.edge_base, tree.expanded_before,
-                                 first, nxt, prev)
-        self.batch = BatchArrays(tables.knn, tables.c_hat, tables.c_plus_h, tables.free, tables.base_cost,
-                                 tables.h_hat, tables.unchecked, tables.ids, tables.cache.keys,
-                                 tables.cache.values, tables.cells, tables.blocked.flat, tables.blocked.h,
-                                 tables.blocked.w, *_row_fields(tables))
-        self.heaps = Heaps(*heaps)
-        self.expanded = self.heaps.expanded
-        self._plain = None
+        first, nxt, prev = links = np.empty((3, n), np.int64)
+        link_children(tree.parent, *links)
+        self.heaps = new_heaps(n, k, lazy)
+        self.counts, self.expanded = self.heaps[COUNTS], self.heaps[EXPANDED]
+        blocked, cache = tables.blocked, tables.cache
+        rows_head, grid, rows_tail = _row_fields(tables)
+        self._plain = ((tree.X, tree.g, tree.parent, tree.edge_cost, tree.edge_base, tree.expanded_before, first, nxt,
+                        prev),
+                       (tables.knn, tables.c_hat, tables.c_plus_h, tables.free, tables.base_cost, tables.h_hat,
+                        tables.unchecked, tables.ids, cache.keys, cache.values, tables.cells, blocked.flat, blocked.h,
+                        blocked.w) + rows_head, grid, rows_tail, self.heaps)
         self.first_queue = np.empty((0, 2, 2))
 
     @property
+    def batch(self) -> BatchArrays:
+        """The batch's arrays as the loop names them (made when asked for: tests, inspection)."""
+        _, head, grid, tail, _ = self._plain
+        return BatchArrays(*head, Buckets(*grid), *tail)
+
+    @property
     def popped(self) -> int:
-        return int(self.heaps.counts[POPPED])
+        return int(self.counts[POPPED])
 
     @property
     def queue_peak(self) -> int:
-        return int(self.heaps.counts[PEAK])
+        return int(self.counts[PEAK])
 
     def run(self, best: float, pops: int = PAUSE_POPS) -> int:
         """Search on until DONE, IMPROVED (g(goal) below `best`) or PAUSED (after `pops` pops); grows full arrays."""
-        if self._plain is None:  # the arguments as plain tuples, made once (see `search_plain`)
-            b = self.batch
-            self._plain = tuple(self.arrays), tuple(b[:GRID]), tuple(b.grid), tuple(b[GRID + 1:]), tuple(self.heaps)
         while True:
             status = search_plain(*self._plain, best, self.turning, self.turn_rate, pops)
             if status != GROW:
@@ -134,33 +145,35 @@ class CompiledQueues:
             self._grow()
 
     def _grow(self) -> None:
-        h, c = self.heaps, self.heaps.counts
-        n, k = self.batch.knn.shape
-        vq_f, vq_i = _room(h.vq_f, c[VQ], n + 1), _room(h.vq_i, c[VQ], n + 1)
-        eq_f, eq_i = _room(h.eq_f, c[EQ], k), _room(h.eq_i, c[EQ], k)
-        self.heaps = h._replace(vq_f=vq_f, vq_i=vq_i, eq_f=eq_f, eq_i=eq_i)
-        self._plain = self._plain[:4] + (tuple(self.heaps),)
+        vq_f, vq_i, eq_f, eq_i, *rest = self.heaps
+        c = self.counts
+        n, k = self.tables.knn.shape
+        vq_f, vq_i = _room(vq_f, c[VQ], n + 1), _room(vq_i, c[VQ], n + 1)
+        eq_f, eq_i = _room(eq_f, c[EQ], k), _room(eq_i, c[EQ], k)
+        self.heaps = (vq_f, vq_i, eq_f, eq_i, *rest)
+        self._plain = self._plain[:4] + (self.heaps,)
 
     def finish(self) -> tuple[np.ndarray, np.ndarray]:
         """After the batch: the tree told its parents changed (its children sets are rebuilt when asked for);
         (keys, results) of the lazily checked edges, for the cache."""
-        c = self.heaps.counts
+        c, new_keys, new_free = self.counts, self.heaps[NEW_KEYS], self.heaps[NEW_FREE]
         if c[LOG]:
             self.tree.children_changed()
-        return self.heaps.new_keys[: c[NEW]].copy(), self.heaps.new_free[: c[NEW]].copy()
+        return new_keys[: c[NEW]].copy(), new_free[: c[NEW]].copy()
 
 
-_NO_ROWS = (np.zeros(0, bool), np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0), np.int64),
-            Buckets(np.zeros((1, 2)), np.zeros(1, np.int64), np.zeros(2, np.int64), np.zeros(2), 1.0, 1, 1, 0.0),
-            np.inf, 1.0, np.inf)
+_NO_GRID = (np.zeros((1, 2)), np.zeros(1, np.int64), np.zeros(2, np.int64), np.zeros(2), 1.0, 1, 1, 0.0)
+_NO_ROWS = ((np.zeros(0, bool), np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0), np.int64)), _NO_GRID,
+            (np.inf, 1.0, np.inf))
 
 
 def _row_fields(tables) -> tuple:
-    """The `BatchArrays` fields of rows filled by the search (`LazyRows`), or placeholders (tables filled)."""
+    """The `BatchArrays` fields of rows filled by the search (`LazyRows`) as `search_plain` takes them (the fields
+    before the grid, the grid, the fields after), or placeholders (tables filled)."""
     if getattr(tables, "rows", None) is None:
         return _NO_ROWS
-    return (tables.rows, tables.g_hat, tables.raw_dist, tables.raw_idx, tables.grid, tables.best, tables.per_metre,
-            tables.upper)
+    return ((tables.rows, tables.g_hat, tables.raw_dist, tables.raw_idx), tuple(tables.grid),
+            (tables.best, tables.per_metre, tables.upper))
 
 
 def _room(a: np.ndarray, used: int, extra: int) -> np.ndarray:
@@ -172,26 +185,29 @@ def _room(a: np.ndarray, used: int, extra: int) -> np.ndarray:
     return out
 
 
-@njit(nogil=True, cache=True)
-def new_heaps(parent, n, k, lazy):
-    """The tree's child lists and the `Heaps` arrays of a batch over n states with k columns, in one call."""
-    first, nxt, prev = child_lists(parent)
+def new_heaps(n: int, k: int, lazy: bool) -> tuple:
+    """The `Heaps` arrays of a batch over n states with k columns (made by NumPy: an array made inside compiled
+    code costs a Python call of numba's to hand back, several times what `np.empty` costs)."""
     cap, log = 2 * n + 64, n * k if lazy else 0
-    return (first, nxt, prev, np.empty((cap, 2)), np.empty((cap, 1), np.int64), np.empty((4 * cap, 3)),
-            np.empty((4 * cap, 2), np.int64), np.empty(log, np.int64), np.empty(log, np.bool_), np.zeros(n, np.bool_),
-            np.zeros(7, np.int64))
+    return (np.empty((cap, 2)), np.empty((cap, 1), np.int64), np.empty((4 * cap, 3)), np.empty((4 * cap, 2), np.int64),
+            np.empty(log, np.int64), np.empty(log, np.bool_), np.zeros(n, np.bool_), np.zeros(7, np.int64))
+
+
+def child_lists(parent: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The tree's children as linked lists: (first child, next sibling, previous sibling) per state."""
+    links = np.empty((3, len(parent)), np.int64)
+    link_children(parent, *links)
+    return tuple(links)
 
 
 @njit(nogil=True, cache=True)
-def child_lists(parent):
-    """The tree's children as linked lists: (first child, next sibling, previous sibling) per state."""
-    n = len(parent)
-    first, nxt, prev = np.full(n, -1, np.int64), np.full(n, -1, np.int64), np.full(n, -1, np.int64)
-    for v in range(n):
+def link_children(parent, first, nxt, prev):
+    """Fill (first child, next sibling, previous sibling) per state (-1: none) from `parent`."""
+    first[:], nxt[:], prev[:] = -1, -1, -1
+    for v in range(len(parent)):
         p = parent[v]
         if p >= 0:
             _link(first, nxt, prev, p, v)
-    return first, nxt, prev
 
 
 @njit(nogil=True, cache=True, inline="always")
@@ -489,13 +505,13 @@ def warm_up() -> None:
     knn = np.array([[2, 1], [0, 2], [1, 0]], dtype=np.int64)
     c_hat = np.hypot(*(X[knn] - X[:, None, :]).transpose(2, 0, 1))
     h_hat = np.hypot(*(X - X[1]).T)
-    for lazy in (False, True):
-        new_heaps(np.full(3, -1, np.int64), 3, 2, lazy)
+    child_lists(np.full(3, -1, np.int64))
     for mode in ("known", "unchecked", "rows"):
         t = TreeArrays(X, np.array([0.0, np.inf, np.inf]), np.full(3, -1, np.int64), np.zeros(3), np.zeros(3),
                        np.zeros(3, bool), *child_lists(np.full(3, -1, np.int64)))
         unchecked = np.zeros((0, 0), bool) if mode == "known" else np.ones((3, 2), bool)
-        rows = _NO_ROWS
+        head, grid, tail = _NO_ROWS
+        rows = (*head, Buckets(*grid), *tail)
         if mode == "rows":
             rows = (np.zeros(3, bool), np.hypot(*(X - X[0]).T), np.empty((3, 2)), np.empty((3, 2), np.int64),
                     build(X, PER_CELL), np.inf, 1.0, np.inf)

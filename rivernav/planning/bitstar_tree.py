@@ -55,9 +55,14 @@ class Tree:
         """Append `points` as samples (not in the tree), with new stable ids."""
         points = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
         m = len(points)
-        (self.X, self.g, self.parent, self.edge_cost, self.edge_base, self.ids,
-         self.expanded_before) = _grown(self.X, self.g, self.parent, self.edge_cost, self.edge_base, self.ids,
-                                        self.expanded_before, points, self.next_id)
+        size = len(self.X) + m
+        # The new arrays are made here and filled by one compiled call: an array made inside compiled code costs a
+        # Python call of numba's to hand back, several times what `np.empty` costs.
+        grown = (np.empty((size, 2)), np.empty(size), np.empty(size, np.int64), np.empty(size), np.empty(size),
+                 np.empty(size, np.int64), np.empty(size, np.bool_))
+        _grow(self.X, self.g, self.parent, self.edge_cost, self.edge_base, self.ids, self.expanded_before, points,
+              self.next_id, *grown)
+        self.X, self.g, self.parent, self.edge_cost, self.edge_base, self.ids, self.expanded_before = grown
         if self._children is not None:
             self._children.extend(set() for _ in range(m))
         self.next_id += m
@@ -131,18 +136,16 @@ class Tree:
 
 
 @njit(cache=True)
-def _grown(X, g, parent, edge_cost, edge_base, ids, expanded, points, next_id):
-    """The tree's arrays with `points` appended as samples (ids from next_id), in one compiled call."""
+def _grow(X, g, parent, edge_cost, edge_base, ids, expanded, points, next_id, X2, g2, parent2, cost2, base2, ids2,
+          expanded2):
+    """Fill the tree's arrays grown by len(points) rows (X2, ...): the old rows, then `points` as samples (ids from
+    next_id), in one compiled call."""
     n, m = len(X), len(points)
-    size = n + m
-    X2, g2, parent2 = np.empty((size, 2)), np.empty(size), np.empty(size, np.int64)
-    cost2, base2, ids2, expanded2 = np.empty(size), np.empty(size), np.empty(size, np.int64), np.empty(size, np.bool_)
     X2[:n], g2[:n], parent2[:n], cost2[:n], base2[:n], ids2[:n], expanded2[:n] = (
         X, g, parent, edge_cost, edge_base, ids, expanded)
     X2[n:], g2[n:], parent2[n:], cost2[n:], base2[n:], expanded2[n:] = points, np.inf, -1, 0.0, 0.0, False
     for i in range(m):
         ids2[n + i] = next_id + i
-    return X2, g2, parent2, cost2, base2, ids2, expanded2
 
 
 def extract_path(X: np.ndarray, parent: np.ndarray, v: int) -> np.ndarray:

@@ -116,6 +116,8 @@ class InformedSampler:
 
     def sample(self, n: int, rng: np.random.Generator, c_best: float = np.inf) -> np.ndarray:
         """n points uniform over the informed free water (fewer only if that set is empty)."""
+        if self._probe_cells is None and not c_best < np.inf and n > 0:
+            return self._first_sample(n, rng)
         self.draw_probes(rng)
         cells = self.candidates(c_best)
         out: list[np.ndarray] = []
@@ -133,17 +135,44 @@ class InformedSampler:
             have += len(out[-1])
         return (out[0] if len(out) == 1 else np.concatenate(out)) if out else np.empty((0, 2))
 
+    def _first_sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """`sample` of n points with no solution yet, its probe cells not drawn: the same draws from the same stream.
+
+        `draw_probes`'s `rng.choice(len(cells), m, replace=False)` is NumPy's Floyd draw (the j-th of m values
+        bounded in [0, len(cells) - m + j], a repeat replaced by that bound) then a shuffle of the m (values bounded
+        in [0, i] for i = m - 1 .. 1), and the cell picks are values bounded in [0, len(cells) - 1]: all of them
+        bounded integers from the same 32-bit (or, above 2^32 cells, 64-bit) draws, so one `rng.integers` call with
+        those bounds draws them in the same order from the same stream (a test compares both ways over seeds and
+        sizes), and `probe_points` turns them into the probe cells and the jittered points in one compiled call.
+        """
+        cells = self.cells
+        m, draw = min(32, len(cells)), math.ceil(n / 1.0 * 1.1) + 8  # `sample`'s first round, acceptance 1
+        highs = np.empty(2 * m - 1 + draw, np.int64)  # arrays made by NumPy, filled by compiled calls (see `Tree`)
+        probe_highs(len(cells), m, highs)
+        bounded = rng.integers(0, highs)
+        h, w = self.grid.shape
+        self._probe_cells, pts = np.empty(m, np.int64), np.empty((draw, 2))
+        probe_points(cells, bounded, m, rng.random((draw, 2)), h, w, float(self.grid.resolution), self._probe_cells,
+                     pts)
+        return pts[:n]
+
     def _jittered(self, cells: np.ndarray, pick: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """A uniform point inside each picked flat-indexed cell, kept strictly inside it at the float edge."""
         h, w = self.grid.shape
         return jittered(cells, pick, rng.random((len(pick), 2)), h, w, float(self.grid.resolution))
 
 
-@njit(nogil=True, cache=True)
-def jittered(cells, pick, jitter, h, w, resolution):
+def jittered(cells, pick, jitter, h: int, w: int, resolution: float) -> np.ndarray:
     """(x, y) of each picked flat-indexed cell cells[pick[i]] (row-major, row 0 north) moved by jitter in
     [0, 1)^2 (x east, y south of the cell's north-west corner), strictly inside the cell at the float edge."""
     out = np.empty((len(pick), 2))
+    jitter_into(cells, pick, jitter, h, w, resolution, out)
+    return out
+
+
+@njit(nogil=True, cache=True)
+def jitter_into(cells, pick, jitter, h, w, resolution, out):
+    """`jittered` into `out`, compiled."""
     for i in range(len(pick)):
         cell = cells[pick[i]]
         row, col = cell // w, cell % w
@@ -151,10 +180,44 @@ def jittered(cells, pick, jitter, h, w, resolution):
         y = (h - row - jitter[i, 1]) * resolution
         out[i, 0] = min(x, (col + 1) * resolution * (1 - 1e-12))
         out[i, 1] = min(y, (h - row) * resolution * (1 - 1e-12))
-    return out
+
+
+@njit(nogil=True, cache=True)
+def probe_highs(cells, m, out):
+    """The exclusive upper bounds of `InformedSampler._first_sample`'s integers into `out`: m Floyd draws, m - 1
+    shuffle draws, then cell picks."""
+    for t in range(m):
+        out[t] = cells - m + t + 1
+    for t in range(m - 1):
+        out[m + t] = m - t
+    out[2 * m - 1 :] = cells
+
+
+@njit(nogil=True, cache=True)
+def probe_points(cells, bounded, m, jitter, h, w, resolution, probes, out):
+    """The m probe cells into `probes` and the jittered points into `out`, from `probe_highs`'s bounded integers:
+    NumPy's Floyd choice of m of len(cells) indices without replacement (a repeated value replaced by its bound)
+    and its shuffle (swap the i-th with the drawn one, i = m - 1 .. 1), then `jittered` of the picks that follow."""
+    pop, idx = len(cells), np.empty(m, np.int64)
+    for t in range(m):
+        val = bounded[t]
+        for s in range(t):
+            if idx[s] == val:
+                val = pop - m + t
+                break
+        idx[t] = val
+    for t in range(m - 1):
+        i, j = m - 1 - t, bounded[m + t]
+        idx[i], idx[j] = idx[j], idx[i]
+    for t in range(m):
+        probes[t] = cells[idx[t]]
+    jitter_into(cells, bounded[2 * m - 1 :], jitter, h, w, resolution, out)
 
 
 def warm_up() -> None:
-    """Compile (first run on a machine) or load from numba's disk cache `jittered`, with exactly the argument
-    types `InformedSampler` passes."""
-    jittered(np.arange(3), np.arange(3), np.zeros((3, 2)), 2, 2, 1.0)
+    """Compile (first run on a machine) or load from numba's disk cache `jittered` and the first sample's loops,
+    with exactly the argument types `InformedSampler` passes."""
+    cells, highs = np.arange(3), np.empty(6, np.int64)
+    jittered(cells, cells, np.zeros((3, 2)), 2, 2, 1.0)
+    probe_highs(len(cells), 2, highs)
+    probe_points(cells, highs - 1, 2, np.zeros((3, 2)), 2, 2, 1.0, np.empty(2, np.int64), np.empty((3, 2)))
