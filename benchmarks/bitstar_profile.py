@@ -31,6 +31,7 @@ PARTS = (  # (owner module or class path, attribute, label); nested parts are al
     ("sampling.InformedSampler", "__init__", "- informed sampler"),
     ("bitstar.BITStar", "_draw", "sampling (informed, from water cells)"),
     ("sampling.InformedSampler", "draw_probes", "- the sampler's probe cells (one rng.choice, at its first sample)"),
+    ("sampling.InformedSampler", "_first_sample", "- the first sample: probe cells and points from one integers call"),
     ("bitstar.BITStar", "_add_samples", "tree rows for the samples"),
     ("bitstar.BITStar", "_prune", "pruning"),
     ("bitstar_batch.LazyRows", "__init__", "rows filled by the search: bucket grid, arrays, h^ and g^"),

@@ -11,7 +11,7 @@ from rivernav.energy import LengthCost
 from rivernav.errors import RivernavError
 from rivernav.planning import BITStar, Budget, PlanningProblem, Status
 from rivernav.planning.meo_bitstar import MEOBITStar
-from rivernav.planning.sampling import InformedSampler
+from rivernav.planning.sampling import InformedSampler, first_draws
 
 MAPS = ("achao", "chonchi", "calbuco")
 
@@ -136,3 +136,18 @@ def test_first_sample_draws_what_choice_then_the_sampling_round_draws(water):
             np.testing.assert_array_equal(later.sample(n, rng_b), made_with.sample(n, rng_a))
             np.testing.assert_array_equal(later._probe_cells, made_with._probe_cells)
             assert rng_a.bit_generator.state == rng_b.bit_generator.state
+
+
+@pytest.mark.parametrize("cells", [33, 100, 234_699, 2**31 + 1, 3 * 2**30, 2**32 - 2])
+def test_first_draws_are_numpys_bounded_integers_from_the_same_stream(cells):
+    """`sampling.first_draws` (Lemire's method on one call's 32-bit draws, drawing more after rejections) gives
+    `rng.integers(0, highs)` for the first sample's bounds and leaves the generator where it leaves it; near
+    2^31 cells about half of the 32-bit draws are rejected, so the refills are exercised."""
+    for seed in range(60):
+        rng_a, rng_b = np.random.default_rng(seed), np.random.default_rng(seed)
+        for rng in (rng_a, rng_b):
+            rng.integers(0, 1000, size=seed % 3)
+        draw = 1 + seed % 50
+        highs = np.concatenate((np.arange(cells - 31, cells + 1), np.arange(32, 1, -1), np.full(draw, cells)))
+        np.testing.assert_array_equal(first_draws(rng_b, cells, draw), rng_a.integers(0, highs))
+        assert rng_a.bit_generator.state == rng_b.bit_generator.state

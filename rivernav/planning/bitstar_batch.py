@@ -14,6 +14,7 @@ from numba import njit
 from rivernav.energy import LengthCost
 from rivernav.planning import bitstar_knn
 from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass
+from rivernav.planning.bitstar_search import link_children
 
 # Rows of heavy batch work worth a parallel block of their own (our choice): 128 rows of k-NN queries or of
 # the edge pass are several times the work a pool thread spends waking and taking a block (figures in
@@ -278,7 +279,9 @@ class LazyRows:
         self.free, self.unchecked = np.zeros((2, *shape), np.bool_)
         self.rows, self.cells, bounds = np.zeros(n, np.bool_), np.empty((n, 2)), np.empty(2 * n)
         a, b = np.empty((2, 0 if length else 2 * n, 2))
-        self.grid = _row_inputs(X, float(problem.grid.resolution), length, self.cells, bounds, a, b)
+        self.links = np.empty((3, n), np.int64)  # the tree's child lists, for the search (`CompiledQueues`)
+        self.grid = _row_inputs(X, tree.parent, float(problem.grid.resolution), length, self.cells, bounds, a, b,
+                                self.links)
         self.base_cost = self.c_hat
         if not length:
             bounds = cost.lower_bound(a, b)  # to the goal, then from the start
@@ -293,24 +296,26 @@ class LazyRows:
         return self.rows[:, None] & (self.c_plus_h < np.inf)
 
 
-def _row_inputs(X, resolution: float, length: bool, cells, bounds, a, b) -> bitstar_knn.Buckets:
+def _row_inputs(X, parent, resolution: float, length: bool, cells, bounds, a, b, links) -> bitstar_knn.Buckets:
     """What `LazyRows`'s rows are filled from, in one compiled call (`_fill_inputs`) into arrays made here: the bucket
     grid (returned), the positions in cell units (`GridMap.to_cell_coords`: X / resolution) into `cells`, and h^ (to
     the goal) then g^ (from the start) into `bounds` as LengthCost gives them (`length`: hypot of b - a) or else
-    the point pairs to ask the cost for them into a and b."""
+    the point pairs to ask the cost for them into a and b; and, in the same call, the tree's child lists from
+    `parent` into `links` (`bitstar_search.link_children`: first child, next and previous sibling)."""
     n = len(X)
     order, start = np.empty((2, 2 * n + 8), np.int64)  # a grid of about n / PER_CELL cells has fewer than 2 n + 8
     origin = np.empty(2)
-    side, nx, ny, slack = _fill_inputs(X, bitstar_knn.PER_CELL, resolution, length, cells, bounds, a, b, order, start,
-                                       origin)
+    side, nx, ny, slack = _fill_inputs(X, parent, bitstar_knn.PER_CELL, resolution, length, cells, bounds, a, b,
+                                       order, start, origin, *links)
     if nx == 0:  # more cells than `start` holds (not expected, see above): the grid made by `build`
         return bitstar_knn.build(X, bitstar_knn.PER_CELL)
     return bitstar_knn.Buckets(X, order[:n], start[: nx * ny + 1], origin, side, nx, ny, slack)
 
 
 @njit(cache=True)
-def _fill_inputs(X, per_cell, resolution, length, cells, bounds, a, b, order, start, origin):
+def _fill_inputs(X, parent, per_cell, resolution, length, cells, bounds, a, b, order, start, origin, first, nxt, prev):
     """`_row_inputs`'s compiled part; returns `bitstar_knn.build_into`'s (side, nx, ny, slack)."""
+    link_children(parent, first, nxt, prev)
     n = len(X)
     for i in range(n):
         cells[i, 0], cells[i, 1] = X[i, 0] / resolution, X[i, 1] / resolution
@@ -328,7 +333,8 @@ def warm_up() -> None:
     X = np.array([[0.5, 0.5], [1.5, 0.5]])
     for length in (False, True):
         a, b = np.empty((2, 0 if length else 4, 2))
-        _row_inputs(X, 1.0, length, np.empty((2, 2)), np.empty(4), a, b)
+        _row_inputs(X, np.full(2, -1, np.int64), 1.0, length, np.empty((2, 2)), np.empty(4), a, b,
+                    np.empty((3, 2), np.int64))
 
 
 def rows_by_search(traits: CostTraits, cost) -> bool:

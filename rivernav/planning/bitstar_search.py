@@ -109,8 +109,13 @@ class CompiledQueues:
         self.turning, self.turn_rate = turning, 0.0 if turn_rate is None else float(turn_rate)
         n, k = tables.knn.shape
         lazy = tables.unchecked.shape[0] > 0
-        first, nxt, prev = links = np.empty((3, n), np.int64)
-        link_children(tree.parent, *links)
+        links = getattr(tables, "links", None)  # `LazyRows` fills the child lists in the call that makes its rows
+        if links is not None:
+            tables.links = None  # taken: a second search of these rows makes its own
+        else:
+            links = np.empty((3, n), np.int64)
+            link_children(tree.parent, *links)
+        first, nxt, prev = links
         self.heaps = new_heaps(n, k, lazy)
         self.counts, self.expanded = self.heaps[COUNTS], self.heaps[EXPANDED]
         blocked, cache = tables.blocked, tables.cache

@@ -138,21 +138,23 @@ class InformedSampler:
     def _first_sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """`sample` of n points with no solution yet, its probe cells not drawn: the same draws from the same stream.
 
-        `draw_probes`'s `rng.choice(len(cells), m, replace=False)` is NumPy's Floyd draw (the j-th of m values
-        bounded in [0, len(cells) - m + j], a repeat replaced by that bound) then a shuffle of the m (values bounded
-        in [0, i] for i = m - 1 .. 1), and the cell picks are values bounded in [0, len(cells) - 1]: all of them
-        bounded integers from the same 32-bit (or, above 2^32 cells, 64-bit) draws, so one `rng.integers` call with
-        those bounds draws them in the same order from the same stream (a test compares both ways over seeds and
-        sizes), and `probe_points` turns them into the probe cells and the jittered points in one compiled call.
+        `draw_probes`'s `rng.choice(len(cells), 32, replace=False)` is NumPy's Floyd draw (the t-th of 32 values
+        bounded in [0, len(cells) - 32 + t], a repeat replaced by that bound) then a shuffle of the 32 (values
+        bounded in [0, i] for i = 31 .. 1), and the points' cell picks are values bounded in [0, len(cells) - 1]:
+        all of them bounded integers made from the generator's 32-bit draws, in this order, so `first_draws` makes
+        them from one call's 32-bit draws, and `probe_points` turns them into the probe cells and the jittered
+        points (tests compare both ways over seeds, sizes and stream states). Up to 32 cells (a Floyd bound of 0
+        draws nothing) and from 2^32 - 1 cells (64-bit draws): `draw_probes` then the sampling round.
         """
         cells = self.cells
-        m, draw = min(32, len(cells)), math.ceil(n / 1.0 * 1.1) + 8  # `sample`'s first round, acceptance 1
-        highs = np.empty(2 * m - 1 + draw, np.int64)  # arrays made by NumPy, filled by compiled calls (see `Tree`)
-        probe_highs(len(cells), m, highs)
-        bounded = rng.integers(0, highs)
+        if not 32 < len(cells) < 2**32 - 1:
+            self.draw_probes(rng)
+            return self.sample(n, rng)
+        draw = math.ceil(n / 1.0 * 1.1) + 8  # `sample`'s first round, acceptance 1
+        bounded = first_draws(rng, len(cells), draw)
         h, w = self.grid.shape
-        self._probe_cells, pts = np.empty(m, np.int64), np.empty((draw, 2))
-        probe_points(cells, bounded, m, rng.random((draw, 2)), h, w, float(self.grid.resolution), self._probe_cells,
+        self._probe_cells, pts = np.empty(32, np.int64), np.empty((draw, 2))
+        probe_points(cells, bounded, 32, rng.random((draw, 2)), h, w, float(self.grid.resolution), self._probe_cells,
                      pts)
         return pts[:n]
 
@@ -182,20 +184,42 @@ def jitter_into(cells, pick, jitter, h, w, resolution, out):
         out[i, 1] = min(y, (h - row) * resolution * (1 - 1e-12))
 
 
+def first_draws(rng: np.random.Generator, cells: int, draw: int) -> np.ndarray:
+    """`rng.integers(0, highs)` for the first sample's bounds (32 < cells < 2^32 - 1): 32 Floyd draws bounded in
+    [0, cells - 32 + t], 31 shuffle draws in [0, i] for i = 31 .. 1, then `draw` cell picks in [0, cells - 1], from
+    the generator's 32-bit draws as NumPy makes them (Lemire's method: `bounded_from`). Each value takes one 32-bit
+    draw, and another for each rejection, so the draws made are never more than the values still missing."""
+    out = np.empty(63 + draw, np.int64)
+    done = 0
+    while done < len(out):
+        done = bounded_from(rng.integers(0, 2**32, size=len(out) - done, dtype=np.uint32), cells, done, out)
+    return out
+
+
 @njit(nogil=True, cache=True)
-def probe_highs(cells, m, out):
-    """The exclusive upper bounds of `InformedSampler._first_sample`'s integers into `out`: m Floyd draws, m - 1
-    shuffle draws, then cell picks."""
-    for t in range(m):
-        out[t] = cells - m + t + 1
-    for t in range(m - 1):
-        out[m + t] = m - t
-    out[2 * m - 1 :] = cells
+def bounded_from(raw, cells, done, out):
+    """Fill out[done:] with `first_draws`'s bounded values from the 32-bit draws `raw`, as NumPy's
+    `buffered_bounded_lemire_uint32` makes a value in [0, r]: x (r + 1) >> 32 for a draw x, drawing again while the
+    low 32 bits fall below 2^32 mod (r + 1). Returns how many values are filled when the draws run out."""
+    at, span = 0, np.uint64(1) << np.uint64(32)
+    for i in range(done, len(out)):
+        r = cells - 32 + i if i < 32 else 63 - i if i < 63 else cells - 1
+        excl = np.uint64(r + 1)
+        while True:
+            if at == len(raw):
+                return i
+            product = np.uint64(raw[at]) * excl
+            at += 1
+            low = product & (span - np.uint64(1))
+            if low >= excl or low >= (span - excl) % excl:
+                break
+        out[i] = np.int64(product >> np.uint64(32))
+    return len(out)
 
 
 @njit(nogil=True, cache=True)
 def probe_points(cells, bounded, m, jitter, h, w, resolution, probes, out):
-    """The m probe cells into `probes` and the jittered points into `out`, from `probe_highs`'s bounded integers:
+    """The m probe cells into `probes` and the jittered points into `out`, from `first_draws`'s bounded integers:
     NumPy's Floyd choice of m of len(cells) indices without replacement (a repeated value replaced by its bound)
     and its shuffle (swap the i-th with the drawn one, i = m - 1 .. 1), then `jittered` of the picks that follow."""
     pop, idx = len(cells), np.empty(m, np.int64)
@@ -217,7 +241,7 @@ def probe_points(cells, bounded, m, jitter, h, w, resolution, probes, out):
 def warm_up() -> None:
     """Compile (first run on a machine) or load from numba's disk cache `jittered` and the first sample's loops,
     with exactly the argument types `InformedSampler` passes."""
-    cells, highs = np.arange(3), np.empty(6, np.int64)
-    jittered(cells, cells, np.zeros((3, 2)), 2, 2, 1.0)
-    probe_highs(len(cells), 2, highs)
-    probe_points(cells, highs - 1, 2, np.zeros((3, 2)), 2, 2, 1.0, np.empty(2, np.int64), np.empty((3, 2)))
+    cells = np.arange(40)
+    jittered(cells, cells, np.zeros((40, 2)), 8, 5, 1.0)
+    bounded = first_draws(np.random.default_rng(0), len(cells), 3)
+    probe_points(cells, bounded, 32, np.zeros((3, 2)), 8, 5, 1.0, np.empty(32, np.int64), np.empty((3, 2)))
