@@ -373,7 +373,7 @@ class BITStar:
                 if status == DONE:
                     return True
                 if status == IMPROVED:
-                    self._improve(search, clock)
+                    self._improve(search, clock, queues.improved_path())
                 elif clock.exhausted():
                     return False
         for v in np.flatnonzero(search.tree.in_tree()):
@@ -407,15 +407,15 @@ class BITStar:
         if np.isfinite(g[1]) and g[1] < search.best.cost * (1 - 1e-12):
             self._improve(search, clock)
 
-    def _improve(self, search: _Search, clock: Stopwatch) -> None:
-        """The tree reached the goal more cheaply: keep that path, costed for now by g(goal).
+    def _improve(self, search: _Search, clock: Stopwatch, path: np.ndarray | None = None) -> None:
+        """The tree reached the goal more cheaply: keep that path (`path`, or the tree's), costed for now by g(goal).
 
         g(goal) is the sum of the tree's exact edge costs (turns included, kept exact by `Tree.propagate`), so
         it equals `cost.path_cost(path)` up to rounding; the protocol call itself is made once per batch in
         `_settle`, not at each of the hundreds of improvements a batch makes.
         """
         best = search.best
-        best.cost, best.path = float(search.tree.g[1]), search.tree.path_to(1)
+        best.cost, best.path = float(search.tree.g[1]), search.tree.path_to(1) if path is None else path
         best.settled = False
         now = search.elapsed + clock.elapsed()
         best.time_to_first = min(best.time_to_first, now)

@@ -35,7 +35,7 @@ from rivernav.planning.edge_cache import FREE, ID_BITS, EdgeCache, find
 DONE, IMPROVED, PAUSED, GROW = 0, 1, 2, 3  # why the loop returned
 PAUSE_POPS = 256  # edges popped between two clock checks (~0.05-0.2 ms of compiled search)
 # Slots of the counters array kept between calls
-VQ, EQ, POPPED, PEAK, LOG, NEW, STARTED = range(7)
+VQ, EQ, POPPED, PEAK, LOG, NEW, STARTED, PATH = range(8)
 
 
 class TreeArrays(NamedTuple):
@@ -91,10 +91,12 @@ class Heaps(NamedTuple):
     new_keys: np.ndarray  # (n k,) cache keys of lazily checked edges
     new_free: np.ndarray  # (n k,) their results
     expanded: np.ndarray  # (n,) expanded in this batch
-    counts: np.ndarray  # int64 counters (VQ, EQ, POPPED, PEAK, LOG: connections made, NEW, STARTED)
+    counts: np.ndarray  # int64 counters (VQ, EQ, POPPED, PEAK, LOG: connections made, NEW, STARTED, PATH)
+    path: np.ndarray  # (n,) at IMPROVED: the states from the start to the goal, counts[PATH] of them
 
 
-NEW_KEYS, NEW_FREE, EXPANDED, COUNTS = (Heaps._fields.index(f) for f in ("new_keys", "new_free", "expanded", "counts"))
+NEW_KEYS, NEW_FREE, EXPANDED, COUNTS, PATH_AT = (Heaps._fields.index(f) for f in
+                                                 ("new_keys", "new_free", "expanded", "counts", "path"))
 
 
 class CompiledQueues:
@@ -132,6 +134,11 @@ class CompiledQueues:
         """The batch's arrays as the loop names them (made when asked for: tests, inspection)."""
         _, head, grid, tail, _ = self._plain
         return BatchArrays(*head, Buckets(*grid), *tail)
+
+    def improved_path(self) -> np.ndarray:
+        """After `run` returned IMPROVED: the positions from the start to the goal (what `Tree.path_to(1)` gives),
+        from the path the loop wrote as it returned."""
+        return self.tree.X[self.heaps[PATH_AT][: self.counts[PATH]]]
 
     @property
     def popped(self) -> int:
@@ -195,7 +202,8 @@ def new_heaps(n: int, k: int, lazy: bool) -> tuple:
     code costs a Python call of numba's to hand back, several times what `np.empty` costs)."""
     cap, log = 2 * n + 64, n * k if lazy else 0
     return (np.empty((cap, 2)), np.empty((cap, 1), np.int64), np.empty((4 * cap, 3)), np.empty((4 * cap, 2), np.int64),
-            np.empty(log, np.int64), np.empty(log, np.bool_), np.zeros(n, np.bool_), np.zeros(7, np.int64))
+            np.empty(log, np.int64), np.empty(log, np.bool_), np.zeros(n, np.bool_), np.zeros(8, np.int64),
+            np.empty(n, np.int64))
 
 
 def child_lists(parent: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -487,8 +495,22 @@ def search_loop(t, b, hp, best, turning, rate, pops):
         c[POPPED] += 1
         _process_edge(t, b, hp, u, j, best, turning, rate)
         if t.g[1] < best * (1 - 1e-12):
+            _write_path(t.parent, hp.path, c)
             return IMPROVED
     return PAUSED
+
+
+@njit(nogil=True, cache=True)
+def _write_path(parent, path, c):
+    """The goal's path in the tree (state indices from the start to the goal) into path[:c[PATH]]."""
+    m, v = 1, 1
+    while parent[v] >= 0:
+        v, m = parent[v], m + 1
+    v = 1
+    for i in range(m - 1, -1, -1):
+        path[i] = v
+        v = parent[v]
+    c[PATH] = m
 
 
 GRID = BatchArrays._fields.index("grid")
@@ -526,7 +548,7 @@ def warm_up() -> None:
                         *rows)
         hp = Heaps(np.empty((16, 2)), np.empty((16, 1), np.int64), np.empty((16, 3)), np.empty((16, 2), np.int64),
                    np.empty(6, np.int64), np.empty(6, bool), np.zeros(3, bool),
-                   np.zeros(7, np.int64))
+                   np.zeros(8, np.int64), np.empty(3, np.int64))
         best = np.inf
         while search_loop(t, b, hp, best, mode == "unchecked", 0.5, 8) != DONE:
             best = t.g[1]
