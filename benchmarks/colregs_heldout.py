@@ -62,8 +62,9 @@ def done(path: Path, names) -> set[tuple[float, str]]:
     return {(sigma, i) for _, sigma, i in sailed if all((n, sigma, i) in sailed for n in names)}
 
 
-def run(set_name: str, sigmas, out: Path, workers: int, per_task: int, names=NAVIGATORS, every: int = 1) -> None:
-    specs = load_set(set_name)[::every]
+def run(set_name: str, sigmas, out: Path, workers: int, per_task: int, names=NAVIGATORS, every: int = 1,
+        families=()) -> None:
+    specs = [s for s in load_set(set_name) if not families or s.family.startswith(tuple(families))][::every]
     finished = done(out, names)
     todo = [(sigma, tuple(s.id for s in specs[i:i + per_task] if (sigma, s.id) not in finished))
             for sigma in sigmas for i in range(0, len(specs), per_task)]
@@ -137,6 +138,8 @@ def main(argv=None) -> int:
     parser.add_argument("--per-task", type=int, default=8)
     parser.add_argument("--navigators", nargs="+", default=list(NAVIGATORS), choices=NAVIGATORS)
     parser.add_argument("--every", type=int, default=1, help="sail every k-th encounter only (a quick look)")
+    parser.add_argument("--families", nargs="+", default=(), help="sail only the encounters whose family starts "
+                        "with one of these (e.g. generated imazu-speed)")
     parser.add_argument("--summary", type=Path, help="print the tables of an earlier run and stop")
     parser.add_argument("--ship", type=Path, help="with --summary: write its tables as CSV into this folder "
                         "(data/colregs/ for the kit's shipped results)")
@@ -146,7 +149,8 @@ def main(argv=None) -> int:
         if args.ship:
             ship(args.summary, args.ship)
         return 0
-    run(args.set, args.sigmas, args.out, args.workers, args.per_task, args.navigators, args.every)
+    run(args.set, args.sigmas, args.out, args.workers, args.per_task, args.navigators, args.every,
+        args.families)
     summary(args.out)
     return 0
 

@@ -141,10 +141,12 @@ def test_manoeuvre_separations_sail_each_course_change_forward():
     from rivernav.colregs_runs.navigation import manoeuvre_separations
 
     ahead, closing = np.array([[450.0, 0.0]]), np.array([[-2 * SPEED, 0.0]])  # head-on, body frame
-    sep, crossed = manoeuvre_separations(ahead, closing, SPEED, [0.0, -np.pi / 2], np.deg2rad(30), 5.0, 180.0)
+    sep, crossed, port = manoeuvre_separations(ahead, closing, SPEED, [0.0, -np.pi / 2, np.pi / 2],
+                                               np.deg2rad(30), 5.0, 180.0)
     assert sep[0, 0] == pytest.approx(0.0, abs=1e-6)  # holding on: they meet
-    assert sep[1, 0] > 150.0  # a quarter turn to starboard opens the pass
+    assert sep[1, 0] > 150.0 and sep[2, 0] > 150.0  # a quarter turn either way opens the pass
     assert not crossed.any()  # a head-on target's course line is never crossed ahead of it here
+    assert port[1, 0] and not port[2, 0]  # to starboard she passes on our port side (Rule 14), to port not
 
 
 def test_manoeuvre_separations_see_a_crossing_ahead_of_the_target():
@@ -152,7 +154,7 @@ def test_manoeuvre_separations_see_a_crossing_ahead_of_the_target():
 
     # A slow target 200 m to starboard, 100 m ahead, heading to our port side: holding course we pass its bow.
     position, relative = np.array([[100.0, -200.0]]), np.array([[-SPEED, 0.5]])
-    _, crossed = manoeuvre_separations(position, relative, SPEED, [0.0, np.pi / 2], np.deg2rad(30), 5.0, 180.0)
+    _, crossed, _ = manoeuvre_separations(position, relative, SPEED, [0.0, np.pi / 2], np.deg2rad(30), 5.0, 180.0)
     assert crossed[0, 0] and not crossed[1, 0]  # turning to sail beside it never crosses its course line
 
 
@@ -223,3 +225,39 @@ def test_a_vessel_out_of_sight_drops_its_duty():
     assert book.frozen == {7: HEAD_ON}
     book.update(targets_at(np.empty((0, 2)), np.empty((0, 2)), ids=np.array([], int)))
     assert book.frozen == {}
+
+
+def test_a_vessel_that_closes_again_keeps_the_class_it_had():
+    from rivernav.colregs_runs.duties import DutyBook
+
+    book = DutyBook(200.0, 150.0)
+    book.update(targets_at([[400.0, 0.0]], [[-2 * SPEED, 0.0]]), heading=0.3)
+    assert book.frozen == {0: HEAD_ON} and book.memory == {0: (HEAD_ON, 0.3)}
+    book.update(targets_at([[-200.0, 100.0]], [[-2 * SPEED, 0.0]]))  # past and clear: the duty ends
+    assert book.frozen == {} and book.memory == {0: (HEAD_ON, 0.3)}
+    # own ship turns back toward her: she is a risk again, seen now as crossing from port; the class stays head-on
+    book.update(targets_at([[-150.0, 150.0]], [[1.0, -1.5]]))
+    assert book.frozen == {0: HEAD_ON}
+
+
+def test_a_risk_seen_on_a_young_track_is_read_when_the_track_settles():
+    from rivernav.colregs import OVERTAKEN
+    from rivernav.colregs_runs.duties import DutyBook
+
+    book = DutyBook(200.0, 150.0)
+    overtaker = [[0.5, 0.0]]  # she comes up from astern half a metre a second faster
+    book.update(targets_at([[-450.0, 150.0]], overtaker, age=1))  # a pass 150 m off: a risk, class not read
+    assert book.frozen == {} and book.pending.tolist() == [True]
+    book.update(targets_at([[-440.0, 230.0]], overtaker, age=3))  # settled estimate: a pass 230 m off
+    assert book.frozen == {0: OVERTAKEN}  # Rule 7(a): the risk once seen is deemed to exist
+
+
+def test_no_port_turn_past_the_course_at_first_risk_while_a_head_on_vessel_closes():
+    policy = fusion()
+    obs = observation([0.0, 450.0], [0.0, -SPEED])
+    policy(obs)  # head-on: the class is frozen with own heading north
+    targets = policy.targets_of(obs)
+    limits = policy.encounter_limits(targets, np.pi / 2)
+    assert limits.tolist() == (ACTION_TURNS <= 0).tolist()  # starboard or hold only
+    turned = policy.encounter_limits(targets, np.pi / 2 - np.deg2rad(45))  # after a 45 deg starboard turn
+    assert turned.all()  # turning back to port toward the course at first risk is allowed

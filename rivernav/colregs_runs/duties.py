@@ -87,26 +87,46 @@ def current_classes(targets: Targets) -> np.ndarray:
 
 
 class DutyBook:
-    """Each vessel's frozen class while it is an encounter: `update` once per step, then read `duties`."""
+    """Each vessel's frozen class while it is an encounter: `update` once per step, then read `duties`.
+
+    Besides the duties in force (`frozen`), the book remembers every class it froze, with own ship's heading
+    at that moment, for as long as the vessel stays in sensor range (`memory`): the encounter is one until
+    the vessel is out of sight, so a vessel that closes again after its duty ended (own ship returning to
+    its route) takes up the class it had, never a new one read from the manoeuvre's geometry, and the
+    manoeuvre's geometric limits (no port turn past the course at first risk, no crossing ahead of her)
+    still hold while she is in sight."""
 
     def __init__(self, risk_distance: float, clear_distance: float):
         self.risk_distance, self.clear_distance = float(risk_distance), float(clear_distance)
         self.frozen: dict[int, str] = {}
+        self.memory: dict[int, tuple[str, float]] = {}  # vessel -> (class, own heading in rad when frozen)
+        self.suspect: set[int] = set()  # vessels seen on a risk of collision while their track was young
         self.pending = np.zeros(0, dtype=bool)
         self.at_risk = np.zeros(0, dtype=bool)  # this step's vessels still on a risk of collision
 
     def reset(self) -> None:
-        self.frozen, self.pending = {}, np.zeros(0, dtype=bool)
+        self.frozen, self.memory, self.suspect, self.pending = {}, {}, set(), np.zeros(0, dtype=bool)
 
-    def update(self, targets: Targets) -> np.ndarray:
+    def remembered(self, targets: Targets) -> tuple[np.ndarray, np.ndarray]:
+        """((K,) the class each sensed vessel was ever frozen to this encounter ("" for none), (K,) own heading
+        in rad when it was, NaN for none)."""
+        found = [self.memory.get(int(i), ("", np.nan)) for i in targets.ids]
+        return (np.array([k for k, _ in found], dtype=object), np.array([h for _, h in found], dtype=float))
+
+    def update(self, targets: Targets, heading: float = 0.0) -> np.ndarray:
         """(K,) the class each sensed vessel is held to this step ("" for none): frozen at its first risk of
-        collision once its track has settled, released once it is past and clear (or no longer sensed)."""
+        collision once its track has settled (or as remembered, if it was frozen before), released once it
+        is past and clear (or no longer sensed). `heading`: own ship's, rad, remembered with a new class."""
         dcpa, tcpa = cpa_tcpa(np.zeros(2), np.zeros(2), targets.positions, targets.velocities)
         distance = np.hypot(*targets.positions.T) if len(targets) else np.empty(0)
         settled = targets.age >= SETTLED_TRACK_STEPS
         risk = (tcpa > 0) & (dcpa < self.risk_distance)
         self.pending = risk & ~settled  # a risk whose class is not read yet: own ship should not act on a guess
-        risk &= settled
+        # Rule 7(a): a risk seen once is deemed to exist; a vessel on a risk while its track was young has its
+        # class read as soon as the track settles, even if the settled estimate puts the pass a little wider.
+        self.suspect = {int(i) for i in targets.ids[self.pending]} | (self.suspect & set(int(i) for i in targets.ids))
+        suspected = np.array([int(i) in self.suspect for i in targets.ids], dtype=bool)
+        risk = (risk | (suspected & (tcpa > 0))) & settled
         past = (tcpa <= 0) & (distance >= self.clear_distance)
         # Rule 13(d): an overtaking vessel keeps out of the way until finally past and clear: OVERTAKE_CLEAR m
         # ahead of the overtaken one along her course, so that turning back never crosses close ahead of her.
@@ -116,10 +136,16 @@ class DutyBook:
         now = current_classes(targets)
         seen = set(int(i) for i in targets.ids)
         self.frozen = {i: kind for i, kind in self.frozen.items() if i in seen}
+        self.memory = {i: kept for i, kept in self.memory.items() if i in seen}
         for k, vessel in enumerate(int(i) for i in targets.ids):
             if vessel in self.frozen and past[k] and (self.frozen[vessel] != OVERTAKING or abaft[k]):
                 del self.frozen[vessel]
+            elif vessel not in self.frozen and risk[k] and vessel in self.memory:
+                self.frozen[vessel] = self.memory[vessel][0]
             elif vessel not in self.frozen and risk[k] and now[k] in GIVE_WAY_CLASSES + STAND_ON_CLASSES:
                 self.frozen[vessel] = now[k]
+                self.memory[vessel] = (now[k], float(heading))
+            if vessel in self.frozen:
+                self.suspect.discard(vessel)
         self.at_risk = (tcpa > 0) & (dcpa < self.risk_distance)
         return np.array([self.frozen.get(int(i), "") for i in targets.ids], dtype=object)

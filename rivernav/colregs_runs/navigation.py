@@ -30,11 +30,13 @@ from __future__ import annotations
 import numpy as np
 
 from rivernav.colregs.cpa import cpa_tcpa
-from rivernav.colregs.encounters import GIVE_WAY, OVERTAKING, STAND_ON
+from rivernav.colregs.encounters import GIVE_WAY, HEAD_ON, OVERTAKEN, OVERTAKING, STAND_ON
 from rivernav.colregs_runs.duties import (
     GIVE_WAY_CLASSES,
     STAND_ON_CLASSES,
     DutyBook,
+    Targets,
+    current_classes,
     env_targets,
     observation_targets,
 )
@@ -86,21 +88,34 @@ ENTRY_DISTANCE = 200.0
 #: m. A vessel no longer closing and this far off is past and clear (Rule 13(d), 8(d)): its duty ends.
 #: Our choice: the risk distance.
 CLEAR_DISTANCE = 150.0
-#: m. Within this of the goal no new give-way manoeuvre starts: the last few steps are the goal's, and the
-#: vessel shield still keeps every pass safe. Our choice: twice the risk distance.
+#: deg. While a head-on or crossing stand-on vessel is in sight, own ship's heading stays within this of its
+#: course at first risk on the port side (Rules 14(a), 17(c): no alteration to port), short of the
+#: compliance protocol's 5 deg so that a current's set or a shield's single step still reads as no port turn.
+PORT_LIMIT_DEG = 4.0
+#: deg. Acting in extremis (Rule 17(b)), the stand-on vessel turns at most this far to starboard of its
+#: course at first risk. Our choice: a right angle and a half, away from the vessel but short of a round turn.
+MAX_EXTREMIS_TURN_DEG = 135.0
+#: m, s. A stand-on vessel beyond STAND_ON_RANGE keeps course and speed unless holding on brings any other
+#: vessel within the safe radius (the env's 50 m) within the vessel shield's horizon (60 s): the hybrid's
+#: shield, which looks at every vessel alike, would otherwise veto holding on for the give-way vessel itself.
+HOLD_PASS, HOLD_HORIZON = 50.0, 60.0
+#: m. Within this of the goal no new give-way manoeuvre starts and no stand-on hold: the last few steps are
+#: the goal's, and the vessel shield still keeps every pass safe. Our choice: twice the risk distance.
 GOAL_APPROACH = 300.0
 
 
 def manoeuvre_separations(position, velocity, own_speed: float, changes, max_turn: float, dt: float,
-                          horizon: float) -> tuple[np.ndarray, np.ndarray]:
-    """Sail each candidate course change forward: (separations (C, K) m, crossed ahead (C, K) bool).
+                          horizon: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sail each candidate course change forward: (separations (C, K) m, crossed ahead (C, K) bool, passed
+    to port (C, K) bool).
 
     Body frame (own ship at the origin, bow along +x), observed vessels at `position` (K, 2) m with
     relative `velocity` (K, 2) m/s (target minus own, own sailing `own_speed` along the bow). Own ship
     turns toward each of `changes` (C,) rad (CCW positive) at most `max_turn` rad a step, then holds it,
     each step `dt` s over `horizon` s; the targets hold their velocities. Separations are the closest
     approach to each target; crossed ahead, whether own ship crossed a target's course line in front of
-    its bow (Rule 15).
+    its bow (Rule 15); passed to port, whether the target is on own ship's port side at the closest
+    approach (Rule 14: head-on vessels pass port to port).
     """
     changes = np.asarray(changes, dtype=float)
     position, velocity = np.asarray(position, float), np.asarray(velocity, float)
@@ -113,13 +128,19 @@ def manoeuvre_separations(position, velocity, own_speed: float, changes, max_tur
     t = np.arange(n + 1) * dt
     targets = position[None] + t[:, None, None] * ground[None]  # (n+1, K, 2)
     rel = own[:, :, None, :] - targets[None]  # (C, n+1, K, 2): own ship seen from each target
-    separations = np.hypot(rel[..., 0], rel[..., 1]).min(axis=1)
+    distance = np.hypot(rel[..., 0], rel[..., 1])  # (C, n+1, K)
+    separations = distance.min(axis=1)
+    closest = distance.argmin(axis=1)  # (C, K) the step of the closest approach
+    bow = np.concatenate((np.zeros((len(changes), 1)), heading), axis=1)  # (C, n+1) own heading, body frame
+    at = np.take_along_axis(rel, closest[:, None, :, None], axis=1)[:, 0]  # (C, K, 2) own minus target
+    angle = np.take_along_axis(bow, closest, axis=1)  # (C, K)
+    port = np.cos(angle) * (-at[..., 1]) - np.sin(angle) * (-at[..., 0]) > 0  # target left of own bow
     course = ground / np.maximum(np.hypot(*ground.T), 1e-9)[:, None]  # (K, 2)
     side = np.sign(course[:, 0] * rel[..., 1] - course[:, 1] * rel[..., 0])  # (C, n+1, K)
     ahead = np.einsum("kj,cnkj->cnk", course, rel) > 0
     flips = (side[:, 1:] != side[:, :-1]) & (side[:, 1:] != 0) & (side[:, :-1] != 0)
     crossed = (flips & ahead[:, 1:] & ahead[:, :-1]).any(axis=1)
-    return separations, crossed
+    return separations, crossed, port
 
 
 class RuleAwareFusion:
@@ -153,6 +174,7 @@ class RuleAwareFusion:
         self.level = 0  # index into speed_levels: 0 = full speed
         self.look_ahead = self.horizon  # s, this step's: `horizon`, or longer for a slow give-way target
         self.last_rule = "none"  # which branch acted last: for tests and figures
+        self.heading_now = 0.0  # rad, own heading this step (env frame)
 
     def reset(self) -> None:
         """Forget the duties and a committed manoeuvre (a new episode)."""
@@ -180,25 +202,34 @@ class RuleAwareFusion:
 
     # ----- the give-way manoeuvre ---------------------------------------------------------------
     def separations(self, targets, duty, changes, speed_share: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-        """((C,) closest approach to any sensed vessel in m, (C,) whether own ship crosses ahead of a crossing
-        vessel it gives way to) for each course change sailed at `speed_share` of full speed over the look-ahead."""
+        """((C,) closest approach to any sensed vessel in m, (C,) whether the pass breaks a give-way duty's
+        geometry: crossing ahead of a crossing or an overtaken vessel (Rules 15, 13(d)) or passing a head-on
+        one with her on own starboard side (Rule 14)) for each course change sailed at `speed_share` of full
+        speed over the look-ahead."""
         changes = np.atleast_1d(np.asarray(changes, dtype=float))
         if not len(targets):
             return np.full(len(changes), np.inf), np.zeros(len(changes), dtype=bool)
         own = targets.own_velocity
         ground = targets.velocities + own  # each vessel's own velocity, body frame
-        speed = float(np.hypot(*own)) * speed_share
-        separation, crossed = manoeuvre_separations(targets.positions, ground - [speed, 0.0], speed, changes,
-                                                    self.max_turn, self.dt, self.look_ahead)
-        crossing = np.array([k == GIVE_WAY for k in duty], dtype=bool)
-        return separation.min(axis=1), (crossed & crossing).any(axis=1)
+        speed = self.full_ground_speed(own) * speed_share
+        separation, crossed, port = manoeuvre_separations(targets.positions, ground - [speed, 0.0], speed,
+                                                          changes, self.max_turn, self.dt, self.look_ahead)
+        keep_astern = np.array([k in (GIVE_WAY, OVERTAKING) for k in duty], dtype=bool)
+        head_on = np.array([k == HEAD_ON for k in duty], dtype=bool)
+        return separation.min(axis=1), ((crossed & keep_astern) | (~port & head_on)).any(axis=1)
+
+    def full_ground_speed(self, own_velocity) -> float:
+        """m/s over ground at full speed: the present ground speed over the present level's share (the service
+        speed when stopped), so that a vessel already slowed judges each level from full speed, not twice slowed."""
+        share = float(self.levels[self.level])
+        return float(np.hypot(*own_velocity)) / share if share > 0 else self.speed
 
     def clears(self, targets, duty, changes, speed_share: float = 1.0) -> np.ndarray:
         """(C,) bool: whether each course change, sailed at `speed_share` of full speed, passes every sensed
         vessel at `risk_distance` or more within the look-ahead, without crossing ahead of a crossing vessel
-        it gives way to (Rule 15)."""
-        separation, crossed_ahead = self.separations(targets, duty, changes, speed_share)
-        return (separation >= self.risk_distance) & ~crossed_ahead
+        it gives way to (Rules 15, 13) nor leaving a head-on one to starboard (Rule 14)."""
+        separation, breach = self.separations(targets, duty, changes, speed_share)
+        return (separation >= self.risk_distance) & ~breach
 
     def land_free(self, obs, changes, clearance: float = SEA_ROOM) -> np.ndarray:
         """(C,) bool: no land within `clearance` m along each course change (the two bracketing tentacles)."""
@@ -253,9 +284,12 @@ class RuleAwareFusion:
 
     def __call__(self, obs) -> int:
         targets = self.targets_of(obs)
-        duty = self.duties.update(targets)
-        safe = self.safe_actions(obs)
         heading = decode(obs, self.sensor_range, self.velocity_scale).heading
+        self.heading_now = heading
+        duty = self.duties.update(targets, heading)
+        shielded = self.safe_actions(obs)
+        limits = self.encounter_limits(targets, heading)
+        safe = shielded & limits if (shielded & limits).any() else shielded
         give_way = np.isin(duty, GIVE_WAY_CLASSES)
         _, tcpa = cpa_tcpa(np.zeros(2), np.zeros(2), targets.positions, targets.velocities)
         # A stand-on vessel holds on while the vessel it stood on for still closes to its CPA within
@@ -279,15 +313,68 @@ class RuleAwareFusion:
             for options in (safe & self.clears(targets, duty, self.turns), safe & (self.turns <= 0)):
                 if options.any():
                     return self.act("give-way: keep clear", self.choose(obs, options))
-        if stand_on.any():
+        if stand_on.any() and self.goal_distance(obs) >= GOAL_APPROACH:
             return self.stand_on(obs, targets, duty, stand_on, safe)
+        overtaken = self.overtaken_far(targets)
+        if overtaken.any() and self.goal_distance(obs) >= GOAL_APPROACH and \
+                self.hold_is_safe(obs, targets, duty, overtaken):
+            return self.act("stand-on: keep course and speed, being overtaken", self.hold)
         if held_on.any():  # passing: never turn toward a vessel we stood on for (Rule 17(c)) until it is clear
             options = safe & self.away_from(targets, duty, held_on)
             if options.any():
                 return self.act("stand-on: passing, no turn toward it", self.choose(obs, options))
         if self.duties.pending.any() and safe[self.hold]:
             return self.act("risk: hold course until the class is read", self.hold)
+        if not limits.all() and (shielded & limits).any():
+            return self.act("fusion within the encounter's limits", self.choose(obs, safe))
         return self.act("fusion", self.base(obs))
+
+    def encounter_limits(self, targets, heading: float) -> np.ndarray:
+        """(5,) bool: the headings the encounters in sight allow, every remembered one: no heading more than
+        PORT_LIMIT_DEG to port of the course at first risk of a head-on or crossing stand-on vessel still
+        closing (Rules 14(a), 17(c)), unless it turns back toward that course; no course that crosses ahead
+        of a crossing vessel own ship gave way to (Rule 15)."""
+        kinds, reference = self.duties.remembered(targets)
+        ok = np.ones(len(self.turns), dtype=bool)
+        if not len(targets):
+            return ok
+        limit = np.deg2rad(PORT_LIMIT_DEG)
+        _, tcpa = cpa_tcpa(np.zeros(2), np.zeros(2), targets.positions, targets.velocities)
+        for k in np.flatnonzero(np.isin(kinds, (HEAD_ON, STAND_ON)) & (tcpa > 0)):  # until the closest approach
+            port_now = float(np.angle(np.exp(1j * (heading - reference[k]))))
+            port_after = np.angle(np.exp(1j * (heading + self.turns - reference[k])))
+            ok &= (port_after <= limit) | (port_after <= port_now - 1e-9)
+        crossing = np.isin(kinds, (GIVE_WAY,))
+        if crossing.any():
+            _, breach = self.separations(targets, np.where(crossing, kinds, ""), self.turns)
+            ok &= ~breach
+        return ok
+
+    def overtaken_far(self, targets) -> np.ndarray:
+        """(K,) bool: vessels remembered as overtaking own ship, still abaft the beam and beyond STAND_ON_RANGE:
+        Rule 17(a)(i) holds while she comes up, however slowly she gains."""
+        kinds, _ = self.duties.remembered(targets)
+        distance = np.hypot(*targets.positions.T) if len(targets) else np.empty(0)
+        return (kinds == OVERTAKEN) & (targets.positions[:, 0] < 0) & (distance > STAND_ON_RANGE) \
+            if len(targets) else np.zeros(0, dtype=bool)
+
+    def hold_is_safe(self, obs, targets, duty, stand_on: np.ndarray) -> bool:
+        """Whether holding course and speed is clear of land (the land shield) and passes every vessel other
+        than the `stand_on` ones, and those that would be stand-on if their class were read now (the other is
+        the give-way vessel), at HOLD_PASS or more within HOLD_HORIZON."""
+        if self.base.land_range(obs)[self.hold] < self.base.land_stop:
+            return False
+        others = ~stand_on & ~np.isin(current_classes(targets), STAND_ON_CLASSES)  # the give-way ones' duty
+        if not others.any():
+            return True
+        subset = Targets(targets.ids[others], targets.positions[others], targets.velocities[others],
+                         targets.age[others], targets.own_velocity)
+        look, self.look_ahead = self.look_ahead, HOLD_HORIZON
+        try:
+            passes, _ = self.separations(subset, duty[others], [0.0], float(self.levels[self.level]))
+        finally:
+            self.look_ahead = look
+        return bool(passes[0] >= HOLD_PASS)
 
     def stand_on(self, obs, targets, duty, stand_on: np.ndarray, safe: np.ndarray) -> int:
         """Rule 17: keep course and speed (17(a)(i)) while every stand-on vessel is beyond STAND_ON_RANGE or
@@ -297,9 +384,16 @@ class RuleAwareFusion:
         distance = np.hypot(*targets.positions[stand_on].T).min()
         share = float(self.levels[self.level])
         holding, _ = self.separations(targets, duty, [0.0], share)
-        if safe[self.hold] and (distance > STAND_ON_RANGE or holding[0] >= EXTREMIS_PASS):
+        away = safe & self.away_from(targets, duty, stand_on) & self.within_round_turn(targets, self.heading_now)
+        if distance > STAND_ON_RANGE:
+            if self.hold_is_safe(obs, targets, duty, stand_on):
+                return self.act("stand-on: keep course and speed", self.hold)
+            if away.any():  # land or a third vessel: the safe heading nearest the course, at the same speed
+                return self.act("stand-on: nearest safe course", int(np.flatnonzero(away)[np.argmin(
+                    np.abs(self.turns[away]))]))
+        if safe[self.hold] and holding[0] >= EXTREMIS_PASS:
             return self.act("stand-on: keep course and speed", self.hold)
-        options = np.flatnonzero(safe & self.away_from(targets, duty, stand_on))
+        options = np.flatnonzero(away)
         if not len(options):
             return self.act("stand-on: shields", self.base(obs) % len(self.turns))
         best, best_level, best_pass = int(options[0]), self.level, -np.inf
@@ -310,6 +404,16 @@ class RuleAwareFusion:
                 best, best_level, best_pass = int(options[k]), level, float(passes[k])
         self.level = best_level
         return self.act("stand-on: in extremis", best)
+
+    def within_round_turn(self, targets, heading: float) -> np.ndarray:
+        """(5,) bool: the headings no more than MAX_EXTREMIS_TURN_DEG to starboard of own course at the first
+        risk of every remembered vessel: acting in extremis turns away, never round in a circle (a turn past
+        180 deg to starboard reads as one to port, toward the vessel on the port side)."""
+        _, reference = self.duties.remembered(targets)
+        ok = np.ones(len(self.turns), dtype=bool)
+        for ref in reference[np.isfinite(reference)]:
+            ok &= np.angle(np.exp(1j * (heading + self.turns - ref))) >= -np.deg2rad(MAX_EXTREMIS_TURN_DEG)
+        return ok
 
     def away_from(self, targets, duty, held_on: np.ndarray) -> np.ndarray:
         """(5,) bool: the headings that turn toward none of the `held_on` vessels: no port turn for a crossing
