@@ -235,9 +235,21 @@ def test_a_vessel_that_closes_again_keeps_the_class_it_had():
     assert book.frozen == {0: HEAD_ON} and book.memory == {0: (HEAD_ON, 0.3)}
     book.update(targets_at([[-200.0, 100.0]], [[-2 * SPEED, 0.0]]))  # past and clear: the duty ends
     assert book.frozen == {} and book.memory == {0: (HEAD_ON, 0.3)}
-    # own ship turns back toward her: she is a risk again, seen now as crossing from port; the class stays head-on
-    book.update(targets_at([[-150.0, 150.0]], [[1.0, -1.5]]))
+    # she is a risk again, seen now 18 deg on the starboard bow (a crossing read afresh); the class stays head-on
+    book.update(targets_at([[300.0, -100.0]], [[-2 * SPEED, 0.0]]))
     assert book.frozen == {0: HEAD_ON}
+
+
+def test_a_vessel_whose_course_swings_holds_no_class():
+    from rivernav.colregs_runs.duties import UNSTEADY_DEG, DutyBook
+
+    book = DutyBook(200.0, 150.0)
+    book.update(targets_at([[400.0, 0.0]], [[-2 * SPEED, 0.0]]))
+    assert book.frozen == {0: HEAD_ON}
+    swing = np.deg2rad(UNSTEADY_DEG + 10.0)  # her course over ground turns by more than the steady limit
+    ground = SPEED * np.array([-np.cos(swing), -np.sin(swing)])
+    book.update(targets_at([[380.0, 0.0]], [ground - [SPEED, 0.0]]))
+    assert book.frozen == {} and book.memory == {}
 
 
 def test_a_risk_seen_on_a_young_track_is_read_when_the_track_settles():

@@ -32,6 +32,15 @@ STAND_ON_CLASSES = (STAND_ON, OVERTAKEN)
 #: Steps a track must have lasted before its class is frozen: a track's first estimate is one raw noisy
 #: sample (rivernav.env.tracking), its third has been filtered twice. Our choice: 15 s at the env's 5 s.
 SETTLED_TRACK_STEPS = 3
+#: deg, steps. A vessel whose course over ground has swung by more than UNSTEADY_DEG within the last
+#: UNSTEADY_STEPS steps (60 s at the env's 5 s) holds no COLREG class: her intentions cannot be read from her
+#: course (Rule 7(b), (c): no assumptions on scanty information), so own ship keeps clear of her by the
+#: shields alone, as the hybrid does, and a duty already taken up toward her ends. Our choice: a vessel giving
+#: way alters 30-40 deg, a manoeuvring one up to 30 deg; traffic that re-draws its heading at random swings
+#: more than 60 deg two times in three.
+UNSTEADY_DEG, UNSTEADY_STEPS = 60.0, 12
+#: m/s. A vessel slower than this has no course to read steadiness from (a sensor's noise swings it).
+STEADY_SPEED = 0.5
 #: m. How far astern an overtaken vessel must be before the overtaking duty ends (Rule 13(d)). Our choice:
 #: 5 safe radii, beyond the 4 a compliance protocol asks before own ship may cross her bow.
 OVERTAKE_CLEAR = 250.0
@@ -101,11 +110,29 @@ class DutyBook:
         self.frozen: dict[int, str] = {}
         self.memory: dict[int, tuple[str, float]] = {}  # vessel -> (class, own heading in rad when frozen)
         self.suspect: set[int] = set()  # vessels seen on a risk of collision while their track was young
+        self.courses: dict[int, list[float]] = {}  # vessel -> its last UNSTEADY_STEPS courses over ground, rad
         self.pending = np.zeros(0, dtype=bool)
         self.at_risk = np.zeros(0, dtype=bool)  # this step's vessels still on a risk of collision
 
     def reset(self) -> None:
         self.frozen, self.memory, self.suspect, self.pending = {}, {}, set(), np.zeros(0, dtype=bool)
+        self.courses = {}
+
+    def unsteady(self, targets: Targets, heading: float) -> np.ndarray:
+        """(K,) bool: each vessel's course over ground (world frame: body course + own `heading`) has swung by
+        more than UNSTEADY_DEG over the last UNSTEADY_STEPS steps; records this step's courses."""
+        world = ground_courses(targets) + float(heading)
+        moving = np.hypot(*(targets.velocities + targets.own_velocity).T) >= STEADY_SPEED if len(targets) else []
+        seen = [int(i) for i in targets.ids]
+        self.courses = {i: c for i, c in self.courses.items() if i in seen}
+        swung = np.zeros(len(seen), dtype=bool)
+        for k, vessel in enumerate(seen):
+            history = self.courses.setdefault(vessel, [])
+            history.append(float(world[k]))
+            del history[:-UNSTEADY_STEPS]
+            gap = np.abs(np.angle(np.exp(1j * (np.asarray(history) - world[k]))))
+            swung[k] = moving[k] and gap.max() > np.deg2rad(UNSTEADY_DEG)
+        return swung
 
     def remembered(self, targets: Targets) -> tuple[np.ndarray, np.ndarray]:
         """((K,) the class each sensed vessel was ever frozen to this encounter ("" for none), (K,) own heading
@@ -120,7 +147,8 @@ class DutyBook:
         dcpa, tcpa = cpa_tcpa(np.zeros(2), np.zeros(2), targets.positions, targets.velocities)
         distance = np.hypot(*targets.positions.T) if len(targets) else np.empty(0)
         settled = targets.age >= SETTLED_TRACK_STEPS
-        risk = (tcpa > 0) & (dcpa < self.risk_distance)
+        swung = self.unsteady(targets, heading)
+        risk = (tcpa > 0) & (dcpa < self.risk_distance) & ~swung
         self.pending = risk & ~settled  # a risk whose class is not read yet: own ship should not act on a guess
         # Rule 7(a): a risk seen once is deemed to exist; a vessel on a risk while its track was young has its
         # class read as soon as the track settles, even if the settled estimate puts the pass a little wider.
@@ -134,9 +162,10 @@ class DutyBook:
         ahead_of_her = -(targets.positions[:, 0] * np.cos(course) + targets.positions[:, 1] * np.sin(course))
         abaft = ahead_of_her >= OVERTAKE_CLEAR
         now = current_classes(targets)
-        seen = set(int(i) for i in targets.ids)
+        seen = set(int(i) for i in targets.ids) - set(int(i) for i in targets.ids[swung])
         self.frozen = {i: kind for i, kind in self.frozen.items() if i in seen}
         self.memory = {i: kept for i, kept in self.memory.items() if i in seen}
+        self.suspect &= seen
         for k, vessel in enumerate(int(i) for i in targets.ids):
             if vessel in self.frozen and past[k] and (self.frozen[vessel] != OVERTAKING or abaft[k]):
                 del self.frozen[vessel]
