@@ -111,6 +111,9 @@ def ship(path: Path, folder: Path) -> None:
     import subprocess
 
     episodes, encounters = tables(path)
+    # One order whatever order the episodes finished in (a resumed or a per-navigator run appends differently).
+    episodes = episodes.sort_values(["navigator", "sigma", "id"], kind="stable")
+    encounters = encounters.sort_values(["navigator", "sigma", "id", "target"], kind="stable")
     set_name = str(episodes.set.iloc[0])
     folder.mkdir(parents=True, exist_ok=True)
     episodes.to_csv(folder / f"{set_name}_episodes.csv", index=False)
