@@ -26,26 +26,15 @@ def test_bars_follow_the_speed():
     assert "3.0 m/s" in fast.axes[0].get_title()
 
 
-def test_moving_the_slider_redraws_with_the_new_speed(monkeypatch):
-    import matplotlib.pyplot as plt
-
-    import rivernav.teaching.energy_speed as module
-
-    calls = []
-
-    def spy(vessel, speed, current, limits):
-        calls.append((speed, current, limits))
-        return plt.figure()
-
-    monkeypatch.setattr(module, "draw_speed_bars", spy)
+def test_moving_the_slider_redraws_with_the_new_speed():
     box = speed_widget(VesselModel(), current=0.5, speed=2.0, top_speed=4.0)
     slider, image = box.children[0].children[0], box.children[-1]
-    assert [c[:2] for c in calls] == [(2.0, 0.5)]  # the first bars are drawn at once, into the widget
-    first = image.value
-    assert bytes(first).startswith(b"\x89PNG")
+    first = bytes(image.value)
+    assert first.startswith(b"\x89PNG")  # the first bars are drawn at once, into the widget
     slider.value = 3.0
-    assert [c[:2] for c in calls] == [(2.0, 0.5), (3.0, 0.5)]
-    assert calls[0][2] == calls[1][2]  # one axis for every speed
+    assert bytes(image.value) != first
+    slider.value = 2.0
+    assert bytes(image.value) == first  # the same speed, the same picture (kept, not drawn again)
 
 
 def test_the_bars_sit_on_one_fixed_axis_that_holds_every_speed_of_the_slider():

@@ -13,12 +13,10 @@ the ellipse with foci s and g whose focal sum is c_best / lambda.
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass, field
 
 import numpy as np
 from matplotlib.collections import LineCollection
-from matplotlib.figure import Figure
 
 from rivernav.errors import RivernavError
 from rivernav.planning import BatchSnapshot, Budget, PlanningProblem, ReferenceBITStar
@@ -49,6 +47,7 @@ class BatchStepper:
     planner: str = "BIT* (reference)"
     per_metre: float | None = field(init=False)
     _focal_sums: np.ndarray | None = field(init=False, default=None, repr=False)  # lb(s, x) + lb(x, g), free cells
+    _live: dict = field(init=False, default_factory=dict, repr=False)  # (figsize, dpi) -> LiveBatches
 
     def __post_init__(self):
         self.per_metre = lower_bound_per_metre(self.problem.cost)
@@ -145,12 +144,11 @@ class BatchStepper:
         return informed_ellipse(start, goal, max(c_best / self.per_metre, straight * (1 + 1e-9)))
 
     def png(self, batch: int, figsize=(7.5, 6.0), dpi: int = 90) -> bytes:
-        """Batch `batch` drawn as PNG bytes (a figure outside pyplot, closed by the garbage collector)."""
-        fig = Figure(figsize=figsize)
-        self.draw(fig, batch)
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format="png", dpi=dpi)
-        return buffer.getvalue()
+        """Batch `batch` drawn as PNG bytes, in place on one live figure per size (`LiveBatches`), then cached."""
+        key = (tuple(figsize), int(dpi))
+        if key not in self._live:
+            self._live[key] = LiveBatches(self, figsize, dpi)
+        return self._live[key].png(batch)
 
     def widget(self, figsize=(7.5, 6.0)):
         """A slider over the recorded batches above an image of the chosen batch; moving it redraws the image.
@@ -169,6 +167,69 @@ class BatchStepper:
         slider.observe(redraw, names="value")
         display(widgets.VBox([slider, image]))
         return slider, image
+
+
+class LiveBatches:
+    """`BatchStepper.draw` for the slider, redrawn in place: the map, the endpoints and the axes drawn once;
+    the samples, tree, queue, informed sets, best path, legend and title set per batch; each batch's frame kept."""
+
+    def __init__(self, stepper: BatchStepper, figsize=(7.5, 6.0), dpi: int = 90, queue_edges: int = 60):
+        from rivernav.teaching.live_frames import FrameCache, LiveFrame
+
+        self.stepper, self.queue_edges, scale = stepper, queue_edges, 1e-3
+        self.live = LiveFrame(figsize, dpi)
+        ax = self.live.figure.add_subplot(1, 1, 1)
+        draw_map(ax, stepper.problem.grid, endpoints=False, km=True)
+        self.old, = ax.plot([], [], ".", ms=1.5, color="#9a9a9a", label="older samples")
+        self.new, = ax.plot([], [], ".", ms=2.5, color="#222222", label="this batch's samples")
+        self.tree = ax.add_collection(LineCollection([], colors="#1f77b4", lw=0.6, label="tree"))
+        self.queued = ax.add_collection(LineCollection([], colors="#ff7f0e", lw=1.4, label="best queued edges"))
+        self.before, = ax.plot([], [], ":", color="#777777", lw=1.0, label="previous batch's informed set")
+        self.outline, = ax.plot([], [], "k--", lw=1.2, label="informed set sampled")
+        self.path, = ax.plot([], [], color="#d62728", lw=1.8, label="best path")
+        start, goal = stepper.snapshots[0].foci
+        ax.plot(*(start * scale), "o", color="#2ca02c", ms=7, zorder=5)
+        ax.plot(*(goal * scale), "*", color="#d62728", ms=12, zorder=5)
+        left, right, bottom, top = stepper.problem.grid.extent
+        ax.set(xlim=(left * scale, right * scale), ylim=(bottom * scale, top * scale))
+        ax.set_title(f"{stepper.planner}, batch 1/{len(stepper)}: no solution yet\nsampled from 100 % of the water",
+                     fontsize=9)
+        legend = ax.legend(loc="lower left", fontsize=6, markerscale=3, framealpha=0.8)
+        self.title = ax.title
+        self.live.moving(self.old, self.new, self.tree, self.queued, self.before, self.outline, self.path,
+                         self.title, legend)
+        self.frames = FrameCache(self._draw)
+
+    def update(self, batch: int) -> None:
+        """Set every moving artist to batch `batch` (0-based), as `BatchStepper.draw` draws it."""
+        stepper, scale = self.stepper, 1e-3
+        snap = stepper.snapshot(batch)
+        old = snap.samples[~_rows_in(snap.samples, snap.new_samples)] if len(snap.new_samples) else snap.samples
+        self.old.set_data(*(old.reshape(-1, 2).T * scale))
+        self.new.set_data(*(snap.new_samples.reshape(-1, 2).T * scale))
+        self.tree.set_segments(snap.tree_edges * scale)
+        self.queued.set_segments(snap.queued_edges[:self.queue_edges] * scale)
+        outline = stepper._outline(snap.c_best_at_start)
+        before = stepper._outline(stepper.snapshots[batch - 1].c_best_at_start) if batch > 0 else None
+        shrunk = before is not None and snap.c_best_at_start < stepper.snapshots[batch - 1].c_best_at_start
+        for line, points in ((self.outline, outline), (self.before, before if shrunk else None)):
+            line.set_visible(points is not None)
+            if points is not None:
+                line.set_data(*(points.T * scale))
+        path = stepper.best_paths[batch]
+        self.path.set_data(*(np.asarray(path, float).reshape(-1, 2).T * scale))
+        best = f"best {snap.c_best:,.0f}" if np.isfinite(snap.c_best) else "no solution yet"
+        share = stepper.informed_fraction(batch)
+        self.title.set_text(f"{stepper.planner}, batch {batch + 1}/{len(stepper)}: {best}\nsampled from "
+                            f"{100 * share:.0f} % of the water")
+
+    def _draw(self, batch: int) -> bytes:
+        self.update(batch)
+        return self.live.png()
+
+    def png(self, batch: int) -> bytes:
+        self.stepper.snapshot(batch)  # a batch out of range is refused before any drawing
+        return self.frames(int(batch))
 
 
 def _rows_in(points: np.ndarray, subset: np.ndarray) -> np.ndarray:

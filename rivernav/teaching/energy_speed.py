@@ -53,13 +53,56 @@ def draw_speed_bars(vessel: VesselModel, speed: float, current: float, limits: t
     return fig
 
 
+class SpeedBars:
+    """`draw_speed_bars` redrawn in place for the slider: three bars on the fixed log axis of `energy_axis`,
+    their heights, labels and the title changed per speed, each speed's frame kept once drawn."""
+
+    def __init__(self, vessel: VesselModel, current: float, low: float = MIN_SPEED, high: float = 6.0):
+        from rivernav.teaching.live_frames import FrameCache, LiveFrame
+
+        self.vessel, self.current = vessel, float(current)
+        self.limits = energy_axis(vessel, current, low, high)
+        self.live = LiveFrame((6, 3))
+        ax = self.live.figure.add_subplot()
+        floor = self.limits[0]
+        self.bars = ax.bar(list(DIRECTIONS), [floor] * 3, bottom=floor, color=["C0", "C2", "C3"])
+        self.labels = [ax.annotate("", (x, floor), xytext=(0, 3), textcoords="offset points", ha="center",
+                                   va="bottom") for x in range(len(DIRECTIONS))]
+        ax.set_yscale("log")
+        ax.set_ylim(*self.limits)
+        ax.set(ylabel="MJ per km (log scale)", title="0.0 m/s through the water: power 0.00 kW")
+        self.live.figure.tight_layout()
+        self.live.moving(*self.bars, *self.labels, ax.title)
+        self.title = ax.title
+        self.frames = FrameCache(self._draw)
+
+    def update(self, speed: float) -> dict[str, float]:
+        """Set the bars, labels and title to `speed` (m/s); returns the MJ/km drawn."""
+        per_km = energy_per_km(self.vessel, speed, self.current)
+        floor = self.limits[0]
+        for bar, label, energy in zip(self.bars, self.labels, per_km.values()):
+            top = energy if np.isfinite(energy) else floor
+            bar.set_height(top - floor)
+            label.xy = (bar.get_x() + bar.get_width() / 2, top)
+            label.set_text(f"{energy:.2f}" if np.isfinite(energy) else "no headway")
+        self.title.set_text(f"{speed:.1f} m/s through the water: power {self.vessel.power(speed) / 1e3:.2f} kW")
+        return per_km
+
+    def _draw(self, speed: float) -> bytes:
+        self.update(speed)
+        return self.live.png()
+
+    def png(self, speed: float) -> bytes:
+        """The bars at `speed` as PNG bytes (drawn once per speed, then from the cache)."""
+        return self.frames(round(float(speed), 6))
+
+
 def speed_widget(vessel: VesselModel, current: float, speed: float, top_speed: float):
-    """A speed slider over `draw_speed_bars` on one fixed axis; the first bars are drawn at once."""
+    """A speed slider over `SpeedBars` (one fixed axis, redrawn in place); the first bars are drawn at once."""
     import ipywidgets as widgets
 
-    from rivernav.teaching.hybrid_widgets import live_image
+    from rivernav.teaching.live_frames import image_widget
 
-    limits = energy_axis(vessel, current, MIN_SPEED, top_speed)
+    bars = SpeedBars(vessel, current, MIN_SPEED, top_speed)
     slider = widgets.FloatSlider(value=speed, min=MIN_SPEED, max=top_speed, step=0.1, description="speed [m/s]")
-    return live_image(lambda speed: draw_speed_bars(vessel, speed, current, limits), {"speed": slider},
-                      note="move the slider: the bars are redrawn here, on a fixed axis")
+    return image_widget(bars.png, {"speed": slider}, note="move the slider: the bars are redrawn here, on a fixed axis")

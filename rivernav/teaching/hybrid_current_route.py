@@ -10,7 +10,7 @@ redraws without planning again.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -24,6 +24,10 @@ from rivernav.plotting import ROUTE_COLOURS, draw_path
 
 LAND_COLOUR = "#d8cba8"
 DIRECTIONS = ("with", "against")  # the current flows start -> goal ("with" the vessel) or goal -> start
+# The widget's current speeds, m/s (our choice: still water to 1.5 m/s, a fast inland river, in steps a student
+# can see the route move over; the notebook's own `mean_current` is added when it is not one of them).
+SLIDER_CURRENTS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5)
+QUIVER_SCALE = 12.0  # arrows of the fastest current span 1/12 of the axes (our choice: readable, not crowded)
 
 
 @dataclass(frozen=True)
@@ -56,11 +60,14 @@ class CurrentRouteExplorer:
         self.clearance = clearance
         self.start, self.goal = self.grid.default_start, self.grid.default_goal
         self._routes: dict[tuple[float, str], CurrentRoute] = {}
+        self.plans = 0  # planner runs so far (tests check that the widget's cached path plans nothing)
         self._length_path = self._plan(LengthCost(), BITStar)
+        self._live = None
 
     def _plan(self, cost, planner_class) -> np.ndarray:
         problem = PlanningProblem(self.grid, self.start, self.goal, cost=cost, clearance=self.clearance)
         planner = planner_class(seed=self.seed, batch_size=self.batch_size)
+        self.plans += 1
         result = planner.plan(problem, Budget(batches=self.n_batches, seconds=600.0))  # the cap only stops a stall
         if not result.solved:
             raise RivernavError(f"{planner.name} found no route on {self.grid.name!r} in {self.n_batches} batches; "
@@ -77,8 +84,14 @@ class CurrentRouteExplorer:
         return flow.scaled(-1.0) if direction == "against" and mean_current > 0 else flow
 
     def route(self, mean_current: float, direction: str = "with") -> CurrentRoute:
-        """The setting's routes, planned once and then taken from the cache."""
+        """The setting's routes, planned once and then taken from the cache (still water: one plan for both
+        directions, since the field is the same)."""
         key = (round(float(mean_current), 6), direction)
+        if key[0] == 0 and key not in self._routes and direction in DIRECTIONS:
+            still = self.route(0.0, "with" if direction == "against" else "against") if any(
+                k[0] == 0 for k in self._routes) else None
+            if still is not None:
+                self._routes[key] = replace(still, direction=direction)
         if key not in self._routes:
             flow = self.flow(mean_current, direction)
             energy = EnergyCost(flow)
@@ -91,6 +104,39 @@ class CurrentRouteExplorer:
     def cached(self) -> int:
         """How many settings have been planned so far."""
         return len(self._routes)
+
+    def precompute(self, currents=SLIDER_CURRENTS, directions=DIRECTIONS) -> int:
+        """Plan every setting of `currents` x `directions` now (each a fixed number of batches, so the same
+        setting is the same route on any machine); returns how many settings are cached."""
+        for current in currents:
+            for direction in directions:
+                self.route(current, direction)
+        return self.cached
+
+    def png(self, mean_current: float, direction: str = "with") -> bytes:
+        """One setting drawn in place (`LiveRoutes`) as PNG bytes; planned first only if not cached."""
+        if self._live is None:
+            self._live = LiveRoutes(self)
+        return self._live.png(mean_current, direction)
+
+    def widget(self, mean_current: float = 0.5, direction: str = "against"):
+        """A current slider and a direction toggle over the routes: every setting planned and drawn now, so a move
+        only shows a picture. First drawn at `mean_current`, `direction`."""
+        import ipywidgets as widgets
+
+        from rivernav.teaching.live_frames import image_widget
+
+        currents = tuple(sorted({*SLIDER_CURRENTS, round(float(mean_current), 6)}))
+        self.precompute(currents)
+        controls = {"mean_current": widgets.SelectionSlider(options=currents, value=round(float(mean_current), 6),
+                                                            description="current [m/s]"),
+                    "direction": widgets.ToggleButtons(options=list(DIRECTIONS), value=direction,
+                                                       description="flows")}
+        for current in currents:  # every frame drawn now too (a dozen settings): a move then only swaps pictures
+            for flows in DIRECTIONS:
+                self.png(current, flows)
+        return image_widget(self.png, controls, note="move a control: that setting's routes (planned when the "
+                                                      "cell ran) are drawn here")
 
     def draw(self, ax, route: CurrentRoute) -> None:
         """The current's speed on the water, both routes, and the energy saving in the title."""
@@ -122,6 +168,62 @@ class CurrentRouteExplorer:
         fig, ax = plt.subplots(figsize=(6.5, 6))
         self.draw(ax, route)
         return fig
+
+
+class LiveRoutes:
+    """`CurrentRouteExplorer.draw` on one figure redrawn in place: axes fixed to the map, the current's speed,
+    its arrows, both routes, the endpoints, legend and title set per setting; each setting's frame kept."""
+
+    def __init__(self, explorer: CurrentRouteExplorer):
+        from rivernav.teaching.live_frames import FrameCache, LiveFrame
+
+        self.explorer, grid = explorer, explorer.grid
+        self.live = LiveFrame((6.5, 6))
+        ax = self.live.figure.add_subplot()
+        extent = [e / 1e3 for e in grid.extent]
+        ax.set_facecolor(LAND_COLOUR)  # land cells are NaN, so the axes' colour shows through
+        self.speed = ax.imshow(np.zeros(grid.shape), extent=extent, origin="upper", cmap="Blues",
+                               interpolation="nearest", vmin=0.0, vmax=1.0)
+        step = max(grid.shape[0] // 14, 1)
+        rows, cols = np.mgrid[step // 2 : grid.shape[0] : step, step // 2 : grid.shape[1] : step]
+        water = ~grid.occupancy[rows, cols]
+        self.arrow_xy = grid.cell_to_world(np.column_stack((rows[water], cols[water])))
+        zeros = np.zeros(len(self.arrow_xy))
+        self.arrows = ax.quiver(*(self.arrow_xy / 1e3).T, zeros, zeros, color="0.35", scale=QUIVER_SCALE,
+                                width=0.004)
+        self.length, = ax.plot([], [], lw=2, color=ROUTE_COLOURS["length"], label="BIT* (shortest)")
+        self.energy, = ax.plot([], [], lw=2, color=ROUTE_COLOURS["energy"], label="MEO-BIT* (least energy)")
+        ends = [ax.plot(*(np.asarray(explorer.start) / 1e3), "o", color="k", ms=7, label="start")[0],
+                ax.plot(*(np.asarray(explorer.goal) / 1e3), "*", color="k", ms=11, label="goal")[0]]
+        ax.set(xlim=extent[:2], ylim=extent[2:], xlabel="x east [km]", ylabel="y north [km]")
+        ax.set_title("current 0.00 m/s with the vessel: 0.00 MJ, 0.0 % saved")
+        legend = ax.legend(loc="lower left", fontsize=8)
+        self.live.figure.tight_layout()
+        self.title = ax.title
+        self.live.moving(self.speed, self.arrows, self.length, self.energy, *ends, legend, self.title)
+        self.frames = FrameCache(self._draw)
+
+    def update(self, mean_current: float, direction: str) -> CurrentRoute:
+        """Set the moving artists to one setting (planned now if the explorer has not cached it)."""
+        route, grid = self.explorer.route(mean_current, direction), self.explorer.grid
+        fastest = max(route.flow.max_speed, 1e-9)
+        speed = np.hypot(route.flow.u, route.flow.v) / fastest  # the colour scale spans 0 to this field's fastest
+        self.speed.set_data(np.where(grid.occupancy, np.nan, speed))
+        self.arrows.set_visible(route.mean_current > 0)
+        if route.mean_current > 0:
+            self.arrows.set_UVC(*(route.flow.velocity(self.arrow_xy) / fastest).T)
+        self.length.set_data(*(route.length_path / 1e3).T)
+        self.energy.set_data(*(route.energy_path / 1e3).T)
+        self.title.set_text(f"current {route.mean_current:.2f} m/s {direction} the vessel: "
+                            f"{route.energy_J / 1e6:.2f} MJ, {route.saving:.1f} % saved")
+        return route
+
+    def _draw(self, key: tuple) -> bytes:
+        self.update(*key)
+        return self.live.png()
+
+    def png(self, mean_current: float, direction: str = "with") -> bytes:
+        return self.frames((round(float(mean_current), 6), direction))
 
 
 def informed_ellipse(start, goal, focal_limit: float, n: int = 200) -> np.ndarray:

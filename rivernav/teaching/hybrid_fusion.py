@@ -215,10 +215,13 @@ class RecordingNavigator(HybridNavigator):
         return new
 
 
-def pick_decision(nav: RecordingNavigator) -> int:
+def pick_decision(nav: RecordingNavigator, decisions: list[FusionDecision] | None = None) -> int:
     """The step whose fusion decision teaches most: a vessel-shielded heading and a fused action that is not the
-    greedy one first, then any shielded heading, then any fused action that is not greedy, else the first step."""
-    decisions = [explain(nav.fusion, obs) for obs in nav.recorder.observations]
+    greedy one first, then any shielded heading, then any fused action that is not greedy, else the first step.
+
+    `decisions`: every step's `explain`, if already taken apart (`LiveDecisions.decisions`)."""
+    if decisions is None:
+        decisions = [explain(nav.fusion, obs) for obs in nav.recorder.observations]
 
     def score(d: FusionDecision) -> tuple:
         return ((~d.shield_kept & d.land_kept).any() and d.chosen != d.greedy, (~d.shield_kept).any(),
@@ -259,6 +262,8 @@ class FusionReplay:
         self.env = env
         self.base = config if config is not None else HybridNavigator.from_agent(agent, env=env).config
         self._records: dict[tuple, object] = {}
+        self._plans: dict[tuple, object] = {}  # plan request -> route, shared by every setting's navigator
+        self.sailed = 0  # episodes sailed so far (tests check that a cached setting sails none)
 
     def config(self, q_margin: float, land_shield: bool, vessel_shield: bool):
         """The navigator config of a setting: the shields off set their stop distances to 0."""
@@ -278,11 +283,22 @@ class FusionReplay:
         """The episode's `EpisodeRecord` under a setting: sailed once, then from the cache."""
         key = self.key(q_margin, land_shield, vessel_shield)
         if key not in self._records:
-            nav = HybridNavigator.from_agent(self.agent, env=self.env, planner_factory=self.planner_factory,
-                                             config=self.config(q_margin, land_shield, vessel_shield))
+            nav = SharedPlanNavigator.from_agent(self.agent, env=self.env, planner_factory=self.planner_factory,
+                                                 config=self.config(q_margin, land_shield, vessel_shield))
+            nav.shared_plans = self._plans
             self._records[key] = nav.navigate(self.grid, self.start, self.goal, traffic=self.traffic, seed=self.seed,
                                               route=self.route)
+            self.sailed += 1
         return self._records[key]
+
+    def precompute(self, settings) -> int:
+        """Sail every (q_margin, land_shield, vessel_shield) of `settings` now; returns how many are cached.
+
+        The settings share their replans: a plan asked for with the same start, goal, blocked cells, budget and
+        seed is made once (the planner is seeded and counts its work, so it would give the same route again)."""
+        for setting in settings:
+            self.record(*setting)
+        return self.cached
 
     @property
     def cached(self) -> int:
@@ -311,6 +327,23 @@ class FusionReplay:
                      fontsize=10)
         ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
         return fig
+
+
+class SharedPlanNavigator(HybridNavigator):
+    """A HybridNavigator whose plans come from `shared_plans` (a dict it fills) when the same plan was asked
+    for before: same start, goal, blocked cells, budget, batches, seed and attempt give the same route."""
+
+    shared_plans: dict
+
+    def plan(self, grid, start, goal, budget=None, extra_land=None, batches=None, seed=0, attempt=0):
+        blocked = None if extra_land is None else np.packbits(extra_land).tobytes()
+        key = (grid.name, np.asarray(start, float).tobytes(), np.asarray(goal, float).tobytes(), blocked, budget,
+               batches, int(seed), int(attempt))
+        if key not in self.shared_plans:
+            self.shared_plans[key] = super().plan(grid, start, goal, budget, extra_land, batches, seed=seed,
+                                                  attempt=attempt)
+        route = self.shared_plans[key]
+        return None if route is None else route.copy()
 
 
 def decision_figure(nav: RecordingNavigator, step: int, label: str = ""):
