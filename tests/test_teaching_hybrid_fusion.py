@@ -153,3 +153,50 @@ def test_the_step_slider_callback_draws_any_recorded_step_and_refuses_others(sma
     plt.close(fig)
     with pytest.raises(RivernavError, match="step must be in"):
         decision_figure(nav, record.steps)
+
+
+def test_replays_share_their_plans_and_sail_exactly_as_a_plain_navigator(small):
+    from rivernav.teaching.hybrid_fusion_live import ReplayExplorer
+
+    env, grid, nav, route, traffic = small
+    replay = FusionReplay(IndifferentAgent(), grid, grid.default_start, grid.default_goal, 3, route, traffic=traffic,
+                          env=env, config=nav.config, planner_factory=AStar)
+    explorer = ReplayExplorer(replay, reference=(0.5, True, True), margins=(0.0, 100.0))
+    assert replay.sailed == replay.cached == 2 * 4 + 1  # every setting and the reference, sailed up front
+    plain = HybridNavigator.from_agent(IndifferentAgent(), planner_factory=AStar, env=env,
+                                       config=replay.config(0.0, False, True))
+    again = plain.navigate(grid, grid.default_start, grid.default_goal, traffic=traffic, seed=3, route=route)
+    np.testing.assert_array_equal(replay.record(0.0, False, True).trajectory, again.trajectory)  # shared plans
+    box = explorer.widget(0.0, False, False)
+    margin, land, vessel = box.children[0].children
+    image = box.children[-1]
+    first, drawn = bytes(image.value), explorer.frames.drawn
+    land.value = True
+    vessel.value = True
+    margin.value = 100.0
+    assert replay.sailed == 9 and explorer.frames.drawn == drawn + 3  # a move draws, it never sails
+    assert bytes(image.value) != first or replay.record(100.0, True, True).steps == replay.record(0.0).steps
+    np.testing.assert_allclose(explorer.track.get_xydata(), replay.record(100.0, True, True).trajectory / 1e3)
+
+
+def test_the_step_slider_draws_each_step_on_axes_fixed_over_the_episode(small):
+    from rivernav.teaching.hybrid_fusion_live import LiveDecisions
+
+    env, grid, nav, route, traffic = small
+    record = nav.navigate(grid, grid.default_start, grid.default_goal, traffic=traffic, seed=3, route=route)
+    live = LiveDecisions(nav, "test, ")
+    assert len(live) == record.steps
+    ax_q, ax_cpa = live.live.figure.axes
+    limits = [(ax.get_xlim(), ax.get_ylim()) for ax in (ax_q, ax_cpa)]
+    for step in (0, record.steps - 1):
+        live.png(step)
+        d = live.decisions[step]
+        np.testing.assert_allclose([b.get_y() + b.get_height() for b in live.bars], d.q)
+        assert live.cut.get_ydata()[0] == pytest.approx(d.threshold)
+        assert f"step {step}:" in live.q_title.get_text()
+    assert [(ax.get_xlim(), ax.get_ylim()) for ax in (ax_q, ax_cpa)] == limits
+    assert all(live.bottom <= min(d.q.min(), d.threshold) for d in live.decisions)
+    box = live.widget(1)
+    assert bytes(box.children[-1].value) == live.png(1)  # the first frame, at once
+    with pytest.raises(RivernavError, match="step must be in"):
+        live.png(record.steps)

@@ -193,6 +193,10 @@ def test_contrast_candidates_rank_seeds_by_how_differently_they_ended():
             ("dense", "planner-only", 9, "success"), ("dense", "DQN-only", 9, "land"),
             ("paper", "hybrid", 1, "success"), ("paper", "planner-only", 1, "vessel"), ("paper", "DQN-only", 1, "land")]
     table = pd.DataFrame(rows, columns=["regime", "navigator", "seed", "outcome"])
-    assert contrast_candidates(table, "dense") == [5, 9, 2]
+    assert contrast_candidates(table, "dense") == [5, 9, 2]  # most different first
+    table["steps"] = 100
+    table.loc[(table.seed == 5) & (table.navigator == "hybrid"), "steps"] = 400
+    table = pd.concat([table, table[table.seed == 5].assign(seed=7, steps=50)])
+    assert contrast_candidates(table, "dense")[:2] == [7, 5]  # among equals, the cheaper episode first
     with pytest.raises(RivernavError, match="regime"):
         contrast_candidates(table, "sparse")

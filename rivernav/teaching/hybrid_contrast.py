@@ -10,7 +10,7 @@ same seeds, same agent, same answer. `draw_contrast` puts the three tracks side 
 Sailing a seed costs three episodes and a plan, so the seeds are tried in a promising order:
 `contrast_candidates(table)` ranks the evaluation seeds of a shipped sweep table (`data/sweeps/claims.csv`,
 one row per navigator and episode) by how many different outcomes the navigators had there, all-different
-first, in seed order. The live search then confirms (or not) on today's code; it never trusts the table.
+first, the shortest episodes first among equals. The live search then confirms (or not) on today's code; it never trusts the table.
 """
 
 from __future__ import annotations
@@ -52,14 +52,16 @@ class Contrast:
 
 
 def contrast_candidates(table, regime: str = "dense", navigators=("hybrid", "planner-only", "DQN-only")) -> list[int]:
-    """Seeds of `table` (a sweep's rows: regime, navigator, seed, outcome) for `regime`, the most different
-    outcomes among `navigators` first, then by seed: the order in which `find_contrast` should try them."""
+    """Seeds of `table` (a sweep's rows: regime, navigator, seed, outcome, steps) for `regime`, the most different
+    outcomes among `navigators` first, then the fewest steps sailed in all (the cheapest to sail again), then by
+    seed: the order in which `find_contrast` should try them."""
     rows = table[(table["regime"] == regime) & table["navigator"].isin(list(navigators))]
     if rows.empty:
         raise RivernavError(f"the table has no rows of regime {regime!r} for {list(navigators)}; regimes there: "
                             f"{sorted(set(table['regime']))}")
-    distinct = rows.groupby("seed")["outcome"].nunique()
-    return [int(seed) for seed, _ in sorted(distinct.items(), key=lambda item: (-item[1], item[0]))]
+    by_seed = rows.groupby("seed")
+    distinct, steps = by_seed["outcome"].nunique(), by_seed["steps"].sum() if "steps" in rows else by_seed.size() * 0
+    return [int(seed) for seed in sorted(distinct.index, key=lambda seed: (-distinct[seed], steps[seed], seed))]
 
 
 def sail_all(navs: dict, grid, seed: int, env=None, planner_budget: float | None = None) -> Contrast | None:

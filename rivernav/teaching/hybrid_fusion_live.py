@@ -16,8 +16,7 @@ from matplotlib.patches import Circle
 from rivernav.colregs import cpa_tcpa
 from rivernav.env.observation import decode
 from rivernav.plotting import ROUTE_COLOURS, draw_map, draw_path
-from rivernav.teaching.hybrid_fusion import (CHOSEN, KEPT, LAND, OUTSIDE_MARGIN, VESSEL, FusionDecision,
-                                             explain)
+from rivernav.teaching.hybrid_fusion import CHOSEN, KEPT, LAND, OUTSIDE_MARGIN, VESSEL, FusionDecision, explain
 from rivernav.teaching.live_frames import FrameCache, LiveFrame
 
 REASON_COLOURS = {"chosen": CHOSEN, "allowed": KEPT, "outside margin": OUTSIDE_MARGIN, "land shield": LAND,

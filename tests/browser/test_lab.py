@@ -1,14 +1,18 @@
 """Notebooks as a student meets them: opened in JupyterLab, Run All, in headless Chromium.
 
 For each notebook: every code cell ran, no error output, every figure the notebook draws is an image
-on the page (decoded, with a width), and where the notebook has a slider, moving it changes what the
-widget shows. Screenshots go to the output folder (`build/browser/` under `make browser`).
+on the page (decoded, with a width), and where the notebook has sliders, every slider redraws its widget's
+figure, and fast: each is moved a few steps by the keyboard and the time from the key press to the widget's
+new picture (decoded) is measured in the page; the median must stay under `REDRAW_LIMIT`. Screenshots and
+the measured times (`redraw_times.json`) go to the output folder (`build/browser/` under `make browser`).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import re
+import statistics
 import time
 
 import nbformat
@@ -17,10 +21,16 @@ from notebook_cells import drawing_cells
 
 # 00 is the first thing a student opens, 03 the algorithm (its batch stepper), 08 the richest widgets
 # (fusion margin and shields replayed, a step slider); 02 and 07 have sliders over plots.
-NOTEBOOKS = ["00_quickstart", "02_energy_model", "03_bitstar", "07_dqn_training", "08_hybrid_navigation"]
+NOTEBOOKS = ["00_quickstart", "02_energy_model", "03_bitstar", "04_meo_bitstar", "07_dqn_training",
+             "08_hybrid_navigation"]
 # RIVERNAV_BROWSER_NOTEBOOKS="06_dqn_environment 10_colregs" checks other notebooks the same way (a lecturer's own).
 NOTEBOOKS = os.environ.get("RIVERNAV_BROWSER_NOTEBOOKS", " ".join(NOTEBOOKS)).split()
-WITH_SLIDER = {"02_energy_model", "03_bitstar", "07_dqn_training", "08_hybrid_navigation"}
+WITH_SLIDER = {"02_energy_model", "03_bitstar", "04_meo_bitstar", "07_dqn_training", "08_hybrid_navigation"}
+# Issue 24: a widget answers in under 0.3 s on this machine; the browser adds its own round trip and the machine
+# is shared, so the test allows 0.5 s for the median of a slider's moves (the kernel-side work is checked
+# without a clock in tests/test_teaching_live.py: a move plans and sails nothing).
+REDRAW_LIMIT = 0.5
+MOVES = 3  # key presses per slider, each one step, all the same way (new values, not the cached one before)
 RUN_TIMEOUT = float(os.environ.get("RIVERNAV_BROWSER_TIMEOUT", 600))
 
 
@@ -137,28 +147,75 @@ def error_outputs(driver) -> list[str]:
         ".map(e => e.textContent.slice(0, 400))")
 
 
-def widget_view(driver) -> str:
-    """What the first slider's widget shows: its images (an Output's figures or an Image widget) and its
-    output text; not the slider's own readout, which changes whatever the callback does."""
-    return driver.execute_script(
-        "const h = document.querySelector('.jp-Notebook .widget-slider .noUi-handle');"
-        "const area = h && h.closest('.jp-OutputArea');"
-        "if (!area) return '';"
-        "const imgs = [...area.querySelectorAll('img')].map(i => i.src.length + ':' + i.src.slice(-200));"
-        "const text = [...area.querySelectorAll('.widget-output pre, .widget-output .jp-RenderedMarkdown')]"
-        "  .map(p => p.textContent);"
-        "return imgs.concat(text).join('|');")
+ARM_REDRAW = """
+const handle = arguments[0];
+const area = handle.closest('.jp-OutputArea-output');
+const image = area ? [...area.querySelectorAll('img')].pop() : null;
+window.__rivernavRedraw = new Promise(resolve => {
+  if (!image) { resolve(null); return; }
+  const before = image.src;
+  let pressed = null;
+  handle.addEventListener('keydown', () => { pressed = pressed ?? performance.now(); }, {capture: true, once: true});
+  const watch = new MutationObserver(async () => {
+    if (image.src === before) return;
+    watch.disconnect();
+    try { await image.decode(); } catch (e) { resolve(null); return; }
+    resolve(pressed === null ? null : (performance.now() - pressed) / 1000);
+  });
+  watch.observe(image, {attributes: true, attributeFilter: ['src']});
+  setTimeout(() => { watch.disconnect(); resolve(null); }, 60000);
+});
+"""
 
 
-def move_first_slider(driver, steps: int = 3):
-    from selenium.webdriver.common.by import By
+def slider_direction(driver, handle):
+    """The arrow key that has more room: right unless the handle sits in the upper half of its range."""
     from selenium.webdriver.common.keys import Keys
 
-    handle = driver.find_element(By.CSS_SELECTOR, ".jp-Notebook .widget-slider .noUi-handle")
-    driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", handle)
-    handle.click()
-    for _ in range(steps):
-        handle.send_keys(Keys.ARROW_RIGHT)
+    now, low, high = (float(handle.get_attribute(a) or 0) for a in ("aria-valuenow", "aria-valuemin",
+                                                                      "aria-valuemax"))
+    return Keys.ARROW_RIGHT if high - now >= now - low else Keys.ARROW_LEFT
+
+
+def time_redraw(driver, handle, key) -> float | None:
+    """Seconds from one key press on `handle` to its widget's new picture, decoded (None: no new picture)."""
+    driver.execute_script(ARM_REDRAW, handle)
+    handle.send_keys(key)
+    driver.set_script_timeout(90)
+    return driver.execute_async_script("window.__rivernavRedraw.then(arguments[arguments.length - 1]);")
+
+
+def time_every_slider(driver) -> dict[str, list | None]:
+    """For every slider on the page: the redraw time of each of `MOVES` one-step moves (None: one never redrew)."""
+    from selenium.webdriver.common.by import By
+
+    times = {}
+    handles = driver.find_elements(By.CSS_SELECTOR, ".jp-Notebook .widget-slider .noUi-handle")
+    for i, handle in enumerate(handles):
+        label = driver.execute_script(
+            "const s = arguments[0].closest('.widget-slider');"
+            "const d = s && s.querySelector('.widget-label');"
+            "return d ? d.textContent.trim() : '';", handle) or f"slider {i}"
+        driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", handle)
+        handle.click()  # focus; a click on the handle itself does not move it
+        wait_until(lambda: finished(driver), 60, "the kernel to settle after the click", poll=0.2)
+        key = slider_direction(driver, handle)
+        moves = []
+        for _ in range(MOVES):
+            moves.append(time_redraw(driver, handle, key))
+            if moves[-1] is None:
+                break
+        times[f"{i}: {label}"] = moves if None not in moves else None
+    return times
+
+
+def record_times(out_dir, name: str, times: dict) -> None:
+    """Add this notebook's redraw times to `redraw_times.json` in the output folder (one file per run)."""
+    path = out_dir / "redraw_times.json"
+    table = json.loads(path.read_text()) if path.exists() else {}
+    table[name] = {k: (None if v is None else {"seconds": [round(t, 3) for t in v],
+                                               "median": round(statistics.median(v), 3)}) for k, v in times.items()}
+    path.write_text(json.dumps(table, indent=1))
 
 
 @pytest.mark.parametrize("name", NOTEBOOKS)
@@ -186,8 +243,10 @@ def test_notebook_in_jupyterlab(name, lab, browser, out_dir):
     browser.save_screenshot(str(out_dir / f"{name}_figure.png"))
     if name in WITH_SLIDER:
         time.sleep(2)  # let the widgets' first views render
-        before = widget_view(browser)
-        move_first_slider(browser)
-        wait_until(lambda: widget_view(browser) not in ("", before) and finished(browser), 120,
-                   f"{name}'s widget to redraw after the slider moved")
+        times = time_every_slider(browser)
+        record_times(out_dir, name, times)
         browser.save_screenshot(str(out_dir / f"{name}_widget.png"))
+        assert times, f"{name} shows no slider"
+        slow = {k: v for k, v in times.items() if v is None or statistics.median(v) > REDRAW_LIMIT}
+        assert not slow, (f"{name}: sliders whose widget did not redraw (None) or took a median over "
+                          f"{REDRAW_LIMIT} s: {slow}")
