@@ -10,7 +10,8 @@ same seeds, same agent, same answer. `draw_contrast` puts the three tracks side 
 Sailing a seed costs three episodes and a plan, so the seeds are tried in a promising order:
 `contrast_candidates(table)` ranks the evaluation seeds of a shipped sweep table (`data/sweeps/claims.csv`,
 one row per navigator and episode) by how many different outcomes the navigators had there, all-different
-first, the shortest episodes first among equals. The live search then confirms (or not) on today's code; it never trusts the table.
+first, the shortest episodes first among equals. The live search then confirms (or not) on today's
+code; it never trusts the table.
 """
 
 from __future__ import annotations
