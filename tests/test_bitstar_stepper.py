@@ -67,14 +67,16 @@ def test_draw_shows_each_batch_and_another_batch_draws_something_else(stepper):
     plt.close("all")
 
 
-def test_the_widget_redraws_on_a_slider_move(stepper):
-    slider, image = stepper.widget()
-    first = image.value
+def test_the_widget_shows_each_batch_on_a_slider_move(stepper):
+    from rivernav.teaching.live_frames import shown_frame
+
+    slider, box = stepper.widget()
+    first = shown_frame(box)
     assert first[:8] == b"\x89PNG\r\n\x1a\n" and first == stepper.png(0)
-    slider.value = 3
-    assert image.value == stepper.png(2) and image.value != first
-    slider.value = 1
-    assert image.value == first  # the same batch draws the same picture
+    slider.value = 2
+    assert shown_frame(box) == stepper.png(2) != first
+    slider.value = 0
+    assert shown_frame(box) == first  # the same batch, the same picture
 
 
 def test_works_with_the_fast_planner_and_an_energy_cost():

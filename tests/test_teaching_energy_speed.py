@@ -26,15 +26,18 @@ def test_bars_follow_the_speed():
     assert "3.0 m/s" in fast.axes[0].get_title()
 
 
-def test_moving_the_slider_redraws_with_the_new_speed():
-    box = speed_widget(VesselModel(), current=0.5, speed=2.0, top_speed=4.0)
-    slider, image = box.children[0].children[0], box.children[-1]
-    first = bytes(image.value)
-    assert first.startswith(b"\x89PNG")  # the first bars are drawn at once, into the widget
+def test_moving_the_slider_shows_the_bars_of_the_new_speed():
+    from rivernav.teaching.energy_speed import SpeedBars
+    from rivernav.teaching.live_frames import shown_frame
+
+    box = speed_widget(VesselModel(), current=0.5, speed=2.05, top_speed=4.0)
+    slider = box.children[0].children[0]
+    assert 2.05 in [value for _, value in slider.options]  # the notebook's speed joins the slider's
+    bars = SpeedBars(VesselModel(), 0.5, 0.5, 4.0)
+    first = shown_frame(box)
+    assert first == bars.png(2.05)  # the first bars, at the notebook's speed, drawn at once
     slider.value = 3.0
-    assert bytes(image.value) != first
-    slider.value = 2.0
-    assert bytes(image.value) == first  # the same speed, the same picture (kept, not drawn again)
+    assert shown_frame(box) == bars.png(3.0) != first  # the browser shows that speed's frame
 
 
 def test_the_bars_sit_on_one_fixed_axis_that_holds_every_speed_of_the_slider():

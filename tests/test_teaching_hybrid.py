@@ -112,26 +112,26 @@ def test_live_image_draws_its_first_frame_at_once_and_each_move_after():
     assert not any(plt.fignum_exists(f.number) for f in figures)  # closed: the inline backend shows none again
 
 
-def test_the_current_widget_plans_and_draws_every_setting_up_front_so_a_move_plans_nothing():
+def test_the_current_widget_plans_and_draws_every_setting_up_front_so_a_move_needs_no_kernel():
     from rivernav.teaching.hybrid_current_route import DIRECTIONS, SLIDER_CURRENTS
+    from rivernav.teaching.live_frames import shown_frame
 
     small = CurrentRouteExplorer("river_bend", seed=1, batch_size=100, n_batches=2)
     box = small.widget(0.6, "against")  # 0.6 is not a slider value: it joins the options
-    slider, toggle = box.children[0].children
-    image = box.children[-1]
+    toggle, slider = box.children[0].children
     assert 0.6 in slider.options and slider.value == 0.6
     settings = len(SLIDER_CURRENTS) + 1
     assert small.cached == settings * len(DIRECTIONS)
     plans = 1 + 1 + (settings - 1) * len(DIRECTIONS)  # the shortest route once, still water once, the rest
-    assert small.plans == plans
-    drawn, first = small._live.frames.drawn, bytes(image.value)
-    assert drawn == settings * len(DIRECTIONS)
-    ax = small._live.live.figure.axes[0]
-    limits = (ax.get_xlim(), ax.get_ylim())
+    assert small.plans == plans and small._live.frames.drawn == settings * len(DIRECTIONS)
+    assert len(box.links) == 1 + len(DIRECTIONS)  # the toggle picks a stack, the slider a frame in each
+    first = shown_frame(box)
+    assert first == small.png(0.6, "against")
     slider.value, toggle.value = 1.5, "with"
-    assert bytes(image.value) != first
-    assert small.plans == plans and small._live.frames.drawn == drawn  # the cached path: no plan, no drawing
-    assert (ax.get_xlim(), ax.get_ylim()) == limits  # fixed axes
-    assert small._live._draw((1.5, "with")) == bytes(image.value)  # the kept frame is that setting's drawing
+    assert shown_frame(box) == small.png(1.5, "with") != first
+    assert small.plans == plans and small._live.frames.drawn == settings * len(DIRECTIONS)  # nothing new
+    ax = small._live.live.figure.axes[0]
+    extent = [e / 1e3 for e in small.grid.extent]
+    assert ax.get_xlim() == tuple(extent[:2]) and ax.get_ylim() == tuple(extent[2:])  # fixed axes
+    assert small._live._draw((1.5, "with")) == small.png(1.5, "with")  # the kept frame is that setting's drawing
     np.testing.assert_allclose(small._live.energy.get_xydata(), small.route(1.5, "with").energy_path / 1e3)
-    assert "1.50 m/s with" in small._live.title.get_text()

@@ -167,15 +167,17 @@ def test_replays_share_their_plans_and_sail_exactly_as_a_plain_navigator(small):
                                        config=replay.config(0.0, False, True))
     again = plain.navigate(grid, grid.default_start, grid.default_goal, traffic=traffic, seed=3, route=route)
     np.testing.assert_array_equal(replay.record(0.0, False, True).trajectory, again.trajectory)  # shared plans
+    from rivernav.teaching.live_frames import shown_frame
+
     box = explorer.widget(0.0, False, False)
-    margin, land, vessel = box.children[0].children
-    image = box.children[-1]
-    first, drawn = bytes(image.value), explorer.frames.drawn
-    land.value = True
-    vessel.value = True
-    margin.value = 100.0
-    assert replay.sailed == 9 and explorer.frames.drawn == drawn + 3  # a move draws, it never sails
-    assert bytes(image.value) != first or replay.record(100.0, True, True).steps == replay.record(0.0).steps
+    land, vessel, margin = box.children[0].children
+    assert replay.sailed == 9 and explorer.frames.drawn == 8  # every setting drawn up front, nothing sailed again
+    first = shown_frame(box)
+    assert first == explorer.png(0.0, False, False)
+    land.value, vessel.value, margin.value = True, True, 100.0
+    assert shown_frame(box) == explorer.png(100.0, True, True)
+    assert replay.sailed == 9 and explorer.frames.drawn == 8
+    explorer.update(100.0, True, True)
     np.testing.assert_allclose(explorer.track.get_xydata(), replay.record(100.0, True, True).trajectory / 1e3)
 
 

@@ -88,11 +88,14 @@ def test_the_speed_bars_move_on_one_fixed_axis_and_a_speed_seen_before_draws_not
     assert "3.0 m/s" in bars.title.get_text() and slow != fast
     assert bars.png(1.0) == slow and bars.frames.drawn == 2  # back to 1 m/s: the kept frame
 
+    from rivernav.teaching.live_frames import shown_frame
+
     box = speed_widget(vessel, current=0.5, speed=2.0, top_speed=4.0)
-    slider, image = box.children[0].children[0], box.children[-1]
-    first = bytes(image.value)
+    slider = box.children[0].children[0]
+    assert len(box.links) == 1 and box.links[0].source == (slider, "index")  # the browser switches, no kernel
+    first = shown_frame(box)
     slider.value = 3.0
-    assert bytes(image.value) != first and bytes(image.value).startswith(b"\x89PNG")
+    assert shown_frame(box) != first and shown_frame(box).startswith(b"\x89PNG")
 
 
 def test_the_schedule_figure_follows_the_sliders_on_fixed_axes():

@@ -151,22 +151,20 @@ class BatchStepper:
         return self._live[key].png(batch)
 
     def widget(self, figsize=(7.5, 6.0)):
-        """A slider over the recorded batches above an image of the chosen batch; moving it redraws the image.
+        """A slider over the recorded batches above the chosen batch's picture. Every batch is drawn now and the
+        browser switches between them (`rivernav.teaching.live_frames.stacked_widget`): a move needs no kernel.
 
-        The image is a PNG set on an `ipywidgets.Image` (no Output capture, which can hang a headless kernel).
-        Returns the (slider, image) pair, displayed in a VBox."""
+        Returns the (slider, box) pair, the box displayed; the slider's value is the 0-based batch."""
         import ipywidgets as widgets
         from IPython.display import display
 
-        slider = widgets.IntSlider(value=1, min=1, max=len(self), step=1, description="batch")
-        image = widgets.Image(value=self.png(0, figsize), format="png")
+        from rivernav.teaching.live_frames import stacked_widget
 
-        def redraw(change):
-            image.value = self.png(change["new"] - 1, figsize)
-
-        slider.observe(redraw, names="value")
-        display(widgets.VBox([slider, image]))
-        return slider, image
+        slider = widgets.SelectionSlider(options=[(str(i + 1), i) for i in range(len(self))], value=0,
+                                         description="batch")
+        box = stacked_widget([self.png(i, figsize) for i in range(len(self))], [slider])
+        display(box)
+        return slider, box
 
 
 class LiveBatches:

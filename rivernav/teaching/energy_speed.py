@@ -97,12 +97,25 @@ class SpeedBars:
         return self.frames(round(float(speed), 6))
 
 
+SLIDER_STEP = 0.1  # m/s between the slider's speeds (our choice: fine enough to watch the wave term take over)
+
+
+def slider_speeds(speed: float, top_speed: float) -> list[float]:
+    """The slider's speeds: MIN_SPEED to `top_speed` every SLIDER_STEP m/s, with the notebook's `speed` among them."""
+    count = int(round((top_speed - MIN_SPEED) / SLIDER_STEP)) + 1
+    return sorted({*np.round(MIN_SPEED + SLIDER_STEP * np.arange(count), 6).tolist(), round(float(speed), 6)})
+
+
 def speed_widget(vessel: VesselModel, current: float, speed: float, top_speed: float):
-    """A speed slider over `SpeedBars` (one fixed axis, redrawn in place); the first bars are drawn at once."""
+    """A speed slider over `SpeedBars` on one fixed axis: every speed's bars drawn now (a few dozen small frames),
+    switched by the browser as the slider moves; the first bars are those at `speed`."""
     import ipywidgets as widgets
 
-    from rivernav.teaching.live_frames import image_widget
+    from rivernav.teaching.live_frames import stacked_widget
 
     bars = SpeedBars(vessel, current, MIN_SPEED, top_speed)
-    slider = widgets.FloatSlider(value=speed, min=MIN_SPEED, max=top_speed, step=0.1, description="speed [m/s]")
-    return image_widget(bars.png, {"speed": slider}, note="move the slider: the bars are redrawn here, on a fixed axis")
+    speeds = slider_speeds(speed, top_speed)
+    slider = widgets.SelectionSlider(options=[(f"{s:.1f}", s) for s in speeds], value=round(float(speed), 6),
+                                     description="speed [m/s]")
+    return stacked_widget([bars.png(s) for s in speeds], [slider],
+                          note="move the slider: the bars are redrawn here, on a fixed axis")

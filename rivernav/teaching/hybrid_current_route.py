@@ -124,19 +124,16 @@ class CurrentRouteExplorer:
         only shows a picture. First drawn at `mean_current`, `direction`."""
         import ipywidgets as widgets
 
-        from rivernav.teaching.live_frames import image_widget
+        from rivernav.teaching.live_frames import stacked_widget
 
         currents = tuple(sorted({*SLIDER_CURRENTS, round(float(mean_current), 6)}))
         self.precompute(currents)
-        controls = {"mean_current": widgets.SelectionSlider(options=currents, value=round(float(mean_current), 6),
-                                                            description="current [m/s]"),
-                    "direction": widgets.ToggleButtons(options=list(DIRECTIONS), value=direction,
-                                                       description="flows")}
-        for current in currents:  # every frame drawn now too (a dozen settings): a move then only swaps pictures
-            for flows in DIRECTIONS:
-                self.png(current, flows)
-        return image_widget(self.png, controls, note="move a control: that setting's routes (planned when the "
-                                                      "cell ran) are drawn here")
+        flows = widgets.ToggleButtons(options=list(DIRECTIONS), value=direction, description="flows")
+        slider = widgets.SelectionSlider(options=currents, value=round(float(mean_current), 6),
+                                         description="current [m/s]")
+        frames = [[self.png(current, d) for current in currents] for d in DIRECTIONS]
+        return stacked_widget(frames, [flows, slider], note="move a control: that setting's routes (planned and "
+                                                             "drawn when the cell ran) are shown here")
 
     def draw(self, ax, route: CurrentRoute) -> None:
         """The current's speed on the water, both routes, and the energy saving in the title."""

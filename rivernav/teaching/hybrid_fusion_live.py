@@ -237,14 +237,16 @@ class ReplayExplorer:
         return self.frames(self.replay.key(q_margin, land_shield, vessel_shield))
 
     def widget(self, q_margin: float = 0.0, land_shield: bool = False, vessel_shield: bool = False):
-        """The margin slider and both shield boxes over the replayed track, drawn at once at the given setting."""
+        """The shield toggles and the margin slider over the replayed track: every setting drawn now, switched by
+        the browser (`rivernav.teaching.live_frames.stacked_widget`); first shown at the given setting."""
         import ipywidgets as widgets
 
-        from rivernav.teaching.live_frames import image_widget
+        from rivernav.teaching.live_frames import stacked_widget
 
-        controls = {"q_margin": widgets.SelectionSlider(options=list(self.margins), value=q_margin,
-                                                        description="margin m"),
-                    "land_shield": widgets.Checkbox(value=land_shield, description="land shield"),
-                    "vessel_shield": widgets.Checkbox(value=vessel_shield, description="vessel shield")}
-        return image_widget(self.png, controls, note="move a control: that setting's episode (sailed when the cell "
-                                                     "ran) is drawn here")
+        onoff = [("off", False), ("on", True)]
+        land = widgets.ToggleButtons(options=onoff, value=bool(land_shield), description="land shield")
+        vessel = widgets.ToggleButtons(options=onoff, value=bool(vessel_shield), description="vessel shield")
+        margin = widgets.SelectionSlider(options=list(self.margins), value=q_margin, description="margin m")
+        frames = [[[self.png(m, ls, vs) for m in self.margins] for vs in (False, True)] for ls in (False, True)]
+        return stacked_widget(frames, [land, vessel, margin], note="move a control: that setting's episode "
+                                                                   "(sailed and drawn when the cell ran) is shown here")

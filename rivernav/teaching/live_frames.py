@@ -10,7 +10,8 @@ fast PNG level. Ticks, labels, legends and maps are never laid out again, which 
 `FrameCache` keeps the PNGs already made, so moving a control back to a value it had costs nothing, and
 `image_widget(render, controls)` shows `render(**values)` (PNG bytes) in one `ipywidgets.Image`, drawn at
 once and replaced when a control moves (no Output capture, which can hang a headless kernel:
-`rivernav.teaching.hybrid_widgets`).
+`rivernav.teaching.hybrid_widgets`). Where a control has a few dozen values, `stacked_widget` draws them all
+up front and lets the browser switch between them (no kernel round trip at all).
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from contextlib import contextmanager
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from rivernav.errors import RivernavError
 
 # Our choice: the inline backend's resolution, so a widget's figure looks like the notebook's other figures.
 WIDGET_DPI = 100
@@ -111,6 +114,58 @@ class FrameCache:
 def png_size(png: bytes) -> tuple[int, int]:
     """(width, height) in pixels from a PNG's IHDR chunk (bytes 16-23, big-endian)."""
     return int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
+
+
+def image_stack(frames: list[bytes], selected: int = 0):
+    """An `ipywidgets.Stack` of one Image per PNG frame, showing `frames[selected]`: the browser swaps the shown
+    frame itself when a control is linked to its `selected_index` (`jslink`), with no round trip to the kernel
+    (so it also answers in a static page, the course book, where no kernel runs)."""
+    import ipywidgets as widgets
+
+    images = [widgets.Image(value=png, format="png", layout=widgets.Layout(width=f"{png_size(png)[0]}px",
+                                                                           max_width="100%")) for png in frames]
+    return widgets.Stack(images, selected_index=int(selected))
+
+
+def stacked_widget(frames, controls: list, note: str = ""):
+    """Controls over nested stacks of pre-drawn frames, switched in the browser (`image_stack`, `jslink`).
+
+    `frames` nests one list level per control, outermost first (frames[i][j] for controls (a, b)), and every
+    control is a selection widget (SelectionSlider, ToggleButtons) whose `index` picks the level's entry."""
+    import ipywidgets as widgets
+
+    links = []
+
+    def build(level, depth: int):
+        control = controls[depth]
+        if depth == len(controls) - 1:
+            stack = image_stack(level, control.index)
+        else:
+            stack = widgets.Stack([build(inner, depth + 1) for inner in level], selected_index=control.index)
+        links.append(widgets.jslink((control, "index"), (stack, "selected_index")))
+        return stack
+
+    if len(frames) != len(controls[0].options):
+        raise RivernavError(f"{len(frames)} frames for {len(controls[0].options)} options of the first control; "
+                            "give one frame (or one nested list) per option")
+    parts = [widgets.HBox(list(controls))]
+    if note:
+        parts.append(widgets.HTML(f"<i>{note}</i>"))
+    box = widgets.VBox([*parts, build(frames, 0)])
+    box.links = links  # (control, "index") -> (stack, "selected_index"), the browser's side of every move
+    return box
+
+
+def shown_frame(box) -> bytes:
+    """The PNG a `stacked_widget` shows for its controls' present values: each link applied as the browser
+    applies it, then the selected child followed down to its Image (for headless tests)."""
+    for link in box.links:
+        (control, _), (stack, _) = link.source, link.target
+        stack.selected_index = control.index
+    shown = box.children[-1]
+    while not hasattr(shown, "format"):
+        shown = shown.children[shown.selected_index]
+    return bytes(shown.value)
 
 
 def image_widget(render: Callable[..., bytes], controls: dict, note: str = "", text: Callable[..., str] | None = None,
