@@ -130,7 +130,8 @@ class CurrentRouteExplorer:
         self.precompute(currents)
         flows = widgets.ToggleButtons(options=list(DIRECTIONS), value=direction, description="flows")
         slider = widgets.SelectionSlider(options=currents, value=round(float(mean_current), 6),
-                                         description="current [m/s]")
+                                         description="current [m/s]",
+                                         style={"description_width": "initial"})
         frames = [[self.png(current, d) for current in currents] for d in DIRECTIONS]
         return stacked_widget(frames, [flows, slider], note="move a control: that setting's routes (planned and "
                                                              "drawn when the cell ran) are shown here")

@@ -246,7 +246,8 @@ class ReplayExplorer:
         onoff = [("off", False), ("on", True)]
         land = widgets.ToggleButtons(options=onoff, value=bool(land_shield), description="land shield")
         vessel = widgets.ToggleButtons(options=onoff, value=bool(vessel_shield), description="vessel shield")
-        margin = widgets.SelectionSlider(options=list(self.margins), value=q_margin, description="margin m")
+        margin = widgets.SelectionSlider(options=list(self.margins), value=q_margin, description="margin m",
+                                         style={"description_width": "initial"})
         frames = [[[self.png(m, ls, vs) for m in self.margins] for vs in (False, True)] for ls in (False, True)]
         return stacked_widget(frames, [land, vessel, margin], note="move a control: that setting's episode "
                                                                    "(sailed and drawn when the cell ran) is shown here")
