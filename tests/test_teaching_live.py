@@ -30,14 +30,16 @@ def test_a_blitted_frame_is_the_full_drawing_of_the_same_figure():
     ax.set(xlim=(0, 1), ylim=(0, 1))
     line, = ax.plot([], [], color="r", lw=3)
     live.moving(line)
-    for y in (0.2, 0.7):
+    frames = []
+    for y in (0.2, 0.7):  # two frames in a row: the second must not keep the first's line
         line.set_data([0.2, 0.8], [y, 0.5])
-        frame = live.png()
-        with live.whole():
-            live.canvas.draw()
-            full = encode_png(live.canvas)
-        live.canvas.restore_region(live._still)
-        assert np.array_equal(pixels(frame), pixels(full))  # nothing lost, nothing stale from the last frame
+        frames.append(live.png())
+    with live.whole():
+        live.canvas.draw()
+        full = encode_png(live.canvas)
+    frame = frames[-1]
+    assert np.array_equal(pixels(frame), pixels(full))  # nothing lost, nothing stale from the last frame
+    assert not np.array_equal(pixels(frames[0]), pixels(frame))
     assert live.frames == 2 and png_size(frame) == (150, 100)
     assert line.get_animated()  # `whole` hands the artist back to the frames
 
