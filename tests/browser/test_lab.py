@@ -150,19 +150,22 @@ def error_outputs(driver) -> list[str]:
 ARM_REDRAW = """
 const handle = arguments[0];
 const area = handle.closest('.jp-OutputArea-output');
-const image = area ? [...area.querySelectorAll('img')].pop() : null;
+// The widget's picture: an Image the kernel refills, or the one a Stack shows (the browser swaps the element).
+const shown = () => area ? [...area.querySelectorAll('img')].filter(i => i.offsetParent !== null).pop() : null;
 window.__rivernavRedraw = new Promise(resolve => {
-  if (!image) { resolve(null); return; }
-  const before = image.src;
+  const before = shown();
+  if (!before) { resolve(null); return; }
+  const beforeSrc = before.src;
   let pressed = null;
   handle.addEventListener('keydown', () => { pressed = pressed ?? performance.now(); }, {capture: true, once: true});
   const watch = new MutationObserver(async () => {
-    if (image.src === before) return;
+    const now = shown();
+    if (!now || (now === before && now.src === beforeSrc)) return;
     watch.disconnect();
-    try { await image.decode(); } catch (e) { resolve(null); return; }
+    try { await now.decode(); } catch (e) { resolve(null); return; }
     resolve(pressed === null ? null : (performance.now() - pressed) / 1000);
   });
-  watch.observe(image, {attributes: true, attributeFilter: ['src']});
+  watch.observe(area, {subtree: true, childList: true, attributes: true, attributeFilter: ['src', 'style', 'class']});
   setTimeout(() => { watch.disconnect(); resolve(null); }, 60000);
 });
 """
