@@ -193,11 +193,12 @@ def test_the_step_slider_draws_each_step_on_axes_fixed_over_the_episode(small):
     for step in (0, record.steps - 1):
         live.png(step)
         d = live.decisions[step]
-        np.testing.assert_allclose([b.get_y() + b.get_height() for b in live.bars], d.q)
-        assert live.cut.get_ydata()[0] == pytest.approx(d.threshold)
+        gaps = d.q - d.q[d.shield_kept].max()  # below the best shielded action: the cut is at -margin
+        np.testing.assert_allclose([b.get_y() + b.get_height() for b in live.bars], np.maximum(gaps, live.bottom))
         assert f"step {step}:" in live.q_title.get_text()
+        assert [t.get_text().split("\n")[1] for t in live.values] == [d.reason(a) for a in range(len(d.q))]
     assert [(ax.get_xlim(), ax.get_ylim()) for ax in (ax_q, ax_cpa)] == limits
-    assert all(live.bottom <= min(d.q.min(), d.threshold) for d in live.decisions)
+    assert live.bottom <= -live.decisions[0].margin  # the cut is always in view
     box = live.widget(1)
     assert bytes(box.children[-1].value) == live.png(1)  # the first frame, at once
     with pytest.raises(RivernavError, match="step must be in"):

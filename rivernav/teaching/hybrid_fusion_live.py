@@ -23,6 +23,7 @@ REASON_COLOURS = {"chosen": CHOSEN, "allowed": KEPT, "outside margin": OUTSIDE_M
                   "vessel shield": VESSEL}
 TRACK_POINTS = 20  # points per relative track (our choice: straight lines, drawn smooth enough)
 MAX_VESSELS = 3  # vessels in the DQN's state (the paper's obstacle slots)
+GAP_FLOOR = -5.0  # Q units: the lowest gap drawn (our choice: ten times the tuned margin; lower bars are cut off)
 # The margin slider's values (Q units): the greedy DQN (0), the tuned range, and a waypoint follower (100).
 REPLAY_MARGINS = (0.0, 0.25, 0.5, 1.0, 2.0, 5.0, 100.0)
 
@@ -52,25 +53,32 @@ class LiveDecisions:
         return len(self.decisions)
 
     def _q_panel(self, ax) -> None:
-        lows = [min(d.q.min(), d.threshold) for d in self.decisions]
-        self.bottom = min(lows) - 0.5
-        top = max(d.q.max() for d in self.decisions)
-        self.q_top = top + 0.6 * (top - self.bottom) + 0.3
+        """Q-values as gaps below the best shielded action, Q(s, a) - max Q over A_vessel: the rule's own measure,
+        so the margin's cut sits at -m at every step and one fixed axis serves the whole episode."""
+        gaps = [self._gaps(d) for d in self.decisions]
+        margin = self.decisions[0].margin
+        self.bottom = max(min(min(g.min() for g in gaps), -margin) - 0.3, GAP_FLOOR)
+        top = max(max(g.max() for g in gaps), 0.0)
+        self.q_top = top + 0.8 * (top - self.bottom) + 0.3  # room for the labels and the legend
         x = np.arange(len(self.decisions[0].q))
         self.bars = ax.bar(x, np.ones(len(x)), bottom=self.bottom, edgecolor="k")
         self.values = [ax.text(xi, 0, "", ha="center", va="bottom", fontsize=8) for xi in x]
-        self.cut = ax.axhline(self.bottom, color="k", ls="--", lw=1,
-                              label=f"max Q - margin ({self.decisions[0].margin:g})")
+        ax.axhline(-margin, color="k", ls="--", lw=1, label=f"cut: best - margin ({margin:g})")
+        ax.axhline(0.0, color="0.6", lw=0.8)
         for name, colour in REASON_COLOURS.items():
             ax.bar([0], [0], bottom=self.bottom, color=colour, label=name)  # legend entries only (zero height)
         ax.set_xticks(x, [f"{t:+.0f}°" for t in self.decisions[0].turns_deg])
-        self.route_mark = ax.annotate("route", (0, self.bottom), xytext=(0, self.bottom + 0.15 * (top - self.bottom)),
+        self.route_mark = ax.annotate("route", (0, self.bottom), xytext=(0, self.bottom + 0.3 * (0 - self.bottom)),
                                       ha="center", arrowprops={"arrowstyle": "->"}, fontsize=8)
-        ax.set(xlabel="heading change", ylabel="Q(s, a)", ylim=(self.bottom, self.q_top),
+        ax.set(xlabel="heading change", ylabel="Q(s, a) - best shielded Q", ylim=(self.bottom, self.q_top),
                title=f"{self.label}step 0: Q-values and what became of each heading\nroute's next waypoint at +0°")
         ax.legend(loc="upper left", fontsize=7, ncol=3)  # still: the fixed top leaves the bars room below it
         self.q_title = ax.title
-        self.live.moving(*self.bars, *self.values, self.cut, self.route_mark, self.q_title)
+        self.live.moving(*self.bars, *self.values, self.route_mark, self.q_title)
+
+    @staticmethod
+    def _gaps(d: FusionDecision) -> np.ndarray:
+        return d.q - d.q[d.shield_kept].max()
 
     def _tracks(self, step: int):
         """Per (action, vessel): the relative track over the horizon and the closest point (TCPA capped)."""
@@ -86,11 +94,11 @@ class LiveDecisions:
         return out
 
     def _cpa_panel(self, ax) -> None:
-        points = [np.zeros((1, 2))]
+        points = [np.zeros((1, 2))]  # the window holds every sensed vessel and closest point; long tracks run off it
         for step in range(len(self)):
-            points += [np.vstack((track, closest)) for track, closest, _ in self._tracks(step).values()]
+            points += [np.vstack((track[:1], closest)) for track, closest, _ in self._tracks(step).values()]
         stop = self.shield.stop if self.shield is not None else 0.0
-        reach = max(float(np.abs(np.vstack(points)).max()), stop) * 1.1 + 50.0
+        reach = max(float(np.abs(np.vstack(points)).max()), stop) * 1.15 + 30.0
         ax.plot(0, 0, marker=(3, 0, -90), color="k", ms=12)  # our vessel, bow along +x (forward)
         if self.shield is not None:
             ax.add_patch(Circle((0, 0), stop, color=VESSEL, alpha=0.15, label=f"stop {stop:.0f} m"))
@@ -112,17 +120,16 @@ class LiveDecisions:
         """Set every moving artist to decision `step`."""
         d = self.decisions[int(step)]
         reasons = [d.reason(a) for a in range(len(d.q))]
-        for bar, text, q, reason in zip(self.bars, self.values, d.q, reasons):
-            bar.set_height(q - self.bottom)
+        for bar, text, q, gap, reason in zip(self.bars, self.values, d.q, self._gaps(d), reasons):
+            bar.set_height(max(gap, self.bottom) - self.bottom)
             bar.set_facecolor(REASON_COLOURS[reason])
             bar.set_linewidth(2.5 if reason == "chosen" else 0.5)
-            text.set_position((bar.get_x() + bar.get_width() / 2, q + 0.05))
-            text.set_text(f"{q:.2f}\n{reason}")
-        self.cut.set_ydata([d.threshold] * 2)
+            text.set_position((bar.get_x() + bar.get_width() / 2, max(gap, self.bottom) + 0.03))
+            text.set_text(f"Q {q:.2f}\n{reason}")
         route = round(d.route_bearing_deg) + 0.0  # + 0.0: no "-0"
         nearest = int(np.argmin(np.abs(d.turns_deg - route)))
         self.route_mark.xy = (nearest, self.bottom)
-        self.route_mark.set_position((nearest, self.bottom + 0.1 * (self.q_top - self.bottom)))
+        self.route_mark.set_position((nearest, self.bottom + 0.3 * (0 - self.bottom)))
         self.q_title.set_text(f"{self.label}step {int(step)}: Q-values and what became of each heading\n"
                               f"route's next waypoint at {route:+.0f}°")
         self._update_tracks(int(step), d)
