@@ -12,14 +12,17 @@ LAND = ListedColormap(["#dbe9f4", "#8c7b5e"])  # water, land
 ROUTE_COLOURS = {"length": "#1f77b4", "energy": "#d62728", "trajectory": "#2ca02c", "dqn": "#9467bd"}
 
 
-def draw_map(ax, grid: GridMap, endpoints: bool = True, km: bool = True):
-    """The occupancy grid in metres (or km), north up, with the default start and goal if it has them."""
+def draw_map(ax, grid: GridMap, endpoints: bool = True, km: bool = True, start=None, goal=None):
+    """The occupancy grid in metres (or km), north up, with a start and goal: `start` and `goal` (metres) if
+    given, else the map's default start and goal if it has them."""
     scale = 1e-3 if km else 1.0
     ext = [e * scale for e in grid.extent]
     ax.imshow(grid.occupancy, cmap=LAND, extent=ext, origin="upper", interpolation="nearest", vmin=0, vmax=1)
-    if endpoints and grid.default_start is not None:
-        ax.plot(*(np.array(grid.default_start) * scale), "o", color="#2ca02c", ms=8, label="start", zorder=5)
-        ax.plot(*(np.array(grid.default_goal) * scale), "*", color="#d62728", ms=13, label="goal", zorder=5)
+    start = grid.default_start if start is None else start
+    goal = grid.default_goal if goal is None else goal
+    if endpoints and start is not None and goal is not None:
+        ax.plot(*(np.array(start) * scale), "o", color="#2ca02c", ms=8, label="start", zorder=5)
+        ax.plot(*(np.array(goal) * scale), "*", color="#d62728", ms=13, label="goal", zorder=5)
     unit = "km" if km else "m"
     ax.set_xlabel(f"x east [{unit}]")
     ax.set_ylabel(f"y north [{unit}]")
