@@ -15,7 +15,7 @@ BUILD := build
 export PYTHONHASHSEED := 0
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: setup test lint unit notebooks browser reproduce book report train maps bench lab clean help
+.PHONY: setup test lint unit notebooks browser reproduce book report train maps bench lab class clean help
 
 help:
 	@echo "make reproduce  run every notebook at paper scale, figures and tables into build/report/, the book into build/book/"
@@ -26,6 +26,7 @@ help:
 	@echo "make bench      side-by-side performance runs (installs the optional peers)"
 	@echo "make maps       rebuild the bundled real waterways from the GSHHG shoreline"
 	@echo "make lab        JupyterLab on the notebooks"
+	@echo "make class      rebuild data/class/: the results the class profile (notebooks/profiles/class/) reads"
 	@echo "make clean      remove build/ (keeps .venv)"
 
 # The venv is rebuilt whenever environment.txt is newer than the last install.
@@ -109,6 +110,19 @@ bench: $(STAMP)
 # Loopback only; --allow-root so it starts in containers and on lab machines that run as root.
 lab: $(STAMP)
 	$(BIN)/jupyter lab --ip=127.0.0.1 $(if $(filter 0,$(shell id -u)),--allow-root) notebooks
+
+# The class profile (notebooks/profiles/class/NN.json, for live teaching on a shared hub) reads the results of its slow cells
+# from data/class/ (rivernav.classroom). This runs each notebook that asks for them with the class
+# parameters and cache=build, which computes those cells and writes them there with their provenance.
+CLASS_PROFILE := notebooks/profiles/class
+class: $(STAMP)
+	@mkdir -p $(BUILD)/class
+	@for nb in $(NOTEBOOKS); do \
+	  json=$(CLASS_PROFILE)/$$(basename $$nb .ipynb).json; grep -q '"cache"' $$json 2>/dev/null || continue; \
+	  echo "papermill $$nb (class profile, cache=build)"; \
+	  $(BIN)/papermill --no-progress-bar -k $(KERNEL) --cwd notebooks -f $$json -p cache build \
+	    "$$nb" "$(BUILD)/class/$$(basename $$nb)" || exit 1; \
+	done
 
 clean:
 	rm -rf $(BUILD) .pytest_cache .ruff_cache

@@ -57,6 +57,13 @@ def _commit() -> str:
     return _git_commit()
 
 
+def _kit() -> str:
+    """The hash of the kit's sources and maps (the sweep engine's), so a reader sees when a result predates them."""
+    from rivernav.sweeps.engine import kit_version
+
+    return kit_version()
+
+
 def read(name: str, key: dict, folder: Path | None = None):
     """(value, provenance) stored under `name` for `key`, or (None, why not) when there is none for that key."""
     path = _path(name, folder or CACHE_DIR)
@@ -76,7 +83,7 @@ def write(name: str, key: dict, value, seconds: float, folder: Path | None = Non
     path = _path(name, folder)
     path.parent.mkdir(parents=True, exist_ok=True)
     provenance = {"command": BUILD_COMMAND, "commit": _commit(), "made_utc": time.strftime("%Y-%m-%d %H:%M UTC",
-                  time.gmtime()), "seconds": round(seconds, 2), "python": sys.version.split()[0]}
+                  time.gmtime()), "seconds": round(seconds, 2), "python": sys.version.split()[0], "kit": _kit()}
     atomic.write_bytes(path, pickle.dumps({"key": key, "value": value, "provenance": provenance}))
     manifest_path = folder / MANIFEST
     manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
@@ -94,6 +101,8 @@ def cached(name: str, key: dict, mode: str, compute: Callable[[], T], folder: Pa
         if value is not None:
             print(f"[class] shipped result {name}: made by `{provenance['command']}` at {provenance['commit'] or '?'}, "
                   f"{provenance['made_utc']} ({provenance['seconds']:g} s to compute)")
+            if provenance.get("kit") != _kit():
+                print(f"[class] note: the kit's code or maps changed since; `{BUILD_COMMAND}` makes it again")
             return value
         print(f"[class] computing {name} live: {provenance}")
     started = time.perf_counter()
