@@ -19,7 +19,7 @@ from PIL import Image
 from rivernav.errors import RivernavError
 from rivernav.plotting import ROUTE_COLOURS, draw_map, draw_path, zoom_to
 
-GIF_DPI = 60  # our choice: 360 x 360 px from a 6-inch figure, readable and about 100 KB for 30 frames
+GIF_DPI = 80  # our choice: 480 px wide from a 6-inch figure, readable, about 200 KB for 30 frames
 GIF_FRAMES = 30  # our choice: one frame per ~50 steps of a 1,500-step voyage, smooth enough to follow
 FRAME_MS = 120  # display time of a frame; the last one is held GIF_HOLD times as long
 GIF_HOLD = 12

@@ -184,6 +184,9 @@ def test_notebook_in_jupyterlab(name, lab, browser, out_dir):
     first = browser.find_element("css selector", ".jp-Notebook .jp-OutputArea-output img")
     browser.execute_script("arguments[0].scrollIntoView({block: 'center'});", first)
     browser.save_screenshot(str(out_dir / f"{name}_figure.png"))
+    last = browser.find_elements("css selector", ".jp-Notebook .jp-OutputArea-output img")[-1]
+    browser.execute_script("arguments[0].scrollIntoView({block: 'center'});", last)
+    browser.save_screenshot(str(out_dir / f"{name}_last_figure.png"))  # 00: the voyage's animation
     if name in WITH_SLIDER:
         time.sleep(2)  # let the widgets' first views render
         before = widget_view(browser)
