@@ -61,7 +61,7 @@ def section_rows(only: list[str]) -> list[dict]:
         nb, wall = run_notebook(path, parameters, NOTEBOOKS)
         cells = durations(nb)
         slowest = max(range(len(cells)), key=cells.__getitem__)
-        rows.append({"notebook": path.stem, "run_all_s": sum(cells), "papermill_s": wall,
+        rows.append({"notebook": path.stem, "run_all_s": sum(cells), "papermill_s": wall, "load": os.getloadavg()[0],
                      "slowest": f"cell {slowest} ({cells[slowest]:.1f} s)",
                      "shipped": sum("[class] shipped result" in "".join(o.get("text", "") for o in c.get("outputs", []))
                                     for c in nb.cells if c.cell_type == "code")})
@@ -85,6 +85,7 @@ def exercise_rows() -> list[dict]:
         passed = all("[FAIL]" not in "".join(o.get("text", "") for o in c.get("outputs", []))
                      for c in ran.cells if c.cell_type == "code")
         rows.append({"exercise": path.stem, "checks": len(checks), "slowest_check_s": max(checks, default=0.0),
+                     "load": os.getloadavg()[0],
                      "all_checks_s": sum(checks), "passed": passed})
         print(rows[-1], flush=True)
     return rows
@@ -130,16 +131,17 @@ def main() -> None:
         f"average before the burners {load_before[0]:.1f} (other users' work on the shared machine, on top of the "
         "burners). Section notebooks: notebooks/profiles/class/NN.json through papermill, a fresh kernel each. "
         "Run All: the sum of the cells' execution times; papermill: wall time including the kernel's start; "
-        "shipped: cells that read a shipped result (data/class/, `make class`).", "",
+        "shipped: cells that read a shipped result (data/class/, `make class`); load: the 1-minute load average "
+        "when the run ended (2 of it are the burners).", "",
         f"Worst Run All {worst:.1f} s (target {RUN_ALL_TARGET_S:g} s)" + (
             f"; slowest exercise check {worst_check:.1f} s (target {CHECK_TARGET_S:g} s)." if exercises else "."), "",
     ]
     if sections:
         text += ["## Section notebooks", "", table(sections, ["notebook", "run_all_s", "papermill_s", "slowest",
-                                                              "shipped"]), ""]
+                                                              "shipped", "load"]), ""]
     if exercises:
         text += ["## Exercise checks (reference solutions, first call in a fresh kernel)", "",
-                 table(exercises, ["exercise", "checks", "slowest_check_s", "all_checks_s", "passed"]), ""]
+                 table(exercises, ["exercise", "checks", "slowest_check_s", "all_checks_s", "passed", "load"]), ""]
     args.out.write_text("\n".join(text))
     print("\n".join(text))
 
