@@ -30,6 +30,9 @@ RESULTS = ROOT / "benchmarks" / "results" / "class_profile.md"
 RUN_ALL_TARGET_S = 30.0  # issue 24 item 3: Run All of a section notebook under load
 CHECK_TARGET_S = 5.0  # issue 24 item 3: an exercise check under load
 BURN = "while True: pass"
+SHARE_OF_A_CORE = 2 / 3  # a kernel beside two burners on two cores: three busy processes share two cores
+CPU_CELL = ("import os as _os\n_t = _os.times()\n"
+            "print(f'[cpu] {_t.user + _t.system + _t.children_user + _t.children_system:.2f}')")
 
 
 def burners(n: int) -> list[subprocess.Popen]:
@@ -41,14 +44,22 @@ def durations(nb) -> list[float]:
     return [c.metadata.get("papermill", {}).get("duration") or 0.0 for c in nb.cells]
 
 
-def run_notebook(path: Path, parameters: dict, cwd: Path) -> tuple[object, float]:
+def run_notebook(path: Path, parameters: dict, cwd: Path) -> tuple[object, float, float]:
+    """The executed notebook, its papermill wall seconds and the kernel's CPU seconds (a last cell asks)."""
+    import nbformat
     import papermill
 
-    out = Path(tempfile.mkdtemp(prefix="class_profile_")) / path.name
+    folder = Path(tempfile.mkdtemp(prefix="class_profile_"))
+    nb = nbformat.read(path, as_version=4)
+    nb.cells.append(nbformat.v4.new_code_cell(CPU_CELL))
+    nbformat.write(nb, folder / f"in_{path.name}")
     started = time.perf_counter()
-    nb = papermill.execute_notebook(str(path), str(out), parameters=parameters, kernel_name="rivernav",
-                                    cwd=str(cwd), progress_bar=False, log_output=False)
-    return nb, time.perf_counter() - started
+    ran = papermill.execute_notebook(str(folder / f"in_{path.name}"), str(folder / path.name), parameters=parameters,
+                                     kernel_name="rivernav", cwd=str(cwd), progress_bar=False, log_output=False)
+    wall = time.perf_counter() - started
+    cpu = float("".join(o.get("text", "") for o in ran.cells[-1].outputs).split()[-1])
+    ran.cells.pop()
+    return ran, wall, cpu
 
 
 def section_rows(only: list[str]) -> list[dict]:
@@ -58,10 +69,11 @@ def section_rows(only: list[str]) -> list[dict]:
             continue
         profile = CLASS / f"{path.stem}.json"
         parameters = json.loads(profile.read_text()) if profile.is_file() else {}
-        nb, wall = run_notebook(path, parameters, NOTEBOOKS)
+        nb, wall, cpu = run_notebook(path, parameters, NOTEBOOKS)
         cells = durations(nb)
         slowest = max(range(len(cells)), key=cells.__getitem__)
-        rows.append({"notebook": path.stem, "run_all_s": sum(cells), "papermill_s": wall, "load": os.getloadavg()[0],
+        rows.append({"notebook": path.stem, "run_all_s": sum(cells), "papermill_s": wall, "cpu_s": cpu,
+                     "burners_only_s": cpu / SHARE_OF_A_CORE, "load": os.getloadavg()[0],
                      "slowest": f"cell {slowest} ({cells[slowest]:.1f} s)",
                      "shipped": sum("[class] shipped result" in "".join(o.get("text", "") for o in c.get("outputs", []))
                                     for c in nb.cells if c.cell_type == "code")})
@@ -80,7 +92,7 @@ def exercise_rows() -> list[dict]:
         answer.source = f"from rivernav.exercises.solutions.{path.stem} import *  # noqa: F403"
         solved = Path(tempfile.mkdtemp(prefix="class_profile_")) / path.name
         nbformat.write(nb, solved)
-        ran, _ = run_notebook(solved, {}, folder)
+        ran, _, _ = run_notebook(solved, {}, folder)
         checks = [d for c, d in zip(ran.cells, durations(ran)) if c.cell_type == "code" and "check(" in c.source]
         passed = all("[FAIL]" not in "".join(o.get("text", "") for o in c.get("outputs", []))
                      for c in ran.cells if c.cell_type == "code")
@@ -132,13 +144,17 @@ def main() -> None:
         "burners). Section notebooks: notebooks/profiles/class/NN.json through papermill, a fresh kernel each. "
         "Run All: the sum of the cells' execution times; papermill: wall time including the kernel's start; "
         "shipped: cells that read a shipped result (data/class/, `make class`); load: the 1-minute load average "
-        "when the run ended (2 of it are the burners).", "",
+        "when the run ended (2 of it are the burners). cpu_s: the kernel's CPU seconds from its start to the "
+        "last cell (its own and its finished children's), which other users' load changes little; "
+        f"burners_only_s = cpu_s / {SHARE_OF_A_CORE:.2f}, the Run All a kernel would take beside the two burners "
+        "alone (three busy processes sharing two cores): an estimate from the measured CPU, not a measurement.",
+        "",
         f"Worst Run All {worst:.1f} s (target {RUN_ALL_TARGET_S:g} s)" + (
             f"; slowest exercise check {worst_check:.1f} s (target {CHECK_TARGET_S:g} s)." if exercises else "."), "",
     ]
     if sections:
-        text += ["## Section notebooks", "", table(sections, ["notebook", "run_all_s", "papermill_s", "slowest",
-                                                              "shipped", "load"]), ""]
+        text += ["## Section notebooks", "", table(sections, ["notebook", "run_all_s", "papermill_s", "cpu_s",
+                                                              "burners_only_s", "slowest", "shipped", "load"]), ""]
     if exercises:
         text += ["## Exercise checks (reference solutions, first call in a fresh kernel)", "",
                  table(exercises, ["exercise", "checks", "slowest_check_s", "all_checks_s", "passed", "load"]), ""]

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import pickle
+import subprocess
 import sys
 import time
 from collections.abc import Callable
@@ -52,9 +53,12 @@ def _canonical(key: dict) -> str:
 
 
 def _commit() -> str:
-    from rivernav.pipeline import _git_commit
-
-    return _git_commit()
+    """The checkout's short commit ("" outside a git checkout)."""
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=kit_root(), capture_output=True,
+                              text=True, timeout=5).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ""
 
 
 def _kit() -> str:

@@ -30,7 +30,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
-from rivernav import atomic, profiles
+from rivernav import atomic
 from rivernav.errors import RivernavError
 from rivernav.resources import output_root
 
@@ -40,6 +40,8 @@ NOTEBOOKS = ROOT / "notebooks"
 
 def profile_parameters(profile: str, stem: str) -> dict:
     """The parameters a profile sets for one notebook ({} = the notebook's own fast defaults)."""
+    from rivernav import profiles  # here, not at the top: every notebook imports this module, profiles imports torch
+
     return profiles.profile(profile).notebook_parameters(stem)
 
 
