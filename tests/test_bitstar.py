@@ -117,6 +117,7 @@ def test_batch_tables_match_an_edge_by_edge_reference(bend, energy, warm):
     problem = PlanningProblem(bend, bend.default_start, bend.default_goal, cost=cost, clearance=10.0)
     planner = BITStar(seed=4, batch_size=150)
     planner.lazy_checks = False  # every useful edge resolved by the pass (lazy tables: the next test)
+    planner.search_prices = False  # and priced by it (prices left to the search: tests/test_episode_speed.py)
     if warm:
         # a finite c_best, and caches holding earlier batches
         assert planner.plan(problem, Budget(batches=2, seconds=60.0)).solved

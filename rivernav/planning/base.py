@@ -263,9 +263,10 @@ def load_compiled_loops() -> None:
         bitstar_tree,
         edge_cache,
         sampling,
+        search_prices,
     )
 
     for module in (batch_edges, bitstar_batch, bitstar_knn, bitstar_search, bitstar_tree, edge_cache, sampling,
-                   track_time, raster):
+                   search_prices, track_time, raster):
         module.warm_up()
     _loaded = True

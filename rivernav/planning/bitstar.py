@@ -69,6 +69,7 @@ from rivernav.planning.bitstar_search import DONE, IMPROVED, CompiledQueues
 from rivernav.planning.bitstar_tree import Incumbent, Tree
 from rivernav.planning.edge_cache import EdgeCache
 from rivernav.planning.sampling import InformedSampler
+from rivernav.planning.search_prices import kernel as pricing_kernel
 
 
 @dataclass
@@ -185,6 +186,10 @@ class BITStar:
     # a state's neighbours are found when the search first expands it (`bitstar_batch.LazyRows`), as OMPL's
     # BIT* does, instead of for every state up front. Same rows where the search reads them, same results.
     lazy_rows = True
+    # Prices left to the search (a priced cost with a compiled kernel, `search_prices`; compiled search, tables built
+    # by this planner for the batch it searches next): the search prices an edge when it first needs its price,
+    # bit for bit as the edge pass's up-front pricing would, instead of every useful unpriced edge up front.
+    search_prices = True
 
     def __init__(self, seed: int | np.random.Generator = 0, config: BITStarConfig | None = None, observer=None, **kw):
         if "max_batches" in kw:
@@ -328,8 +333,9 @@ class BITStar:
         problem, traits = search.problem, search.edge_costs.traits
         if lazy and self.lazy_rows and type(self.work) is SerialWork and rows_by_search(traits, problem.cost):
             return LazyRows(search.tree, problem, self.config, search.sampler, search.cache, traits, search.best.cost)
+        pricing = pricing_kernel(problem.cost) if self.search_prices and self._compiled(search) else None
         tables = NeighbourTables(search.tree, search.problem, self.config, search.sampler, search.cache,
-                                 search.edge_costs.traits, search.best.cost, self.work, lazy=lazy)
+                                 search.edge_costs.traits, search.best.cost, self.work, lazy=lazy, pricing=pricing)
         search.edges_checked += tables.checked
         return tables
 
@@ -338,8 +344,7 @@ class BITStar:
         lazily held for the cache (stored when the next batch starts)."""
         if isinstance(batch.queues, CompiledQueues):
             keys, free = batch.queues.finish()
-            none = np.empty(0)
-            search.cache.stage(keys, free, none.astype(np.int64), none.astype(np.int64), none)
+            search.cache.stage(keys, free, *batch.queues.prices())
             search.edges_checked += len(keys)
 
     def _add_samples(self, search: _Search, pts: np.ndarray) -> None:

@@ -15,6 +15,7 @@ from rivernav.energy import LengthCost
 from rivernav.planning import bitstar_knn
 from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass
 from rivernav.planning.bitstar_search import link_children
+from rivernav.planning.search_prices import HEAD, TAIL
 
 # Rows of heavy batch work worth a parallel block of their own (our choice): 128 rows of k-NN queries or of
 # the edge pass are several times the work a pool thread spends waking and taking a block (figures in
@@ -151,14 +152,17 @@ class NeighbourTables:
     turn-free true cost (the c_hat array itself when the lower bound is exact); h_hat (n,): lower bound to
     the goal. raw_idx, raw_dist: the k-nearest query's answer. lazy (only for an exact lower bound): the collision
     results of useful edges are left `unchecked`, for the search to look up or check when it reads them;
-    ids, cells, blocked and the cache are what it does that with.
+    ids, cells, blocked and the cache are what it does that with. pricing (`search_prices.kernel`, for a cost
+    that is priced): the prices are left to the compiled search, which makes each when it first needs it; the
+    tables and the cache hold marks (how to price the edge) where they would hold the prices.
     """
 
     def __init__(self, tree, problem, config, sampler, cache, traits: CostTraits, best: float, work,
-                 lazy: bool = False):
+                 lazy: bool = False, pricing: tuple | None = None):
         self.tree, self.problem, self.cache, self.traits, self.best, self.work = (
             tree, problem, cache, traits, best, work)
         self.lazy = lazy and traits.exact
+        self.pricing = None if traits.exact else pricing
         self.checked = 0  # edges collision-checked for these tables (new to the cache)
         self._neighbours(config, sampler)
         self._edge_tables()
@@ -233,7 +237,9 @@ class NeighbourTables:
         cost, pair = self.problem.cost, kind == BOTH
         both = getattr(cost, "segment_costs_both", None)
         with np.errstate(invalid="ignore"):
-            if both is not None:
+            if self.pricing is not None:  # left to the search: how to price each (a FORWARD job's, a BOTH job's)
+                forward, backward = np.full(len(jobs), TAIL), np.full(len(jobs), HEAD)
+            elif both is not None:
                 forward, backward = both(X[u], X[v])
             else:
                 forward, backward = cost.segment_costs(X[u], X[v]), np.full(len(jobs), np.nan)

@@ -30,12 +30,13 @@ from numba import njit
 
 from rivernav.maps.raster import segment_clear
 from rivernav.planning.bitstar_knn import PER_CELL, Buckets, build, query_one
-from rivernav.planning.edge_cache import FREE, ID_BITS, EdgeCache, find
+from rivernav.planning.edge_cache import FREE, HIGH_TO_LOW, ID_BITS, LOW_TO_HIGH, EdgeCache, find
+from rivernav.planning.search_prices import NO_KERNEL, price_edge
 
 DONE, IMPROVED, PAUSED, GROW = 0, 1, 2, 3  # why the loop returned
 PAUSE_POPS = 256  # edges popped between two clock checks (~0.05-0.2 ms of compiled search)
 # Slots of the counters array kept between calls
-VQ, EQ, POPPED, PEAK, LOG, NEW, STARTED, PATH = range(8)
+VQ, EQ, POPPED, PEAK, LOG, NEW, STARTED, PATH, PRICED = range(9)
 
 
 class TreeArrays(NamedTuple):
@@ -79,6 +80,8 @@ class BatchArrays(NamedTuple):
     best0: float  # c_best at the batch's start (the useful test)
     per_metre: float  # c^ = per_metre x distance
     upper: float  # neighbours closer than this only (inf: k-nearest)
+    # Prices left to the search (`search_prices`): the kernel's inputs (`search_prices.kernel`), or NO_KERNEL.
+    pricing: tuple
 
 
 class Heaps(NamedTuple):
@@ -93,10 +96,13 @@ class Heaps(NamedTuple):
     expanded: np.ndarray  # (n,) expanded in this batch
     counts: np.ndarray  # int64 counters (VQ, EQ, POPPED, PEAK, LOG: connections made, NEW, STARTED, PATH)
     path: np.ndarray  # (n,) at IMPROVED: the states from the start to the goal, counts[PATH] of them
+    price_keys: np.ndarray  # (n k,) cache keys of the edges the search priced (`search_prices`), (0,): none
+    price_cols: np.ndarray  # (n k,) the cache column (direction) of each
+    price_vals: np.ndarray  # (n k,) the price
 
 
-NEW_KEYS, NEW_FREE, EXPANDED, COUNTS, PATH_AT = (Heaps._fields.index(f) for f in
-                                                 ("new_keys", "new_free", "expanded", "counts", "path"))
+NEW_KEYS, NEW_FREE, EXPANDED, COUNTS, PATH_AT, PRICE_KEYS = (Heaps._fields.index(f) for f in (
+    "new_keys", "new_free", "expanded", "counts", "path", "price_keys"))
 
 
 class CompiledQueues:
@@ -118,10 +124,11 @@ class CompiledQueues:
             links = np.empty((3, n), np.int64)
             link_children(tree.parent, *links)
         first, nxt, prev = links
-        self.heaps = new_heaps(n, k, lazy)
+        self.heaps = new_heaps(n, k, lazy, getattr(tables, "pricing", None) is not None)
         self.counts, self.expanded = self.heaps[COUNTS], self.heaps[EXPANDED]
         blocked, cache = tables.blocked, tables.cache
         rows_head, grid, rows_tail = _row_fields(tables)
+        rows_tail += (getattr(tables, "pricing", None) or NO_KERNEL,)
         self._plain = ((tree.X, tree.g, tree.parent, tree.edge_cost, tree.edge_base, tree.expanded_before, first, nxt,
                         prev),
                        (tables.knn, tables.c_hat, tables.c_plus_h, tables.free, tables.base_cost, tables.h_hat,
@@ -173,6 +180,12 @@ class CompiledQueues:
             self.tree.children_changed()
         return new_keys[: c[NEW]].copy(), new_free[: c[NEW]].copy()
 
+    def prices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """After the batch: (keys, columns, prices) of the edges the search priced (`search_prices`), for the cache."""
+        keys, columns, values = self.heaps[PRICE_KEYS : PRICE_KEYS + 3]
+        m = self.counts[PRICED]
+        return keys[:m].copy(), columns[:m].copy(), values[:m].copy()
+
 
 _NO_GRID = (np.zeros((1, 2)), np.zeros(1, np.int64), np.zeros(2, np.int64), np.zeros(2), 1.0, 1, 1, 0.0)
 _NO_ROWS = ((np.zeros(0, bool), np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0), np.int64)), _NO_GRID,
@@ -197,13 +210,14 @@ def _room(a: np.ndarray, used: int, extra: int) -> np.ndarray:
     return out
 
 
-def new_heaps(n: int, k: int, lazy: bool) -> tuple:
+def new_heaps(n: int, k: int, lazy: bool, priced: bool = False) -> tuple:
     """The `Heaps` arrays of a batch over n states with k columns (made by NumPy: an array made inside compiled
-    code costs a Python call of numba's to hand back, several times what `np.empty` costs)."""
-    cap, log = 2 * n + 64, n * k if lazy else 0
+    code costs a Python call of numba's to hand back, several times what `np.empty` costs); `priced`: the search
+    prices edges (`search_prices`)."""
+    cap, log, prices = 2 * n + 64, n * k if lazy else 0, n * k if priced else 0
     return (np.empty((cap, 2)), np.empty((cap, 1), np.int64), np.empty((4 * cap, 3)), np.empty((4 * cap, 2), np.int64),
-            np.empty(log, np.int64), np.empty(log, np.bool_), np.zeros(n, np.bool_), np.zeros(8, np.int64),
-            np.empty(n, np.int64))
+            np.empty(log, np.int64), np.empty(log, np.bool_), np.zeros(n, np.bool_), np.zeros(9, np.int64),
+            np.empty(n, np.int64), np.empty(prices, np.int64), np.empty(prices, np.int64), np.empty(prices))
 
 
 def child_lists(parent: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -438,6 +452,8 @@ def _process_edge(t, b, hp, u, j, best, turning, rate):
     if g[u] + b.c_hat[u, j] >= g[v]:
         return
     base = b.base_cost[u, j]
+    if base < 0.0:  # a mark: priced now (`search_prices`)
+        base = _price_now(t, b, hp, u, j, v, base)
     p = t.parent[u]
     c_true = base + rate * _turn(t.X, p, u, v) if turning and p >= 0 else base
     if g[u] + c_true + b.h_hat[v] >= best or g[u] + c_true >= g[v]:
@@ -455,6 +471,19 @@ def _process_edge(t, b, hp, u, j, best, turning, rate):
     if was_vertex:
         _propagate(t, b, hp, v, best, turning, rate)
     _push_vertex(t, b, hp, v, best)
+
+
+@njit(nogil=True, cache=True)
+def _price_now(t, b, hp, u, j, v, mark):
+    """Price u -> v as `mark` says, into its slot and the log for the cache."""
+    price = price_edge(b.pricing, t.X, u, v, mark)
+    b.base_cost[u, j] = price
+    at = hp.counts[PRICED]
+    hp.price_keys[at] = min(b.ids[u], b.ids[v]) << ID_BITS | max(b.ids[u], b.ids[v])
+    hp.price_cols[at] = LOW_TO_HIGH if b.ids[u] < b.ids[v] else HIGH_TO_LOW
+    hp.price_vals[at] = price
+    hp.counts[PRICED] = at + 1
+    return price
 
 
 @njit(nogil=True, cache=True)
@@ -538,17 +567,21 @@ def warm_up() -> None:
                        np.zeros(3, bool), *child_lists(np.full(3, -1, np.int64)))
         unchecked = np.zeros((0, 0), bool) if mode == "known" else np.ones((3, 2), bool)
         head, grid, tail = _NO_ROWS
-        rows = (*head, Buckets(*grid), *tail)
+        # Prices left to the search in the first mode: marks in its table (`search_prices`), priced on a 2 x 2 grid
+        pricing = (np.zeros((36, 2)), np.zeros(36, bool), 2, 2, 1.0, 1.0, 0.5, 1.0) if mode == "known" else NO_KERNEL
+        rows = (*head, Buckets(*grid), *tail, pricing)
         if mode == "rows":
             rows = (np.zeros(3, bool), np.hypot(*(X - X[0]).T), np.empty((3, 2)), np.empty((3, 2), np.int64),
-                    build(X, PER_CELL), np.inf, 1.0, np.inf)
+                    build(X, PER_CELL), np.inf, 1.0, np.inf, NO_KERNEL)
         table, c = EdgeCache(), c_hat.copy()
-        b = BatchArrays(knn.copy(), c, c + h_hat[knn], np.ones((3, 2), bool), c, h_hat, unchecked,
+        base = np.where(knn == 1, -1.0, c) if mode == "known" else c
+        b = BatchArrays(knn.copy(), c, c + h_hat[knn], np.ones((3, 2), bool), base, h_hat, unchecked,
                         np.arange(3, dtype=np.int64), table.keys, table.values, X.copy(), np.zeros(36, bool), 4, 4,
                         *rows)
         hp = Heaps(np.empty((16, 2)), np.empty((16, 1), np.int64), np.empty((16, 3)), np.empty((16, 2), np.int64),
                    np.empty(6, np.int64), np.empty(6, bool), np.zeros(3, bool),
-                   np.zeros(8, np.int64), np.empty(3, np.int64))
+                   np.zeros(9, np.int64), np.empty(3, np.int64), np.empty(6, np.int64), np.empty(6, np.int64),
+                   np.empty(6))
         best = np.inf
         while search_loop(t, b, hp, best, mode == "unchecked", 0.5, 8) != DONE:
             best = t.g[1]

@@ -1,0 +1,72 @@
+"""The episode-cost cuts (issue 27) change no result: each is checked against the code path it replaces."""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pytest
+
+from rivernav import load_map
+from rivernav.energy import EnergyCost
+from rivernav.flow import FlowField
+from rivernav.planning import Budget, PlanningProblem
+from rivernav.planning.bitstar import BITStar
+from rivernav.planning.meo_bitstar import MEOBITStar
+from rivernav.planning.search_prices import HEAD, TAIL, kernel, price_edge
+from rivernav.track_time import _track_times
+
+
+@pytest.fixture(scope="module")
+def chonchi_energy():
+    grid = load_map("chonchi")
+    return grid, EnergyCost(FlowField.from_map(grid, mean_current=1.0))
+
+
+def test_prices_made_by_the_search_are_bit_for_bit_the_up_front_ones(chonchi_energy):
+    grid, cost = chonchi_energy
+    rng = np.random.default_rng(3)
+    a = grid.sample_free(300, rng, 0.0)
+    b = a + rng.normal(0.0, 400.0, a.shape)  # some off the map or over land: still water, still priced alike
+    b[:5] = a[:5]  # zero length
+    forward, backward = cost.segment_costs_both(a, b)
+    pricing = kernel(cost)
+    X = np.concatenate((a, b))
+    n = len(a)
+    tail = np.array([price_edge(pricing, X, i, n + i, TAIL) for i in range(n)])
+    head = np.array([price_edge(pricing, X, n + i, i, HEAD) for i in range(n)])  # b -> a from a's pass
+    assert tail.tobytes() == forward.tobytes()
+    assert head.tobytes() == backward.tobytes()
+    # and the kernel's own loop, directly
+    timer = cost._timer
+    times = _track_times(timer.uv, timer.land, timer.h, timer.w, timer.resolution, timer.speed, timer.spacing,
+                         np.ascontiguousarray(a), np.ascontiguousarray(b), True)
+    assert (cost.power * times[0]).tobytes() == tail.tobytes()
+
+
+def test_no_kernel_for_costs_priced_up_front():
+    grid = load_map("chonchi")
+    assert kernel(EnergyCost(None)) is None  # still water: no track timer
+    assert kernel(EnergyCost(FlowField.from_map(grid, mean_current=0.5))) is not None
+
+
+def _plan_by_batch(problem, seed: int, workers: int, batches: int) -> list:
+    planner = MEOBITStar(seed=seed, workers=workers)
+    out = []
+    for _ in range(batches):
+        r = planner.plan(problem, Budget(batches=1))
+        path = hashlib.sha256(np.ascontiguousarray(r.path).tobytes()).hexdigest()[:16]
+        out.append((r.cost.hex() if r.solved else None, path, r.edges_checked, r.samples, len(r.cost_history)))
+    return out
+
+
+@pytest.mark.parametrize("name, seed, clearance, workers", [("chonchi", 0, 0.0, 1), ("achao", 1, 20.0, 2),
+                                                            ("calbuco", 2, 0.0, 1)])
+def test_search_prices_give_the_plan_of_up_front_prices_batch_by_batch(name, seed, clearance, workers, monkeypatch):
+    grid = load_map(name)
+    problem = PlanningProblem(grid, grid.default_start, grid.default_goal,
+                              cost=EnergyCost(FlowField.from_map(grid, mean_current=0.5)), clearance=clearance)
+    priced = _plan_by_batch(problem, seed, workers, 6)
+    monkeypatch.setattr(BITStar, "search_prices", False)
+    assert priced == _plan_by_batch(problem, seed, workers, 6)
+    assert priced[-1][0] is not None
