@@ -295,3 +295,18 @@ def _pair(a, b) -> tuple[np.ndarray, np.ndarray]:
     if a.shape != b.shape:
         raise RivernavError(f"a and b must hold the same number of points, got {a.shape} and {b.shape}")
     return a, b
+
+
+_ENERGY_COSTS: dict = {}  # id(flow) -> (flow, its EnergyCost): a plan and its replans price through one
+
+
+def shared_energy_cost(flow) -> EnergyCost:
+    """`EnergyCost(flow)`, made once per current field (`flow_for` keeps one per map and current): its track timer
+    pads the map's current grids, a few ms that every replan would pay again. The cost holds no state of a plan
+    (its memo keeps exact segment times), so sharing it changes no price."""
+    known = _ENERGY_COSTS.get(id(flow))
+    if known is None or known[0] is not flow:
+        if len(_ENERGY_COSTS) >= 16:
+            _ENERGY_COSTS.clear()
+        known = _ENERGY_COSTS[id(flow)] = (flow, EnergyCost(flow))
+    return known[1]

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rivernav.energy import EnergyCost, LengthCost
+from rivernav.energy import LengthCost, shared_energy_cost
 from rivernav.env import ACTION_TURNS, COLLISIONS, SUCCESS, TENTACLE_NAMES, Policy, RiverEnv, WaypointFollower
 from rivernav.env.actions import N_ACTIONS
 from rivernav.env.observation import SLICES, observed_obstacles, ray_ranges
@@ -200,7 +200,7 @@ class HybridNavigator:
         """The planning objective on `grid`, with that map's current (the env may still hold another map)."""
         if not self.config.energy_cost:
             return LengthCost()
-        return EnergyCost(flow_for(grid, self.env.config.mean_current))
+        return shared_energy_cost(flow_for(grid, self.env.config.mean_current))
 
     def planner(self, seed: int = 0):
         """A fresh planner: `planner_factory()` if one was given (it picks its own seed), else MEO-BIT* with

@@ -70,3 +70,21 @@ def test_search_prices_give_the_plan_of_up_front_prices_batch_by_batch(name, see
     monkeypatch.setattr(BITStar, "search_prices", False)
     assert priced == _plan_by_batch(problem, seed, workers, 6)
     assert priced[-1][0] is not None
+
+
+def test_a_navigator_plans_every_replan_with_one_energy_cost_and_the_routes_of_a_fresh_one(monkeypatch):
+    from rivernav import energy
+    from rivernav.env import RiverEnv
+    from rivernav.env.policies import WaypointFollower
+    from rivernav.hybrid import HybridNavigator, NavigatorConfig
+
+    grid = load_map("chonchi")
+    nav = HybridNavigator(WaypointFollower(0.2), env=RiverEnv(), config=NavigatorConfig(plan_batches=3))
+    nav.planner = lambda seed=0: MEOBITStar(seed=seed, workers=1)
+    assert nav._cost(grid) is nav._cost(grid)  # one cost (one track timer) for the plan and its replans
+    shared = [nav.plan(grid, grid.default_start, grid.default_goal, seed=s) for s in (0, 1)]
+    monkeypatch.setattr(energy, "shared_energy_cost", lambda flow: EnergyCost(flow))  # a fresh one per plan
+    monkeypatch.setattr("rivernav.hybrid.shared_energy_cost", energy.shared_energy_cost)
+    assert nav._cost(grid) is not nav._cost(grid)
+    for s, route in zip((0, 1), shared):
+        assert route.tobytes() == nav.plan(grid, grid.default_start, grid.default_goal, seed=s).tobytes()
