@@ -88,3 +88,36 @@ def test_a_navigator_plans_every_replan_with_one_energy_cost_and_the_routes_of_a
     assert nav._cost(grid) is not nav._cost(grid)
     for s, route in zip((0, 1), shared):
         assert route.tobytes() == nav.plan(grid, grid.default_start, grid.default_goal, seed=s).tobytes()
+
+
+def test_carried_rows_are_bit_for_bit_a_fresh_query_batch_after_batch():
+    from rivernav.planning.bitstar_knn import PER_CELL, build, query_rows
+    from rivernav.planning.knn_memo import DEPTH_MARGIN, KnnMemo
+
+    rng = np.random.default_rng(7)
+    memo = KnnMemo()
+    X = rng.uniform(0, 1000, (202, 2))
+    k1 = 20
+    for batch in range(12):
+        if batch == 6:  # a prune: states dropped, the rest in order, then new samples: queried afresh
+            X = X[rng.random(len(X)) < 0.8]
+        new = rng.uniform(0, 1000, (150, 2))
+        new[:10] = np.round(new[:10] / 50) * 50  # repeated points and exact ties at grid corners
+        new[10:15] = X[:5]  # samples on top of old states: zero distances tied by index
+        X = np.concatenate((X, new))
+        k1 += 1 if batch % 3 == 0 else 0  # k grows; past the depth the rows are queried afresh
+        dist, idx = memo.rows(X, k1)
+        want_dist, want_idx = query_rows(build(X, PER_CELL), X, k1, np.inf)
+        assert dist.tobytes() == want_dist.tobytes() and idx.tobytes() == want_idx.tobytes(), batch
+    assert memo.carried >= 8 and memo.fresh >= 2  # most batches carried; the first and the prune afresh
+    assert DEPTH_MARGIN > 0
+
+
+@pytest.mark.parametrize("name, seed, workers", [("achao", 0, 1), ("calbuco", 1, 2)])
+def test_carried_rows_give_the_plan_of_fresh_queries_batch_by_batch(name, seed, workers, monkeypatch):
+    grid = load_map(name)
+    problem = PlanningProblem(grid, grid.default_start, grid.default_goal,
+                              cost=EnergyCost(FlowField.from_map(grid, mean_current=0.5)))
+    carried = _plan_by_batch(problem, seed, workers, 8)
+    monkeypatch.setattr(BITStar, "carry_rows", False)
+    assert carried == _plan_by_batch(problem, seed, workers, 8)

@@ -262,11 +262,12 @@ def load_compiled_loops() -> None:
         bitstar_search,
         bitstar_tree,
         edge_cache,
+        knn_memo,
         sampling,
         search_prices,
     )
 
-    for module in (batch_edges, bitstar_batch, bitstar_knn, bitstar_search, bitstar_tree, edge_cache, sampling,
-                   search_prices, track_time, raster):
+    for module in (batch_edges, bitstar_batch, bitstar_knn, bitstar_search, bitstar_tree, edge_cache, knn_memo,
+                   sampling, search_prices, track_time, raster):
         module.warm_up()
     _loaded = True

@@ -68,6 +68,7 @@ from rivernav.planning.bitstar_queues import SearchQueues
 from rivernav.planning.bitstar_search import DONE, IMPROVED, CompiledQueues
 from rivernav.planning.bitstar_tree import Incumbent, Tree
 from rivernav.planning.edge_cache import EdgeCache
+from rivernav.planning.knn_memo import KnnMemo
 from rivernav.planning.sampling import InformedSampler
 from rivernav.planning.search_prices import kernel as pricing_kernel
 
@@ -139,6 +140,7 @@ class _Search:
     tree: Tree  # the states and the tree over them
     edge_costs: EdgeCosts  # true edge costs, turns included (from the cost's traits, probed once)
     cache: EdgeCache = field(default_factory=EdgeCache)  # collision results and turn-free costs, per edge
+    knn_memo: KnnMemo = field(default_factory=KnnMemo)  # the last batch's k-nearest rows, carried to the next
     best: Incumbent = field(default_factory=Incumbent)  # c_best and its path
     pruned_for: float = np.inf
     elapsed: float = 0.0
@@ -190,6 +192,9 @@ class BITStar:
     # by this planner for the batch it searches next): the search prices an edge when it first needs its price,
     # bit for bit as the edge pass's up-front pricing would, instead of every useful unpriced edge up front.
     search_prices = True
+    # k-nearest rows carried from batch to batch (`knn_memo`) for tables filled up front: a batch without a prune
+    # offers the old rows only its new samples and queries only the new rows. The same rows as a fresh query.
+    carry_rows = True
 
     def __init__(self, seed: int | np.random.Generator = 0, config: BITStarConfig | None = None, observer=None, **kw):
         if "max_batches" in kw:
@@ -334,8 +339,10 @@ class BITStar:
         if lazy and self.lazy_rows and type(self.work) is SerialWork and rows_by_search(traits, problem.cost):
             return LazyRows(search.tree, problem, self.config, search.sampler, search.cache, traits, search.best.cost)
         pricing = pricing_kernel(problem.cost) if self.search_prices and self._compiled(search) else None
+        memo = search.knn_memo if self.carry_rows else None
         tables = NeighbourTables(search.tree, search.problem, self.config, search.sampler, search.cache,
-                                 search.edge_costs.traits, search.best.cost, self.work, lazy=lazy, pricing=pricing)
+                                 search.edge_costs.traits, search.best.cost, self.work, lazy=lazy, pricing=pricing,
+                                 memo=memo)
         search.edges_checked += tables.checked
         return tables
 

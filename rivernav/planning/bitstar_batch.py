@@ -154,15 +154,17 @@ class NeighbourTables:
     results of useful edges are left `unchecked`, for the search to look up or check when it reads them;
     ids, cells, blocked and the cache are what it does that with. pricing (`search_prices.kernel`, for a cost
     that is priced): the prices are left to the compiled search, which makes each when it first needs it; the
-    tables and the cache hold marks (how to price the edge) where they would hold the prices.
+    tables and the cache hold marks (how to price the edge) where they would hold the prices. memo (a
+    `knn_memo.KnnMemo`, k-nearest only): the rows carried from the previous batch's (the same rows).
     """
 
     def __init__(self, tree, problem, config, sampler, cache, traits: CostTraits, best: float, work,
-                 lazy: bool = False, pricing: tuple | None = None):
+                 lazy: bool = False, pricing: tuple | None = None, memo=None):
         self.tree, self.problem, self.cache, self.traits, self.best, self.work = (
             tree, problem, cache, traits, best, work)
         self.lazy = lazy and traits.exact
         self.pricing = None if traits.exact else pricing
+        self.memo = memo if config.neighbours == "k" else None  # `knn_memo.KnnMemo`: rows carried between batches
         self.checked = 0  # edges collision-checked for these tables (new to the cache)
         self._neighbours(config, sampler)
         self._edge_tables()
@@ -170,7 +172,11 @@ class NeighbourTables:
     def _neighbours(self, config, sampler) -> None:
         X, n = self.tree.X, len(self.tree.X)
         k, radius = neighbourhood(config, sampler, n, self.best)
-        dist, idx = nearest(self.work, X, k, radius, also=self.cache.flush)
+        if self.memo is not None:
+            self.cache.flush()
+            dist, idx = self.memo.rows(X, k + 1)
+        else:
+            dist, idx = nearest(self.work, X, k, radius, also=self.cache.flush)
         self.raw_dist, self.raw_idx = dist.reshape(n, -1), idx.reshape(n, -1).astype(np.int64, copy=False)
 
     def _edge_tables(self) -> None:
