@@ -118,6 +118,13 @@ def test_carried_rows_give_the_plan_of_fresh_queries_batch_by_batch(name, seed, 
     grid = load_map(name)
     problem = PlanningProblem(grid, grid.default_start, grid.default_goal,
                               cost=EnergyCost(FlowField.from_map(grid, mean_current=0.5)))
+    from rivernav.planning import bitstar_batch
+
+    passes = []
+    carried_pass = bitstar_batch.NeighbourTables._carried
+    monkeypatch.setattr(bitstar_batch.NeighbourTables, "_carried",
+                        lambda self: passes.append(carried_pass(self)) or passes[-1])
     carried = _plan_by_batch(problem, seed, workers, 8)
-    monkeypatch.setattr(BITStar, "carry_rows", False)
+    assert sum(p is not None for p in passes) >= 4  # most batches' edge passes carried the previous tables
+    monkeypatch.setattr(BITStar, "carry_rows", False)  # neither rows nor slots carried
     assert carried == _plan_by_batch(problem, seed, workers, 8)

@@ -13,7 +13,7 @@ from numba import njit
 
 from rivernav.energy import LengthCost
 from rivernav.planning import bitstar_knn
-from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass
+from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass, edge_pass_carried
 from rivernav.planning.bitstar_search import link_children
 from rivernav.planning.search_prices import HEAD, TAIL
 
@@ -205,6 +205,7 @@ class NeighbourTables:
         cache = self.cache
         table = Cache(cache.keys, cache.values)
         order = []  # the Z-order of the rows, computed once if the work is split into blocks
+        carried = self._carried()
 
         def block(lo: int, hi: int):
             if hi - lo == n:
@@ -213,7 +214,8 @@ class NeighbourTables:
                 if not order:
                     order.append(z_order(X))
                 rows = order[0][lo:hi]
-            new_keys, new_free, jobs = edge_pass(rows, nb, states, blocked, table, self.best, not exact, out)
+            args = (rows, nb, states, blocked, table, self.best, not exact, out)
+            new_keys, new_free, jobs = edge_pass_carried(*args, *carried) if carried else edge_pass(*args)
             return new_keys, new_free, *self._price(X, ids, jobs)
 
         assert not cache.pending, "the edge cache must be flushed before an edge pass reads it"
@@ -223,6 +225,16 @@ class NeighbourTables:
         self.checked = len(new_keys)
         if exact:
             self.base_cost = self.c_hat
+        if self.memo is not None:  # this batch's tables, for the next batch's carried slots (the search fills prices)
+            self.memo.tables = None if self.lazy else (self.useful, self.free, self.base_cost)
+
+    def _carried(self) -> tuple | None:
+        """(m, the previous batch's (useful, free, base_cost)) when this batch's rows :m carry that batch's
+        (`knn_memo`) and both tables are filled up front, else None."""
+        memo = self.memo
+        if memo is None or self.lazy or memo.carried_from == 0 or memo.tables is None:
+            return None
+        return (memo.carried_from, memo.tables) if len(memo.tables[0]) == memo.carried_from else None
 
     def _lower_bounds(self, X: np.ndarray) -> np.ndarray:
         """c^ of every neighbour edge through the cost's `lower_bound` (for costs not proportional to length)."""

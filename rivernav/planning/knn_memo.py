@@ -36,6 +36,8 @@ class KnnMemo:
         self.d2 = np.empty((0, 0))
         self.idx = np.empty((0, 0), np.int64)
         self.carried = self.fresh = 0  # batches whose rows were carried / queried afresh
+        self.carried_from = 0  # the last rows: the first this many carried (0: queried afresh)
+        self.tables: tuple | None = None  # the last batch's (useful, free, base_cost), kept by `NeighbourTables`
 
     def rows(self, X: np.ndarray, k1: int) -> tuple[np.ndarray, np.ndarray]:
         """(distances (n, k1), indices (n, k1)) of each state's k1 nearest states, itself included: what
@@ -48,8 +50,9 @@ class KnnMemo:
             d2[:m], idx[:m] = self.d2, self.idx
             if n > m:
                 _carry(build(X, PER_CELL), build(X[m:], PER_CELL), m, d2, idx)
-            self.carried += 1
+            self.carried, self.carried_from = self.carried + 1, m
         else:
+            self.carried_from = 0
             depth = k1 + DEPTH_MARGIN
             d2, idx = np.empty((n, depth)), np.empty((n, depth), np.int64)
             _query_from(build(X, PER_CELL), 0, d2, idx)
