@@ -120,11 +120,11 @@ def test_carried_rows_give_the_plan_of_fresh_queries_batch_by_batch(name, seed, 
                               cost=EnergyCost(FlowField.from_map(grid, mean_current=0.5)))
     from rivernav.planning import bitstar_batch
 
-    passes = []
-    carried_pass = bitstar_batch.NeighbourTables._carried
-    monkeypatch.setattr(bitstar_batch.NeighbourTables, "_carried",
-                        lambda self: passes.append(carried_pass(self)) or passes[-1])
+    bounds = []
+    own = bitstar_batch.NeighbourTables._bounds
+    monkeypatch.setattr(bitstar_batch.NeighbourTables, "_bounds",
+                        lambda self, X: bounds.append(self.memo.carried_from if self.memo else 0) or own(self, X))
     carried = _plan_by_batch(problem, seed, workers, 8)
-    assert sum(p is not None for p in passes) >= 4  # most batches' edge passes carried the previous tables
-    monkeypatch.setattr(BITStar, "carry_rows", False)  # neither rows nor slots carried
+    assert sum(m > 0 for m in bounds) >= 4  # most batches carried rows and bounds
+    monkeypatch.setattr(BITStar, "carry_rows", False)  # neither rows nor bounds carried
     assert carried == _plan_by_batch(problem, seed, workers, 8)

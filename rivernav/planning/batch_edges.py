@@ -86,108 +86,69 @@ def edge_pass(rows, nb, states, blocked, cache, best, need_cost, out):
     nb: `Neighbours`; states: `States`; blocked: `Blocked`; cache: `Cache`; best: c_best.
     Returns (new collision keys, their results, cost jobs (m, 5)).
     """
-    n, k = nb.idx.shape
-    new_keys = np.empty(len(rows) * k, np.int64)
-    new_free = np.empty(len(rows) * k, np.bool_)
-    jobs = np.empty((len(rows) * k, 5), np.int64)
-    counts = np.zeros(2, np.int64)  # new keys, jobs
-    for u in rows:
-        for j in range(k):
-            _slot(u, j, nb, states, blocked, cache, best, need_cost, out, new_keys, new_free, jobs, counts)
-    return new_keys[: counts[0]], new_free[: counts[0]], jobs[: counts[1]]
-
-
-@njit(nogil=True, cache=True)
-def edge_pass_carried(rows, nb, states, blocked, cache, best, need_cost, out, m, before):
-    """`edge_pass` on tables whose rows :m carry the previous batch's (`knn_memo`: the old states in the same order,
-    new ones from m on; eager tables). An edge to an old state that was useful in the previous batch and still
-    is takes its collision result and turn-free cost from that batch's final tables `before` (useful, free,
-    base_cost): what the cache holds for it, so the slot is what `edge_pass` writes, without its lookup. A row's
-    old neighbours are, in order, its previous row's first columns (the rows' order is squared distance, then
-    index, and the old states keep their indices). Every other slot is `edge_pass`'s."""
-    n, k = nb.idx.shape
-    was_useful, was_free, was_cost = before
-    kb = was_useful.shape[1]
-    new_keys = np.empty(len(rows) * k, np.int64)
-    new_free = np.empty(len(rows) * k, np.bool_)
-    jobs = np.empty((len(rows) * k, 5), np.int64)
-    counts = np.zeros(2, np.int64)
-    for u in rows:
-        old = 0  # old neighbours met so far in u's row: the next one is the previous row's column `old`
-        for j in range(k):
-            v = nb.idx[u, j]
-            if u < m and v < m:
-                jb, old = old, old + 1
-                if jb < kb and was_useful[u, jb] and _valid(u, v, n):
-                    c = _heuristic(u, j, nb)
-                    if states.g_hat[u] + c + states.h_hat[v] < best:
-                        out.knn[u, j], out.c_hat[u, j], out.useful[u, j] = v, c, True
-                        out.c_plus_h[u, j], out.free[u, j] = c + states.h_hat[v], was_free[u, jb]
-                        if need_cost:
-                            out.base_cost[u, j] = was_cost[u, jb]
-                        continue
-            _slot(u, j, nb, states, blocked, cache, best, need_cost, out, new_keys, new_free, jobs, counts)
-    return new_keys[: counts[0]], new_free[: counts[0]], jobs[: counts[1]]
-
-
-@njit(nogil=True, cache=True, inline="always")
-def _slot(u, j, nb, states, blocked, cache, best, need_cost, out, new_keys, new_free, jobs, counts):
-    """Slot (u, j) of the tables, as `edge_pass` describes; counts: (new keys, jobs) so far, updated."""
     idx = nb.idx
-    n = idx.shape[0]
+    n, k = idx.shape
     ids, cells = states.ids, states.cells
+    new_keys = np.empty(len(rows) * k, np.int64)
+    new_free = np.empty(len(rows) * k, np.bool_)
+    jobs = np.empty((len(rows) * k, 5), np.int64)
+    n_new = n_jobs = 0
     lazy = out.unchecked.shape[0] > 0
-    v = idx[u, j]
-    if lazy:
-        out.unchecked[u, j] = False
-    valid = _valid(u, v, n)
-    out.knn[u, j] = v if valid else 0
-    c = _heuristic(u, j, nb) if valid else np.inf
-    out.c_hat[u, j] = c
-    out.useful[u, j] = valid and states.g_hat[u] + c + states.h_hat[v] < best
-    if not out.useful[u, j]:
-        out.c_plus_h[u, j], out.free[u, j] = np.inf, False
-        if need_cost:
-            out.base_cost[u, j] = np.inf
-        return
-    out.c_plus_h[u, j] = c + states.h_hat[v]
-    if lazy:
-        out.free[u, j], out.unchecked[u, j] = False, True
-        return
-    key = min(ids[u], ids[v]) << ID_BITS | max(ids[u], ids[v])
-    at = find(cache.keys, key)
-    if at < 0:  # an unseen segment: checked once, by the pair's owner, which fills both slots
-        jr = _reverse_slot(nb, states, best, u, v, n)
-        if jr >= 0 and ids[v] < ids[u]:
-            return
-        ok = segment_clear(blocked.flat, blocked.h, blocked.w, cells[u, 0], cells[u, 1], cells[v, 0], cells[v, 1])
-        new_keys[counts[0]], new_free[counts[0]] = key, ok
-        counts[0] += 1
-        out.free[u, j] = ok
-        if jr >= 0:
-            out.free[v, jr] = ok
-        if need_cost and ok:
-            counts[1] = _job(jobs, counts[1], u, j, v, jr, BOTH if jr >= 0 else FORWARD)
-        elif need_cost:
-            out.base_cost[u, j] = np.inf
-            if jr >= 0:
-                out.base_cost[v, jr] = np.inf
-        return
-    ok = cache.values[at, FREE] > 0.0
-    out.free[u, j] = ok
-    if not need_cost:
-        return
-    forward, backward = (LOW_TO_HIGH, HIGH_TO_LOW) if ids[u] < ids[v] else (HIGH_TO_LOW, LOW_TO_HIGH)
-    if not ok or not np.isnan(cache.values[at, forward]):
-        out.base_cost[u, j] = cache.values[at, forward] if ok else np.inf
-        return
-    # Unpriced: when v -> u could help and is unpriced too, the pair's owner prices both directions.
-    jr = _reverse_slot(nb, states, best, u, v, n)
-    if jr >= 0 and np.isnan(cache.values[at, backward]):
-        if ids[u] < ids[v]:
-            counts[1] = _job(jobs, counts[1], u, j, v, jr, BOTH)
-    else:
-        counts[1] = _job(jobs, counts[1], u, j, v, -1, FORWARD)
+    for u in rows:
+        for j in range(k):
+            v = idx[u, j]
+            if lazy:
+                out.unchecked[u, j] = False
+            valid = _valid(u, v, n)
+            out.knn[u, j] = v if valid else 0
+            c = _heuristic(u, j, nb) if valid else np.inf
+            out.c_hat[u, j] = c
+            out.useful[u, j] = valid and states.g_hat[u] + c + states.h_hat[v] < best
+            if not out.useful[u, j]:
+                out.c_plus_h[u, j], out.free[u, j] = np.inf, False
+                if need_cost:
+                    out.base_cost[u, j] = np.inf
+                continue
+            out.c_plus_h[u, j] = c + states.h_hat[v]
+            if lazy:
+                out.free[u, j], out.unchecked[u, j] = False, True
+                continue
+            key = min(ids[u], ids[v]) << ID_BITS | max(ids[u], ids[v])
+            at = find(cache.keys, key)
+            if at < 0:  # an unseen segment: checked once, by the pair's owner, which fills both slots
+                jr = _reverse_slot(nb, states, best, u, v, n)
+                if jr >= 0 and ids[v] < ids[u]:
+                    continue
+                ok = segment_clear(blocked.flat, blocked.h, blocked.w, cells[u, 0], cells[u, 1], cells[v, 0],
+                                   cells[v, 1])
+                new_keys[n_new], new_free[n_new] = key, ok
+                n_new += 1
+                out.free[u, j] = ok
+                if jr >= 0:
+                    out.free[v, jr] = ok
+                if need_cost and ok:
+                    n_jobs = _job(jobs, n_jobs, u, j, v, jr, BOTH if jr >= 0 else FORWARD)
+                elif need_cost:
+                    out.base_cost[u, j] = np.inf
+                    if jr >= 0:
+                        out.base_cost[v, jr] = np.inf
+                continue
+            ok = cache.values[at, FREE] > 0.0
+            out.free[u, j] = ok
+            if not need_cost:
+                continue
+            forward, backward = (LOW_TO_HIGH, HIGH_TO_LOW) if ids[u] < ids[v] else (HIGH_TO_LOW, LOW_TO_HIGH)
+            if not ok or not np.isnan(cache.values[at, forward]):
+                out.base_cost[u, j] = cache.values[at, forward] if ok else np.inf
+                continue
+            # Unpriced: when v -> u could help and is unpriced too, the pair's owner prices both directions.
+            jr = _reverse_slot(nb, states, best, u, v, n)
+            if jr >= 0 and np.isnan(cache.values[at, backward]):
+                if ids[u] < ids[v]:
+                    n_jobs = _job(jobs, n_jobs, u, j, v, jr, BOTH)
+            else:
+                n_jobs = _job(jobs, n_jobs, u, j, v, -1, FORWARD)
+    return new_keys[:n_new], new_free[:n_new], jobs[:n_jobs]
 
 
 def warm_up() -> None:
@@ -202,13 +163,6 @@ def warm_up() -> None:
               Blocked(np.zeros(16, dtype=bool), 2, 2), Cache(table.keys, table.values), np.inf, True,
               Tables(np.zeros((2, 1), np.int64), values, np.zeros((2, 1), bool), np.zeros((2, 1), bool),
                      values.copy(), values.copy(), np.zeros((2, 1), bool)))
-    out = Tables(np.zeros((2, 1), np.int64), values.copy(), np.zeros((2, 1), bool), np.zeros((2, 1), bool),
-                 values.copy(), values.copy(), np.zeros((0, 0), bool))
-    edge_pass_carried(np.arange(2, dtype=np.int64), Neighbours(idx, dist, dist, 1.0),
-                      States(np.zeros(2), np.zeros(2), np.arange(2, dtype=np.int64),
-                             np.array([[0.5, 0.5], [1.5, 0.5]])),
-                      Blocked(np.zeros(16, dtype=bool), 2, 2), Cache(table.keys, table.values), np.inf, True, out, 1,
-                      (np.ones((1, 1), bool), np.ones((1, 1), bool), np.ones((1, 1))))
 
 
 @njit(nogil=True, cache=True, inline="always")

@@ -13,7 +13,7 @@ from numba import njit
 
 from rivernav.energy import LengthCost
 from rivernav.planning import bitstar_knn
-from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass, edge_pass_carried
+from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass
 from rivernav.planning.bitstar_search import link_children
 from rivernav.planning.search_prices import HEAD, TAIL
 
@@ -185,8 +185,7 @@ class NeighbourTables:
         tree, problem, work = self.tree, self.problem, self.work
         X, n, cost = tree.X, len(tree.X), problem.cost
         exact = self.traits.exact
-        self.h_hat = work.map(cost.lower_bound, X, np.repeat(X[1:2], n, 0))
-        g_hat = work.map(cost.lower_bound, np.repeat(X[0:1], n, 0), X)
+        self.h_hat, g_hat = self._bounds(X)
         # A bound proportional to straight-line length (LengthCost's, EnergyCost's) comes from the lengths the
         # k-nearest query already measured: no pass over the ~10^5 edges.
         per_metre = getattr(cost, "lower_bound_per_metre", None)
@@ -205,7 +204,6 @@ class NeighbourTables:
         cache = self.cache
         table = Cache(cache.keys, cache.values)
         order = []  # the Z-order of the rows, computed once if the work is split into blocks
-        carried = self._carried()
 
         def block(lo: int, hi: int):
             if hi - lo == n:
@@ -214,8 +212,7 @@ class NeighbourTables:
                 if not order:
                     order.append(z_order(X))
                 rows = order[0][lo:hi]
-            args = (rows, nb, states, blocked, table, self.best, not exact, out)
-            new_keys, new_free, jobs = edge_pass_carried(*args, *carried) if carried else edge_pass(*args)
+            new_keys, new_free, jobs = edge_pass(rows, nb, states, blocked, table, self.best, not exact, out)
             return new_keys, new_free, *self._price(X, ids, jobs)
 
         assert not cache.pending, "the edge cache must be flushed before an edge pass reads it"
@@ -225,16 +222,24 @@ class NeighbourTables:
         self.checked = len(new_keys)
         if exact:
             self.base_cost = self.c_hat
-        if self.memo is not None:  # this batch's tables, for the next batch's carried slots (the search fills prices)
-            self.memo.tables = None if self.lazy else (self.useful, self.free, self.base_cost)
 
-    def _carried(self) -> tuple | None:
-        """(m, the previous batch's (useful, free, base_cost)) when this batch's rows :m carry that batch's
-        (`knn_memo`) and both tables are filled up front, else None."""
-        memo = self.memo
-        if memo is None or self.lazy or memo.carried_from == 0 or memo.tables is None:
-            return None
-        return (memo.carried_from, memo.tables) if len(memo.tables[0]) == memo.carried_from else None
+    def _bounds(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(h^ to the goal, g^ from the start) of every state; for a bound proportional to length (one value per
+        pair of points), the carried states' (`knn_memo`) are the previous batch's, so only the new ones are asked."""
+        memo, cost, work, n = self.memo, self.problem.cost, self.work, len(X)
+        per_metre = getattr(cost, "lower_bound_per_metre", None)
+        known = memo is not None and per_metre is not None and memo.bounds is not None and memo.carried_from > 0
+        m = memo.carried_from if known and len(memo.bounds[0]) == memo.carried_from else 0
+        if m == n:
+            h, g = memo.bounds
+        else:
+            h_new = work.map(cost.lower_bound, X[m:], np.repeat(X[1:2], n - m, 0))
+            g_new = work.map(cost.lower_bound, np.repeat(X[0:1], n - m, 0), X[m:])
+            h, g = (h_new, g_new) if m == 0 else (np.concatenate((memo.bounds[0], h_new)),
+                                                  np.concatenate((memo.bounds[1], g_new)))
+        if memo is not None:
+            memo.bounds = (h, g)
+        return h, g
 
     def _lower_bounds(self, X: np.ndarray) -> np.ndarray:
         """c^ of every neighbour edge through the cost's `lower_bound` (for costs not proportional to length)."""

@@ -37,7 +37,7 @@ class KnnMemo:
         self.idx = np.empty((0, 0), np.int64)
         self.carried = self.fresh = 0  # batches whose rows were carried / queried afresh
         self.carried_from = 0  # the last rows: the first this many carried (0: queried afresh)
-        self.tables: tuple | None = None  # the last batch's (useful, free, base_cost), kept by `NeighbourTables`
+        self.bounds: tuple | None = None  # the last batch's states' (h^, g^), kept by `NeighbourTables`
 
     def rows(self, X: np.ndarray, k1: int) -> tuple[np.ndarray, np.ndarray]:
         """(distances (n, k1), indices (n, k1)) of each state's k1 nearest states, itself included: what
