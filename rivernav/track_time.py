@@ -151,3 +151,8 @@ def warm_up() -> None:
     argument types `TrackTimer` passes (another type would compile another version inside a planning budget)."""
     cells = np.array([[0.5, 0.5], [1.5, 0.5]])
     _track_times(np.zeros((16, 2)), np.zeros(16, dtype=bool), 2, 2, 1.0, 1.0, 0.5, cells, cells[::-1].copy(), True)
+
+
+# One segment's pieces, for compiled callers elsewhere (`rivernav.planning.search_prices`, which prices one edge
+# with this module's arithmetic).
+bilinear, inverse_speed = _bilinear, _inverse_speed

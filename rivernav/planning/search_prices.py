@@ -28,7 +28,7 @@ import math
 import numpy as np
 from numba import njit
 
-from rivernav.track_time import PAD, _bilinear, _inverse_speed
+from rivernav.track_time import PAD, bilinear, inverse_speed
 
 TAIL, HEAD = -1.0, -2.0  # marks in place of a price (prices are >= 0): from the edge's tail, or from its head
 # No pricing kernel (the search never meets a mark): placeholders of the kernel's types.
@@ -67,12 +67,12 @@ def track_seconds(uv, land, h, w, resolution, speed, spacing, ax, ay, bx, by, ba
             px, py = px - 0.5, py - 0.5
             jx, jy = int(px), int(py)
             i00 = jy * stride + jx
-            cu = _bilinear(uv, 0, i00, stride, px - jx, py - jy)
-            cv = _bilinear(uv, 1, i00, stride, px - jx, py - jy)
+            cu = bilinear(uv, 0, i00, stride, px - jx, py - jy)
+            cv = bilinear(uv, 1, i00, stride, px - jx, py - jy)
         along, across = cu * tx + cv * ty, cu * ty - cv * tx
         slack = speed * speed - across * across
         crab = math.sqrt(max(slack, 0.0))
-        total += _inverse_speed(crab - along, slack) if backward else _inverse_speed(along + crab, slack)
+        total += inverse_speed(crab - along, slack) if backward else inverse_speed(along + crab, slack)
     return total * (length / pieces)
 
 
