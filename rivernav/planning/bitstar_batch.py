@@ -15,6 +15,7 @@ from rivernav.energy import LengthCost
 from rivernav.planning import bitstar_knn
 from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass
 from rivernav.planning.bitstar_search import link_children
+from rivernav.planning.search_prices import HEAD, TAIL
 
 # Rows of heavy batch work worth a parallel block of their own (our choice): 128 rows of k-NN queries or of
 # the edge pass are several times the work a pool thread spends waking and taking a block (figures in
@@ -151,14 +152,19 @@ class NeighbourTables:
     turn-free true cost (the c_hat array itself when the lower bound is exact); h_hat (n,): lower bound to
     the goal. raw_idx, raw_dist: the k-nearest query's answer. lazy (only for an exact lower bound): the collision
     results of useful edges are left `unchecked`, for the search to look up or check when it reads them;
-    ids, cells, blocked and the cache are what it does that with.
+    ids, cells, blocked and the cache are what it does that with. pricing (`search_prices.kernel`, for a cost
+    that is priced): the prices are left to the compiled search, which makes each when it first needs it; the
+    tables and the cache hold marks (how to price the edge) where they would hold the prices. memo (a
+    `knn_memo.KnnMemo`, k-nearest only): the rows carried from the previous batch's (the same rows).
     """
 
     def __init__(self, tree, problem, config, sampler, cache, traits: CostTraits, best: float, work,
-                 lazy: bool = False):
+                 lazy: bool = False, pricing: tuple | None = None, memo=None):
         self.tree, self.problem, self.cache, self.traits, self.best, self.work = (
             tree, problem, cache, traits, best, work)
         self.lazy = lazy and traits.exact
+        self.pricing = None if traits.exact else pricing
+        self.memo = memo if config.neighbours == "k" else None  # `knn_memo.KnnMemo`: rows carried between batches
         self.checked = 0  # edges collision-checked for these tables (new to the cache)
         self._neighbours(config, sampler)
         self._edge_tables()
@@ -166,7 +172,11 @@ class NeighbourTables:
     def _neighbours(self, config, sampler) -> None:
         X, n = self.tree.X, len(self.tree.X)
         k, radius = neighbourhood(config, sampler, n, self.best)
-        dist, idx = nearest(self.work, X, k, radius, also=self.cache.flush)
+        if self.memo is not None:
+            self.cache.flush()
+            dist, idx = self.memo.rows(X, k + 1)
+        else:
+            dist, idx = nearest(self.work, X, k, radius, also=self.cache.flush)
         self.raw_dist, self.raw_idx = dist.reshape(n, -1), idx.reshape(n, -1).astype(np.int64, copy=False)
 
     def _edge_tables(self) -> None:
@@ -175,8 +185,7 @@ class NeighbourTables:
         tree, problem, work = self.tree, self.problem, self.work
         X, n, cost = tree.X, len(tree.X), problem.cost
         exact = self.traits.exact
-        self.h_hat = work.map(cost.lower_bound, X, np.repeat(X[1:2], n, 0))
-        g_hat = work.map(cost.lower_bound, np.repeat(X[0:1], n, 0), X)
+        self.h_hat, g_hat = self._bounds(X)
         # A bound proportional to straight-line length (LengthCost's, EnergyCost's) comes from the lengths the
         # k-nearest query already measured: no pass over the ~10^5 edges.
         per_metre = getattr(cost, "lower_bound_per_metre", None)
@@ -214,6 +223,24 @@ class NeighbourTables:
         if exact:
             self.base_cost = self.c_hat
 
+    def _bounds(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(h^ to the goal, g^ from the start) of every state; for a bound proportional to length (one value per
+        pair of points), the carried states' (`knn_memo`) are the previous batch's, so only the new ones are asked."""
+        memo, cost, work, n = self.memo, self.problem.cost, self.work, len(X)
+        per_metre = getattr(cost, "lower_bound_per_metre", None)
+        known = memo is not None and per_metre is not None and memo.bounds is not None and memo.carried_from > 0
+        m = memo.carried_from if known and len(memo.bounds[0]) == memo.carried_from else 0
+        if m == n:
+            h, g = memo.bounds
+        else:
+            h_new = work.map(cost.lower_bound, X[m:], np.repeat(X[1:2], n - m, 0))
+            g_new = work.map(cost.lower_bound, np.repeat(X[0:1], n - m, 0), X[m:])
+            h, g = (h_new, g_new) if m == 0 else (np.concatenate((memo.bounds[0], h_new)),
+                                                  np.concatenate((memo.bounds[1], g_new)))
+        if memo is not None:
+            memo.bounds = (h, g)
+        return h, g
+
     def _lower_bounds(self, X: np.ndarray) -> np.ndarray:
         """c^ of every neighbour edge through the cost's `lower_bound` (for costs not proportional to length)."""
         rows = np.repeat(np.arange(len(X)), self.raw_idx.shape[1])
@@ -233,7 +260,9 @@ class NeighbourTables:
         cost, pair = self.problem.cost, kind == BOTH
         both = getattr(cost, "segment_costs_both", None)
         with np.errstate(invalid="ignore"):
-            if both is not None:
+            if self.pricing is not None:  # left to the search: how to price each (a FORWARD job's, a BOTH job's)
+                forward, backward = np.full(len(jobs), TAIL), np.full(len(jobs), HEAD)
+            elif both is not None:
                 forward, backward = both(X[u], X[v])
             else:
                 forward, backward = cost.segment_costs(X[u], X[v]), np.full(len(jobs), np.nan)
