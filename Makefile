@@ -53,30 +53,42 @@ setup: $(STAMP) $(WIDGETS)
 lint: $(STAMP)
 	$(BIN)/ruff check rivernav tests benchmarks scripts
 
+# Both cores (pytest-xdist): a test file stays on one worker, so its module fixtures are built once and
+# tests that share a file's folder never race. TEST_JOBS=1 runs them in one process.
+TEST_JOBS ?= 2
 unit: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q tests --ignore=tests/executed --ignore=tests/browser
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q tests --ignore=tests/executed --ignore=tests/browser \
+	  $(if $(filter-out 1,$(TEST_JOBS)),-n $(TEST_JOBS) --dist loadfile)
 
-# Headless: papermill with each notebook's fast defaults, then nbval re-runs the executed copies of the
-# notebooks that tag cells nbval-check-output and compares those cells (same seed, same numbers); the
-# others ran once already, and a second run would only repeat papermill's check for errors.
-NBVAL_NOTEBOOKS = $(notdir $(shell grep -l nbval-check-output $(NOTEBOOKS)))
+# Headless: papermill with each notebook's fast defaults, then nbval re-runs the executed copy of each notebook
+# that tags cells nbval-check-output and compares those cells (same seed, same numbers); the others ran once
+# already, and a second run would only repeat papermill's check for errors. Two notebooks at a time (the
+# machine's two cores; NOTEBOOK_JOBS=1 runs them one by one), the slow ones first so the short ones fill the
+# other core; each notebook's nbval run follows its papermill run, and make prints a notebook's lines together.
+NOTEBOOK_JOBS ?= 2
+SLOW_NOTEBOOKS := notebooks/09_reproduction.ipynb notebooks/10_colregs.ipynb
+NBVAL_SOURCES = $(shell grep -l nbval-check-output $(NOTEBOOKS))
+NOTEBOOK_RUNS := $(addprefix run-notebook/,$(filter $(SLOW_NOTEBOOKS),$(NOTEBOOKS)) $(filter-out $(SLOW_NOTEBOOKS),$(NOTEBOOKS)))
+.PHONY: $(NOTEBOOK_RUNS)
 notebooks: $(STAMP)
 	@mkdir -p $(BUILD)/test-notebooks
-	@for nb in $(NOTEBOOKS); do \
-	  echo "papermill $$nb"; \
-	  $(BIN)/papermill --no-progress-bar -k $(KERNEL) --cwd notebooks "$$nb" "$(BUILD)/test-notebooks/$$(basename $$nb)" || exit 1; \
-	done
-	$(BIN)/python -m pytest -q -p no:cacheprovider --nbval-lax --nbval-current-env \
-	  $(addprefix $(BUILD)/test-notebooks/,$(NBVAL_NOTEBOOKS))
+	@$(MAKE) --no-print-directory -j$(NOTEBOOK_JOBS) --output-sync=target $(NOTEBOOK_RUNS)
 	$(BIN)/python -m pytest -q -p no:cacheprovider tests/executed --executed-dir $(BUILD)/test-notebooks
+
+$(NOTEBOOK_RUNS): run-notebook/%: $(STAMP)
+	@echo "papermill $*"
+	@$(BIN)/papermill --no-progress-bar -k $(KERNEL) --cwd notebooks "$*" "$(BUILD)/test-notebooks/$(notdir $*)"
+	$(if $(filter $*,$(NBVAL_SOURCES)),$(BIN)/python -m pytest -q -p no:cacheprovider --nbval-lax \
+	  --nbval-current-env "$(BUILD)/test-notebooks/$(notdir $*)")
 
 # A student's view: JupyterLab from this venv on a loopback port, driven by headless Chromium
 # (Debian chromium + chromium-driver). Runs notebooks, checks figures, errors and a widget; then builds the
 # course book from the notebooks `make notebooks` executed and reads every page with the network blocked
-# (tests/browser/test_book.py). Screenshots go to build/browser/.
+# (tests/browser/test_book.py). Screenshots go to build/browser/. Two workers: the book on one (all its tests, so
+# it is built once), the JupyterLab notebooks shared between both, each worker with a JupyterLab of its own.
 browser: $(STAMP) $(WIDGETS)
 	$(BIN)/python -m pytest -q -p no:cacheprovider tests/browser --browser-out $(BUILD)/browser \
-	  --book-notebooks $(BUILD)/test-notebooks
+	  --book-notebooks $(BUILD)/test-notebooks $(if $(filter-out 1,$(TEST_JOBS)),-n $(TEST_JOBS) --dist loadgroup)
 
 test: lint unit notebooks browser
 

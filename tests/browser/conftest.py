@@ -56,33 +56,43 @@ def out_dir(request) -> Path:
 
 
 @pytest.fixture(scope="session")
-def lab(out_dir):
+def lab_dir(out_dir) -> Path:
+    """Where this process's JupyterLab keeps its notebook copies, settings and log: the output folder itself, or
+    under pytest-xdist (`make browser` runs two workers) a folder of each worker's own, so two Labs never share one."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    path = out_dir / f"lab-{worker}" if worker else out_dir
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+@pytest.fixture(scope="session")
+def lab(lab_dir):
     """Start JupyterLab on a copy of the notebooks; yields (base_url, token, notebook folder)."""
     _require_chromium()
-    work = out_dir / "notebooks"
+    work = lab_dir / "notebooks"
     if work.exists():
         shutil.rmtree(work)
     shutil.copytree(ROOT / "notebooks", work)
-    settings = out_dir / "lab-settings" / "@jupyterlab" / "notebook-extension"
+    settings = lab_dir / "lab-settings" / "@jupyterlab" / "notebook-extension"
     settings.mkdir(parents=True, exist_ok=True)
     # Every cell stays in the page (no virtual scrolling), so the check can see all outputs.
     (settings / "tracker.jupyterlab-settings").write_text(json.dumps({"windowingMode": "none"}))
-    news = out_dir / "lab-settings" / "@jupyterlab" / "apputils-extension"
+    news = lab_dir / "lab-settings" / "@jupyterlab" / "apputils-extension"
     news.mkdir(parents=True, exist_ok=True)
     (news / "notification.jupyterlab-settings").write_text(json.dumps({"fetchNews": "false"}))
     port, token = _free_port(), secrets.token_hex(16)
     env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
     cmd = [sys.executable, "-m", "jupyter", "lab", "--no-browser", "--ip=127.0.0.1", f"--port={port}",
            f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={work}",
-           f"--LabApp.user_settings_dir={out_dir / 'lab-settings'}",
-           f"--LabApp.workspaces_dir={out_dir / 'lab-workspaces'}", "--ServerApp.disable_check_xsrf=False"]
+           f"--LabApp.user_settings_dir={lab_dir / 'lab-settings'}",
+           f"--LabApp.workspaces_dir={lab_dir / 'lab-workspaces'}", "--ServerApp.disable_check_xsrf=False"]
     if os.geteuid() == 0:
         cmd.append("--allow-root")
-    log = open(out_dir / "jupyterlab.log", "w")
+    log = open(lab_dir / "jupyterlab.log", "w")
     server = subprocess.Popen(cmd, cwd=work, env=env, stdout=log, stderr=subprocess.STDOUT)
     base = f"http://127.0.0.1:{port}"
     try:
-        _wait_for(f"{base}/api/status?token={token}", server, out_dir / "jupyterlab.log")
+        _wait_for(f"{base}/api/status?token={token}", server, lab_dir / "jupyterlab.log")
         yield base, token, work
     finally:
         server.terminate()

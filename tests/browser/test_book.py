@@ -22,6 +22,9 @@ from conftest import CHROMEDRIVER, CHROMIUM, _require_chromium
 
 from rivernav.book import BookSources, build_book, path_prefixes
 
+# One worker builds the book and reads it when `make browser` runs the notebooks in JupyterLab on the other.
+pytestmark = pytest.mark.xdist_group("book")
+
 # Only loopback resolves: a page that asks a CDN for MathJax (or anything else) gets nothing.
 OFFLINE = '--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1'
 SCREENSHOTS = ("index", "notebooks/02_energy_model", "notebooks/07_dqn_training", "notebooks/08_hybrid_navigation",
