@@ -28,10 +28,12 @@ help:
 	@echo "make lab        JupyterLab on the notebooks"
 	@echo "make clean      remove build/ (keeps .venv)"
 
-# The venv is rebuilt whenever environment.txt is newer than the last install.
+# The venv is rebuilt whenever environment.txt is newer than the last install. --no-compile: pip would byte-compile
+# all 15,000 modules it installs (a minute of CPU or more here, about half of the install); Python compiles the
+# modules a run imports on first import instead (some 10 s of CPU) and keeps them in __pycache__ for the next run.
 $(STAMP): environment.txt pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet -r environment.txt
+	$(BIN)/python -m pip install --quiet --no-compile -r environment.txt
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	$(BIN)/python -m ipykernel install --sys-prefix --name $(KERNEL) --display-name "Python (rivernav)"
 	@touch $(STAMP)
