@@ -29,7 +29,7 @@ help:
 	@echo "make clean      remove build/ (keeps .venv)"
 
 # The venv is rebuilt whenever environment.txt is newer than the last install. --no-compile: pip would byte-compile
-# all 15,000 modules it installs (a minute of CPU or more here, about half of the install); Python compiles the
+# all 15,000 modules it installs (77 s of CPU here, more than half of the install); Python compiles the
 # modules a run imports on first import instead (some 10 s of CPU) and keeps them in __pycache__ for the next run.
 $(STAMP): environment.txt pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
