@@ -14,6 +14,11 @@ two-proportion test to resolve 5 points at the 90-100 % success they reach there
 of issue 13 (traffic speed 0.3-1.2x own speed, 5-40 vessels) for the three navigators, with enough
 episodes per cell to resolve a 5-point difference near 90 % success (two-proportion test at 95 % and
 80 % power: ~500 per arm); about 24,000 episodes, at 2-5 s each a job for a class cluster (`--scheduler`).
+"comparison" (issue 23): who should avoid the traffic: the hybrid, the classical avoiders (VO, SB-MPC) and the
+planner with and without the hybrid's shield, in the paper's regime and `dense fast` (the hardest of claim 3's),
+on each rung of the dynamics ladder (kinematic, Nomoto, MMG), 20 episodes per cell (600 episodes, ~40 CPU
+minutes here): it resolves only large differences (about 27 points near 90 % success, 40 near 70 %; rule and
+reading in data/sweeps/comparison.rule.md).
 """
 
 from __future__ import annotations
@@ -38,6 +43,10 @@ CLAIM_REGIMES = {
 }
 PAPER_REGIMES = ("paper", "dense")  # the paper's traffic model and speed (0.3x), no sensing noise, the default current
 
+# Issue 23: the learned avoider against the classical ones, behind the same route (the last two: the planner's
+# halves, with and without the hybrid's vessel shield).
+COMPARISON_NAVIGATORS = ("hybrid", "VO", "SB-MPC", "planner-shielded", "planner-only")
+
 SWEEPS = {
     "quick": EpisodeSweep(
         "quick", grid={"navigator": list(PAPER_NAVIGATORS), "n_obstacles": [10, 40]}, episodes=2, per_task=2),
@@ -56,6 +65,9 @@ SWEEPS = {
     "claims-5pt": EpisodeSweep(
         "claims-5pt", grid={"navigator": ["hybrid", "planner-only", "DQN-only", "planner-shielded"]},
         regimes={k: CLAIM_REGIMES[k] for k in PAPER_REGIMES}, episodes=500, per_task=10),
+    "comparison": EpisodeSweep(
+        "comparison", grid={"navigator": list(COMPARISON_NAVIGATORS), "dynamics": ["kinematic", "nomoto", "mmg"]},
+        regimes={k: CLAIM_REGIMES[k] for k in ("paper", "dense fast")}, episodes=20, per_task=5),
     "paper": EpisodeSweep(
         "paper", grid={"navigator": list(PAPER_NAVIGATORS), "obstacle_speed_ratio": [0.3, 0.6, 0.9, 1.2],
                        "n_obstacles": [5, 10, 20, 40]}, episodes=500, per_task=10),
