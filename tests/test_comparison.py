@@ -1,0 +1,45 @@
+"""The comparison sweep's reading (rivernav.comparison): verdicts per regime and rung, winners, sim-to-sim gaps."""
+
+import pandas as pd
+import pytest
+
+from rivernav import comparison as C
+from rivernav.errors import RivernavError
+from rivernav.navigation import navigator_entry
+from rivernav.sweeps.named import COMPARISON_NAVIGATORS, SWEEPS
+
+
+def _table(rates: dict, n: int = 40) -> pd.DataFrame:
+    """Episodes: (regime, dynamics, navigator) -> success rate over n episodes."""
+    rows = []
+    for (regime, rung, nav), rate in rates.items():
+        wins = round(rate * n)
+        rows += [{"regime": regime, "dynamics": rung, "navigator": nav, "success": i < wins} for i in range(n)]
+    return pd.DataFrame(rows)
+
+
+def test_the_named_sweep_is_every_navigator_on_every_rung():
+    spec = SWEEPS["comparison"]
+    assert len(spec.conditions()) == 30 and spec.size == 600
+    assert {c["dynamics"] for c in spec.conditions()} == set(C.RUNGS)
+    for name in COMPARISON_NAVIGATORS:
+        navigator_entry(name)
+
+
+def test_verdicts_winner_and_gap():
+    table = _table({("paper", "kinematic", "hybrid"): 1.0, ("paper", "kinematic", "VO"): 0.95,
+                    ("paper", "kinematic", "SB-MPC"): 0.5,
+                    ("paper", "mmg", "hybrid"): 0.4, ("paper", "mmg", "VO"): 1.0, ("paper", "mmg", "SB-MPC"): 0.4})
+    verdicts = C.comparison_verdicts(table).set_index(["dynamics", "other"]).verdict
+    assert verdicts["kinematic", "VO"] == "tied" and verdicts["kinematic", "SB-MPC"] == "better"
+    assert verdicts["mmg", "VO"] == "worse"
+    won = C.winners(table).set_index("dynamics")
+    assert pd.isna(won.winner["kinematic"]) and won.leaders["kinematic"] == "hybrid"  # 100 vs 95 %: not resolved
+    assert won.winner["mmg"] == "VO"
+    gap = C.sim_to_sim(table).set_index("dynamics")
+    assert gap.gap["mmg"] == "lower" and gap.difference["mmg"] == pytest.approx(-0.6)
+
+
+def test_a_table_without_the_cells_is_refused():
+    with pytest.raises(RivernavError, match="needs the columns"):
+        C.winners(pd.DataFrame({"navigator": ["VO"], "success": [True]}))
