@@ -26,6 +26,7 @@ from rivernav.sweeps.compare import compare_navigators
 BY = ["regime", "dynamics"]  # the cells of the comparison: a regime of traffic on one rung of the ladder
 RUNGS = ("kinematic", "nomoto", "mmg")
 ALPHA = 0.05  # the kit's two-sided level (rivernav.stats), as every sweep verdict uses
+DQN_ALONE = "DQN alone"  # the label of the greedy DQN's rows in the sim-to-sim table (not a registry navigator)
 GAP_WORDS = {"better": "higher", "worse": "lower", "tied": "no resolved gap"}
 
 
@@ -43,6 +44,8 @@ def comparison_verdicts(table: pd.DataFrame, a: str = "hybrid", alpha: float = A
     parts = [compare_navigators(table, BY, a, b, alpha).rename(columns={b: "other_success", f"{b}_n": "other_n",
                                                                        f"{b}_lo": "other_lo", f"{b}_hi": "other_hi"})
              .assign(other=b) for b in others]
+    if not parts:  # a partial sweep with one navigator so far: no pair to compare
+        return pd.DataFrame(columns=[*BY, "other", "difference", "p_value", "verdict", "resolvable"])
     return pd.concat(parts, ignore_index=True)
 
 
@@ -111,5 +114,5 @@ def dqn_dynamics_episodes(agent, episodes: int = 100) -> pd.DataFrame:
 
 def dqn_dynamics_gap(episodes: pd.DataFrame, alpha: float = ALPHA) -> pd.DataFrame:
     """`dqn_dynamics_episodes`' table read as the sim-to-sim gap: each dynamic rung against kinematic."""
-    table = episodes.assign(regime="held-out (paper world)", navigator="DQN alone")
-    return sim_to_sim(table, "DQN alone", alpha)
+    table = episodes.assign(regime="held-out (paper world)", navigator=DQN_ALONE)
+    return sim_to_sim(table, DQN_ALONE, alpha)

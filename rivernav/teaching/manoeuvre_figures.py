@@ -57,3 +57,39 @@ def manoeuvre_figure(speed: float = 3.0, step: float = STEP_S):
         ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
+
+
+MANOEUVRES = ("turn+35", "turn-35", "zigzag+10", "zigzag-10", "zigzag+20", "zigzag-20")  # mmg.PUBLISHED's keys
+
+
+def standard_indices(model, step: float = STEP_S) -> dict[str, tuple[float, float]]:
+    """Each of MANOEUVRES on `model`: (advance, tactical diameter) in L, or (first, second) overshoot in degrees."""
+    out = {}
+    for name in MANOEUVRES:
+        side = 1.0 if "+" in name else -1.0
+        if name.startswith("turn"):
+            found = manoeuvres.turning_indices(manoeuvres.turning_circle(model, side * math.radians(35.0), step=step))
+            out[name] = (found["advance"], found["tactical_diameter"])
+        else:
+            angle = side * float(name.split("zigzag")[1].lstrip("+-"))
+            out[name] = manoeuvres.overshoots(manoeuvres.zigzag(model, angle, step=step), angle)
+    return out
+
+
+def manoeuvre_table(speed: float = 3.0, step: float = STEP_S):
+    """The published MMG computation and each ladder model on every standard manoeuvre, with each model's
+    relative error against the published value (a DataFrame, one row per model and quantity)."""
+    import pandas as pd
+
+    published = mmg.PUBLISHED["mmg"]
+    rows = []
+    for label, model in ladder_models(speed).items():
+        found = standard_indices(model, step)
+        for name in MANOEUVRES:
+            quantities = ("advance L", "tactical diameter L") if name.startswith("turn") else ("1st deg", "2nd deg")
+            for i, quantity in enumerate(quantities):
+                rows.append({"model": label, "manoeuvre": name, "quantity": quantity, "published": published[name][i],
+                             "model value": found[name][i], "error %": 100 * (found[name][i] / published[name][i] - 1)})
+    table = pd.DataFrame(rows)
+    return table.pivot_table(index=["manoeuvre", "quantity", "published"], columns="model",
+                             values="error %", sort=False).round(1).add_suffix(" error %")
