@@ -69,7 +69,7 @@ def winners(table: pd.DataFrame, alpha: float = ALPHA) -> pd.DataFrame:
             diff, p = two_proportion_test(int(wins.at[x, "sum"]), int(wins.at[x, "size"]), int(wins.at[y, "sum"]),
                                           int(wins.at[y, "size"]))
             beats[x] += proportion_verdict(diff, p, alpha) == "better"
-        winner = [n for n, k in beats.items() if k == len(wins) - 1]
+        winner = [n for n, k in beats.items() if k == len(wins) - 1] if len(wins) > 1 else []  # alone: no contest
         top = rates.max()
         rows.append({**dict(zip(BY, key)), "winner": winner[0] if winner else None,
                      "leaders": ", ".join(rates.index[rates == top]), "top_success": float(top),

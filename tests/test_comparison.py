@@ -43,3 +43,9 @@ def test_verdicts_winner_and_gap():
 def test_a_table_without_the_cells_is_refused():
     with pytest.raises(RivernavError, match="needs the columns"):
         C.winners(pd.DataFrame({"navigator": ["VO"], "success": [True]}))
+
+
+def test_a_navigator_alone_in_a_cell_wins_nothing():
+    table = _table({("paper", "kinematic", "hybrid"): 1.0})
+    assert pd.isna(C.winners(table).winner[0])
+    assert C.comparison_verdicts(table).empty
