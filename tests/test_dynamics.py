@@ -5,9 +5,10 @@ References (see the module docstrings for the sources):
   coefficients (`mmg.PUBLISHED["mmg"]`, Yasukawa & Yoshimura 2015: +-35 degree turns, +-10/10 and +-20/20
   zig-zags) within `PUBLISHED_TOLERANCE`; IMO MSC.137(76)'s criteria hold. At the env's propeller setting
   (thrust balancing the hull at the commanded speed) the values are pinned (`ENV_PINNED`, regression).
-- Nomoto rung: its K', T' are fitted to the published +35 degree turn and first 10/10 overshoot
-  (scripts/fit_nomoto.py): those within `PUBLISHED_TOLERANCE`; its second overshoot is a first-order
-  model's known shortfall (asserted as such), as are the KVLCC2's port-starboard asymmetries.
+- Nomoto rung: its K', T' and neutral rudder angle are fitted to the published +35 degree turn and +10/10
+  zig-zag (scripts/fit_nomoto.py): those within `PUBLISHED_TOLERANCE`; of the unfitted manoeuvres the -35
+  degree turn and the -10/10 second overshoot are within it too (the -10/10 first is 16 % high), and the
+  20/20 zig-zag's overshoots are a linear yaw model's known excess (asserted as such).
 """
 
 from __future__ import annotations
@@ -102,11 +103,18 @@ def test_env_substeps_keep_the_turning_circle(ships, mmg_turn):
 
 def test_nomoto_matches_the_published_kvlcc2_where_a_first_order_model_can(ships):
     published = mmg.PUBLISHED["mmg"]
-    np.testing.assert_allclose(_indices(ships["nomoto"], "turn+35"), published["turn+35"], rtol=PUBLISHED_TOLERANCE)
-    first, second = _indices(ships["nomoto"], "zigzag+10")
-    assert first == pytest.approx(published["zigzag+10"][0], rel=PUBLISHED_TOLERANCE)
-    # The shortfall: a course-stable first-order model checks the yaw sooner than the tanker does.
-    assert second < 0.7 * published["zigzag+10"][1]
+    for fitted in ("turn+35", "zigzag+10"):  # the fit's targets, both overshoots among them
+        np.testing.assert_allclose(_indices(ships["nomoto"], fitted), published[fitted], rtol=PUBLISHED_TOLERANCE)
+    # Not fitted: the port turn (the neutral rudder angle makes it the tighter one, as published) and the
+    # port-first zig-zag's second overshoot (its first is 16 % high: the model's port swing is the larger).
+    port = _indices(ships["nomoto"], "turn-35")
+    np.testing.assert_allclose(port, published["turn-35"], rtol=PUBLISHED_TOLERANCE)
+    assert port[1] < _indices(ships["nomoto"], "turn+35")[1]
+    assert _indices(ships["nomoto"], "zigzag-10")[1] == pytest.approx(published["zigzag-10"][1],
+                                                                     rel=PUBLISHED_TOLERANCE)
+    # The shortfall: a linear yaw model overshoots the tanker's 20/20 zig-zag (its yaw rate grows with the
+    # rudder angle; the tanker's nonlinear damping limits it).
+    assert _indices(ships["nomoto"], "zigzag+20")[1] > 1.3 * published["zigzag+20"][1]
 
 
 @pytest.mark.parametrize("name", ["mmg", "nomoto"])

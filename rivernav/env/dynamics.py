@@ -2,9 +2,10 @@
 
 - "kinematic" (the paper's, the default): the heading steps at once and the vessel sails at the
   commanded speed; `RiverEnv` moves it itself and builds no model from here.
-- "nomoto": a first-order Nomoto yaw model, T r' + r = K delta (Nomoto et al. 1957), with a first-order
-  surge lag toward the commanded speed; the course is the heading (no drift angle). K' and T' are fitted
-  to the KVLCC2's published turning circle and first 10/10 overshoot.
+- "nomoto": a first-order Nomoto yaw model with a neutral rudder angle, T r' + r = K (delta + delta_0)
+  (Nomoto et al. 1957; delta_0 is Norrbin's constant term, Fossen 2011 sec. 7.2.3), with a first-order
+  surge lag toward the commanded speed; the course is the heading (no drift angle). K', T' and delta_0 are
+  fitted to the KVLCC2's published +35 degree turning circle and +10/10 zig-zag.
 - "mmg": the 3-DOF MMG standard model with the KVLCC2's coefficients (`rivernav.env.mmg`); the propeller
   turns at the revolutions whose thrust balances the hull at the commanded speed (set at once: the hull's
   mass is the surge lag), so the ship holds that speed on a straight course.
@@ -43,13 +44,24 @@ MAX_SUBSTEP_S = 1.0  # s of integration per sub-step at 45 m; our choice: advanc
 # to within a degree in under 5 ship lengths and overshoots by under a degree (tests/test_dynamics.py).
 AUTOPILOT_BANDWIDTH = 1.0
 AUTOPILOT_DAMPING = 1.0
-# The Nomoto rung's K' and T' (non-dimensional: K = K' U / L, T = T' L / U) for the KVLCC2: fitted to its
-# published +35 degree advance and tactical diameter and first 10/10 overshoot (`mmg.PUBLISHED["mmg"]`) by
-# scripts/fit_nomoto.py (Nelder-Mead; with Norrbin's cubic term a' r^3 allowed, Fossen 2011 sec. 7.2.3, the
-# fit takes a' = 0). Its second 10/10 overshoot (8 degrees against the tanker's 16) and the KVLCC2's
-# port-starboard asymmetry are beyond a course-stable, symmetric first-order model.
-NOMOTO_K = 1.306
-NOMOTO_T = 2.643
+# The Nomoto rung's K', T' (non-dimensional: K = K' U / L, T = T' L / U) and neutral rudder angle delta_0
+# (rad, nautical sign: < 0 is to port) for the KVLCC2: fitted to its published +35 degree advance and
+# tactical diameter and both +10/10 overshoots (`mmg.PUBLISHED["mmg"]`, Yasukawa & Yoshimura 2015) by
+# scripts/fit_nomoto.py (Nelder-Mead at 0.1 s sub-steps). delta_0 carries the KVLCC2's
+# port-starboard asymmetry (its published port turn is tighter and its port swings larger: the propeller's
+# side force), without which a symmetric first-order model's second overshoot stays near half the tanker's.
+# Unfitted checks at 0.05 s (tests/test_dynamics.py): the -35 degree turn within 4 % and the -10/10 second
+# overshoot within 4 %; the -10/10 first overshoot 16 % high; the 20/20 zig-zag is beyond a linear yaw model
+# (25-110 % high). At the env's 1 s sub-steps the fitted values move by under 4 %.
+NOMOTO_K = 1.881
+NOMOTO_T = 4.560
+NOMOTO_RUDDER_BIAS = -0.02663  # rad (-1.53 degrees)
+# The autopilot's design model (its gains, `Autopilot`): the symmetric first-order fit to the +35 degree turn
+# and first 10/10 overshoot alone (K' 1.306, T' 2.643), kept for both dynamic rungs so the MMG rung's
+# steering does not move with the Nomoto rung's constants; an autopilot designed on a nominal model, as in
+# practice.
+AUTOPILOT_DESIGN_K = 1.306
+AUTOPILOT_DESIGN_T = 2.643
 # Surge time constant of the Nomoto rung in units of L / U: the MMG KVLCC2's 63 % time when its propeller is
 # set for half speed (9.1 L / U, `tests/test_dynamics.py` measures it).
 NOMOTO_SURGE_T = 9.1
@@ -82,7 +94,7 @@ class Autopilot:
     """
 
     def __init__(self, length: float, speed: float):
-        k, t = NOMOTO_K * speed / length, NOMOTO_T * length / speed
+        k, t = AUTOPILOT_DESIGN_K * speed / length, AUTOPILOT_DESIGN_T * length / speed
         w = AUTOPILOT_BANDWIDTH * speed / length
         self.kp = t * w * w / k
         self.kd = max(2.0 * AUTOPILOT_DAMPING * w * t - 1.0, 0.0) / k
@@ -190,7 +202,7 @@ class MMGShip(_Dynamic):
 
 
 class NomotoShip(_Dynamic):
-    """First-order Nomoto yaw, T r' + r = K delta, with K = K' U / L and T = T' L / U at the current speed U
+    """First-order Nomoto yaw, T r' + r = K (delta + delta_0), with K = K' U / L and T = T' L / U at the speed U
     through the water, and a surge lag U' = (U_c - U) / T_u, T_u = NOMOTO_SURGE_T L / U_service. The course
     is the heading (no drift angle). Each sub-step solves both lags exactly (delta, U_c and, for the yaw, U
     at the sub-step's mean held); the track follows the mid-step heading.
@@ -210,7 +222,7 @@ class NomotoShip(_Dynamic):
         r0, psi0 = self.r, self.psi
         if speed > 0.0:
             t = NOMOTO_T * L / speed
-            decay, steady = math.exp(-h / t), NOMOTO_K * speed / L * self.delta
+            decay, steady = math.exp(-h / t), NOMOTO_K * speed / L * (self.delta + NOMOTO_RUDDER_BIAS)
             self.r = steady + (r0 - steady) * decay
             self.psi += steady * h + (r0 - steady) * t * (1.0 - decay)  # the integral of r over the sub-step
         else:
