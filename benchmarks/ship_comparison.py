@@ -21,7 +21,7 @@ from rivernav.sweeps.engine import canonical
 from rivernav.sweeps.named import SWEEPS
 
 
-def finished_cells(folder: Path, name: str = "comparison") -> tuple[pd.DataFrame, list[str], set[str]]:
+def finished_cells(folder: Path, name: str = "comparison", leave_out=()) -> tuple[pd.DataFrame, list[str], set[str]]:
     spec = SWEEPS[name]
     stored = [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))]
     by_condition = {canonical(s["condition"]): s for s in stored}
@@ -29,6 +29,8 @@ def finished_cells(folder: Path, name: str = "comparison") -> tuple[pd.DataFrame
     seeds = [c.seeds for c in spec.cells()][0]
     for label, condition in spec.labelled_conditions():
         cell = by_condition.get(canonical(condition))
+        if condition["dynamics"] in leave_out:
+            cell = None
         if cell is None or tuple(cell["seeds"]) != tuple(seeds):
             missing.append(f"{label} / {condition['navigator']} / {condition['dynamics']}")
             continue
@@ -43,12 +45,16 @@ def main() -> None:
     parser.add_argument("folder", type=Path)
     parser.add_argument("--started", default="")
     parser.add_argument("--load", default="")
+    parser.add_argument("--leave-out", nargs="*", default=[], metavar="RUNG",
+                        help="dynamics rungs whose cached cells ran with a model since changed: not shipped")
+    parser.add_argument("--why", default="", help="why those rungs are left out (into the JSON)")
     args = parser.parse_args()
-    table, missing, versions = finished_cells(args.folder)
+    table, missing, versions = finished_cells(args.folder, leave_out=args.leave_out)
     ship_table(table, "comparison", f"python -m rivernav sweep comparison --out {args.folder} --workers 1; "
                f"python benchmarks/ship_comparison.py {args.folder}", kit_version=sorted(versions),
                episodes_per_cell=SWEEPS["comparison"].episodes, cells=len(SWEEPS["comparison"].conditions()),
-               cells_missing=missing, started=args.started, load=args.load)
+               cells_missing=missing, started=args.started, load=args.load,
+               left_out={"dynamics": args.leave_out, "why": args.why} if args.leave_out else {})
     print(f"{len(table)} episodes shipped, {len(missing)} cells missing")
 
 
