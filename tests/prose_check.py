@@ -32,6 +32,9 @@ DECLARED = {
         "100 %": "the Wilson interval's teaching example (10 of 10 successes), not a result",
         "90 %": "a discussion question's hypothetical threshold",
     },
+    "10_colregs": {
+        "1.2x": "the fairway traffic's top speed, TrafficModel.speed_range (0.3, 1.2) x own speed: a model constant",
+    },
 }
 
 
