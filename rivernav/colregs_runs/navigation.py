@@ -201,11 +201,12 @@ class RuleAwareFusion:
         return int(ties[np.argmax(q[ties])])
 
     # ----- the give-way manoeuvre ---------------------------------------------------------------
-    def separations(self, targets, duty, changes, speed_share: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    def separations(self, targets, duty, changes, speed_share: float = 1.0,
+                    horizon: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """((C,) closest approach to any sensed vessel in m, (C,) whether the pass breaks a give-way duty's
         geometry: crossing ahead of a crossing or an overtaken vessel (Rules 15, 13(d)) or passing a head-on
         one with her on own starboard side (Rule 14)) for each course change sailed at `speed_share` of full
-        speed over the look-ahead."""
+        speed over `horizon` s (default: this step's look-ahead)."""
         changes = np.atleast_1d(np.asarray(changes, dtype=float))
         if not len(targets):
             return np.full(len(changes), np.inf), np.zeros(len(changes), dtype=bool)
@@ -213,7 +214,8 @@ class RuleAwareFusion:
         ground = targets.velocities + own  # each vessel's own velocity, body frame
         speed = self.full_ground_speed(own) * speed_share
         separation, crossed, port = manoeuvre_separations(targets.positions, ground - [speed, 0.0], speed,
-                                                          changes, self.max_turn, self.dt, self.look_ahead)
+                                                          changes, self.max_turn, self.dt,
+                                                          self.look_ahead if horizon is None else horizon)
         keep_astern = np.array([k in (GIVE_WAY, OVERTAKING) for k in duty], dtype=bool)
         head_on = np.array([k == HEAD_ON for k in duty], dtype=bool)
         return separation.min(axis=1), ((crossed & keep_astern) | (~port & head_on)).any(axis=1)
@@ -369,11 +371,7 @@ class RuleAwareFusion:
             return True
         subset = Targets(targets.ids[others], targets.positions[others], targets.velocities[others],
                          targets.age[others], targets.own_velocity)
-        look, self.look_ahead = self.look_ahead, HOLD_HORIZON
-        try:
-            passes, _ = self.separations(subset, duty[others], [0.0], float(self.levels[self.level]))
-        finally:
-            self.look_ahead = look
+        passes, _ = self.separations(subset, duty[others], [0.0], float(self.levels[self.level]), HOLD_HORIZON)
         return bool(passes[0] >= HOLD_PASS)
 
     def stand_on(self, obs, targets, duty, stand_on: np.ndarray, safe: np.ndarray) -> int:
