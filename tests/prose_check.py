@@ -8,6 +8,12 @@ executed notebook printed (any output: tables, prints, computed prose; rounded t
 a percentage also matches a printed fraction) or be declared in `DECLARED` below, with what it is (a verdict
 rule's threshold fixed before the data, a model constant): never a measured result.
 
+Computed prose comes from one function, `rivernav.teaching.prose.say(template, **values)`, which records the
+template and its named values beside the text in the output's metadata. So the check reads that too: each such
+sentence's text must be its template rendered from its recorded values (every number it states is a value a
+cell computed), and the template's own text, like static prose, states no number with a result's unit that
+another output does not back or `DECLARED` does not cover (a result typed into a template is a drift too).
+
 Maths ($...$) and code (`...`) are not read: formulas and names, not results. tests/executed/test_prose.py runs
 this on the notebooks `make notebooks` executed; tests/test_prose.py shows the drifts it catches.
 """
@@ -15,6 +21,8 @@ this on the notebooks `make notebooks` executed; tests/test_prose.py shows the d
 from __future__ import annotations
 
 import re
+
+from rivernav.teaching.prose import METADATA_KEY, literal_text
 
 UNITS = r"%|kN|N|kW|W|MJ|kJ|J|km|x|×"
 STATED = re.compile(rf"(?<![\w.,$\\])(\d{{1,3}}(?:,\d{{3}})+|\d+)(\.\d+)?\s?({UNITS})(?![\w])")
@@ -59,11 +67,19 @@ def stated(markdown: str) -> list[tuple[str, float, int, str]]:
     return found
 
 
-def printed(nb) -> str:
-    """Everything the executed notebook showed: streams, results, displayed Markdown and HTML."""
+def recorded_prose(out) -> dict | None:
+    """{"template": ..., "values": ...} of an output `say` wrote, else None."""
+    return out.get("metadata", {}).get("text/markdown", {}).get(METADATA_KEY)
+
+
+def printed(nb, prose: bool = True) -> str:
+    """Everything the executed notebook showed: streams, results, displayed Markdown and HTML (`prose=False`:
+    leaving out the sentences `say` wrote)."""
     parts = []
     for cell in nb.cells:
         for out in cell.get("outputs", []):
+            if not prose and recorded_prose(out) is not None:
+                continue
             parts.append("".join(out.get("text", "")))
             for mime, data in out.get("data", {}).items():
                 if mime.startswith("text/"):
@@ -97,7 +113,47 @@ def unbacked(nb, name: str) -> list[str]:
     return problems
 
 
+def computed(nb) -> list[tuple[int, str, dict, str]]:
+    """(cell index, template, values, text shown) of every sentence `say` wrote in the executed notebook."""
+    found = []
+    for index, cell in enumerate(nb.cells):
+        for out in cell.get("outputs", []):
+            record = recorded_prose(out)
+            if record is not None:
+                text = out["data"]["text/markdown"]
+                found.append((index, record["template"], record["values"], text if isinstance(text, str) else
+                              "".join(text)))
+    return found
+
+
+NON_FINITE = {"nan", "inf", "-inf"}  # how `rivernav.teaching.prose.recorded` keeps a non-finite float
+
+
+def rendered(template: str, values: dict) -> str:
+    """The template rendered from recorded values (non-finite floats read back as floats)."""
+    return template.format(**{k: float(v) if isinstance(v, str) and v in NON_FINITE else v
+                              for k, v in values.items()})
+
+
+def misrendered(nb, name: str) -> list[str]:
+    """The computed sentences whose text is not their template rendered from their recorded values."""
+    return [f"{name} cell {index}: {text[:80]!r}" for index, template, values, text in computed(nb)
+            if rendered(template, values) != text]
+
+
+def typed_in_templates(nb, name: str) -> list[str]:
+    """Numbers with a result's unit typed into a `say` template that no other output backs and no declaration
+    covers: 'cell N: text'."""
+    numbers = printed_numbers(printed(nb, prose=False))
+    declared = DECLARED.get(name, {})
+    return [f"{name} cell {index}: {text!r}" for index, template, _, _ in computed(nb)
+            for text, value, decimals, unit in stated(literal_text(template))
+            if text not in declared and not backed(value, decimals, unit, numbers)]
+
+
 def stale_declarations(nb, name: str) -> list[str]:
-    """Declared numbers that the notebook's prose no longer states."""
-    prose = "\n".join(strip_code_and_maths(c.source) for c in nb.cells if c.cell_type == "markdown")
+    """Declared numbers that the notebook's prose (Markdown cells and `say` templates) no longer states."""
+    texts = [c.source for c in nb.cells if c.cell_type == "markdown"]
+    texts += [literal_text(template) for _, template, _, _ in computed(nb)]
+    prose = "\n".join(strip_code_and_maths(t) for t in texts)
     return [text for text in DECLARED.get(name, {}) if text not in prose]

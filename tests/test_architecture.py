@@ -301,3 +301,90 @@ def test_an_unknown_navigator_is_one_error_naming_the_known_ones_in_every_entry_
         main(["navigate", "--navigator", "hybird"])
     err = capsys.readouterr().err
     assert exit.value.code == 2 and "invalid choice: 'hybird'" in err and "'rule-aware'" in err
+
+
+# ----- notebooks only show: no definitions, and computed prose only through `say` ---------------------------
+# Every notebook under notebooks/ (the section notebooks and notebooks/exercises/; notebooks/profiles/ holds only
+# papermill parameter files, JSON) calls the package: a function, class or named lambda lives in rivernav/ with a
+# docstring and a test. The exception is an exercise's answer cell, where the student writes the functions the task
+# asks for: it carries the cell tag ANSWER_TAG (the tag the exercise tests already fill), and only exercises have it.
+ANSWER_TAG = "exercise-answer"
+EXERCISES_DIR = NOTEBOOKS / "exercises"
+
+
+def code_cells(paths):
+    """(notebook name, cell index, cell, parsed code) of every code cell (IPython's % and ! lines left out)."""
+    for path in paths:
+        for i, cell in enumerate(json.loads(path.read_text())["cells"]):
+            if cell["cell_type"] != "code":
+                continue
+            lines = "".join(cell["source"]).splitlines()
+            code = "\n".join(line for line in lines if not line.lstrip().startswith(("%", "!")))
+            with warnings.catch_warnings():  # a cell's regex or LaTeX text is not this test's business
+                warnings.simplefilter("ignore", SyntaxWarning)
+                warnings.simplefilter("ignore", DeprecationWarning)
+                yield path.name, i, cell, ast.parse(code)
+
+
+def definitions(tree: ast.Module) -> list[str]:
+    """The functions, classes and named lambdas the code defines (a lambda passed as an argument is not named)."""
+    found = [node.name for node in ast.walk(tree)
+             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef))]
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Assign, ast.AnnAssign, ast.NamedExpr)) and isinstance(node.value, ast.Lambda):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            found += [ast.unparse(t) for t in targets]
+    return found
+
+
+def markdown_calls(tree: ast.Module) -> int:
+    """How many times the code calls IPython's `Markdown(...)` (by name or as `display.Markdown(...)`)."""
+    return sum(isinstance(node, ast.Call) and (dotted(node.func) or [""])[-1] == "Markdown" for node in ast.walk(tree))
+
+
+def all_notebooks() -> list[Path]:
+    return sorted(NOTEBOOKS.glob("*.ipynb")) + sorted(EXERCISES_DIR.glob("*.ipynb"))
+
+
+def test_no_notebook_defines_a_function_class_or_named_lambda():
+    found = [f"{name} cell {i}: {', '.join(defined)}" for name, i, cell, tree in code_cells(all_notebooks())
+             if (defined := definitions(tree)) and ANSWER_TAG not in cell.get("metadata", {}).get("tags", [])]
+    assert not found, ("notebooks define code (move it into rivernav/, e.g. rivernav/teaching/, with a docstring "
+                       "and a test, and call it):\n" + "\n".join(found))
+    assert len(all_notebooks()) >= 20 and not list(NOTEBOOKS.glob("profiles/**/*.ipynb"))
+
+
+def test_only_an_exercise_has_an_answer_cell_and_each_has_one():
+    tagged = {}
+    for name, i, cell, _ in code_cells(all_notebooks()):
+        if ANSWER_TAG in cell.get("metadata", {}).get("tags", []):
+            tagged.setdefault(name, []).append(i)
+    exercises = {p.name for p in EXERCISES_DIR.glob("*.ipynb")}
+    assert set(tagged) == exercises and all(len(cells) == 1 for cells in tagged.values()), tagged
+
+
+def test_computed_prose_comes_from_say_in_every_section_notebook():
+    """A sentence built from computed values goes through `rivernav.teaching.prose.say`, which records its values
+    for the prose check (tests/prose_check.py); no cell builds one with IPython's `Markdown(f"...")`."""
+    found = [f"{name} cell {i}" for name, i, _, tree in code_cells(sorted(NOTEBOOKS.glob("*.ipynb")))
+             if markdown_calls(tree)]
+    assert not found, ("cells that build prose with Markdown(...) instead of say(template, **values): "
+                       + ", ".join(found))
+
+
+@pytest.mark.parametrize("code, expected", [
+    ("def f(x):\n    return x", ["f"]),
+    ("class Shape:\n    pass", ["Shape"]),
+    ("async def g():\n    pass", ["g"]),
+    ("square = lambda x: x * x", ["square"]),
+    ("make: object = lambda: 1", ["make"]),
+    ("cached('n', {}, 'off', lambda: run(1))\nrows.sort(key=lambda r: r[0])", []),
+    ("if True:\n    def inner():\n        pass", ["inner"]),
+])
+def test_the_definition_scan_finds_defs_classes_and_named_lambdas_only(code, expected):
+    assert definitions(ast.parse(code)) == expected
+
+
+def test_the_prose_scan_finds_markdown_calls_by_name_and_attribute():
+    assert markdown_calls(ast.parse('display(Markdown(f"{x}"))\nipd.Markdown("y")')) == 2
+    assert markdown_calls(ast.parse('display(say("{x}", x=1))\nfrom IPython.display import Markdown')) == 0
