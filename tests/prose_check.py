@@ -42,6 +42,7 @@ DECLARED = {
     },
     "10_colregs": {
         "1.2x": "the fairway traffic's top speed, TrafficModel.speed_range (0.3, 1.2) x own speed: a model constant",
+        "95 %": "the confidence level of the fairway traffic's success intervals (a convention)",
     },
 }
 

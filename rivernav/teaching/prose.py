@@ -44,7 +44,7 @@ def placeholders(template: str) -> list[str]:
 
 def literal_text(template: str) -> str:
     """The template's own text, placeholders left out (what a check reads for typed-in numbers)."""
-    return " ".join(text for text, *_ in string.Formatter().parse(template)).replace("{{", "{").replace("}}", "}")
+    return "".join(text + (" " if field is not None else "") for text, field, *_ in string.Formatter().parse(template))
 
 
 def recorded(value):
