@@ -40,6 +40,9 @@ DECLARED = {
         "100 %": "the Wilson interval's teaching example (10 of 10 successes), not a result",
         "90 %": "a discussion question's hypothetical threshold",
     },
+    "08_hybrid_navigation": {
+        "95 %": "the confidence level of the unseen waterways' success intervals (a convention)",
+    },
     "10_colregs": {
         "1.2x": "the fairway traffic's top speed, TrafficModel.speed_range (0.3, 1.2) x own speed: a model constant",
         "95 %": "the confidence level of the fairway traffic's success intervals (a convention)",

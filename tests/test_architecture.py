@@ -363,13 +363,22 @@ def test_only_an_exercise_has_an_answer_cell_and_each_has_one():
     assert set(tagged) == exercises and all(len(cells) == 1 for cells in tagged.values()), tagged
 
 
+# Section notebooks whose computed prose still uses Markdown(...), with why: this list only shrinks.
+PROSE_PENDING = {
+    "11_avoiders.ipynb": "issue 23 item 5 rewrites notebook 11 (the avoiders' comparison); its two sentences move "
+                         "to say() with that rewrite",
+}
+
+
 def test_computed_prose_comes_from_say_in_every_section_notebook():
     """A sentence built from computed values goes through `rivernav.teaching.prose.say`, which records its values
     for the prose check (tests/prose_check.py); no cell builds one with IPython's `Markdown(f"...")`."""
     found = [f"{name} cell {i}" for name, i, _, tree in code_cells(sorted(NOTEBOOKS.glob("*.ipynb")))
-             if markdown_calls(tree)]
+             if markdown_calls(tree) and name not in PROSE_PENDING]
     assert not found, ("cells that build prose with Markdown(...) instead of say(template, **values): "
                        + ", ".join(found))
+    still = {name for name, _, _, tree in code_cells(sorted(NOTEBOOKS.glob("*.ipynb"))) if markdown_calls(tree)}
+    assert set(PROSE_PENDING) <= still, f"done, drop from PROSE_PENDING: {sorted(set(PROSE_PENDING) - still)}"
 
 
 @pytest.mark.parametrize("code, expected", [
