@@ -175,7 +175,7 @@ def test_lazy_tables_leave_collision_results_to_the_search_which_resolves_them_e
     np.testing.assert_array_equal(batch.unchecked, batch.useful)
     assert not batch.free.any() and batch.checked == 0
     keys_before = search.cache.keys[search.cache.keys >= 0].copy()
-    queues = CompiledQueues(search.tree, batch, None, False)
+    queues = CompiledQueues(search.tree, batch, search.edge_costs)
     while queues.run(search.best.cost) != DONE:
         search.best.cost = float(search.tree.g[1])  # as BITStar._improve does
     resolved = batch.useful & ~batch.unchecked

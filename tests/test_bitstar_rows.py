@@ -12,7 +12,8 @@ from rivernav.planning import BITStar, Budget, PlanningProblem
 from rivernav.planning import bitstar_knn as knn
 from rivernav.planning.batch_work import SerialWork
 from rivernav.planning.bitstar_batch import LazyRows, NeighbourTables, nearest
-from rivernav.planning.bitstar_search import DONE, CompiledQueues, fill_row
+from rivernav.planning.bitstar_loop import fill_row
+from rivernav.planning.bitstar_search import DONE, CompiledQueues
 from rivernav.planning.bitstar_tree import Tree
 from rivernav.planning.sampling import jittered
 
@@ -133,7 +134,7 @@ def test_rows_filled_one_by_one_equal_the_tables_filled_up_front(chonchi, warm):
                            search.edge_costs.traits, search.best.cost, SerialWork(), lazy=True)
     rows = LazyRows(search.tree, chonchi, planner.config, search.sampler, search.cache, search.edge_costs.traits,
                     search.best.cost)
-    queues = CompiledQueues(search.tree, rows, None, False)
+    queues = CompiledQueues(search.tree, rows, search.edge_costs)
     for u in np.random.default_rng(0).permutation(len(search.tree)):
         fill_row(queues.batch, u)
     assert rows.rows.all()
@@ -153,7 +154,7 @@ def test_a_search_filling_rows_pops_connects_and_checks_what_it_would_on_full_ta
         planner.lazy_rows = lazy_rows
         tables = planner._tables(search)
         assert isinstance(tables, LazyRows) == lazy_rows
-        queues = CompiledQueues(search.tree, tables, None, False)
+        queues = CompiledQueues(search.tree, tables, search.edge_costs)
         best = np.inf
         while queues.run(best) != DONE:
             best = float(search.tree.g[1])

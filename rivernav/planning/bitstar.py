@@ -10,9 +10,10 @@ edge improves it, and the gain propagates to its descendants. When a batch start
 are pruned to the informed set (only when >= 5 % can go, as OMPL does).
 
 The pieces follow the algorithm's (and OMPL's) parts: the implicit graph of a batch is
-`bitstar_batch.NeighbourTables`, the search queue `bitstar_queues.SearchQueues` (and the same search as
-one compiled loop, `bitstar_search`), the tree (states, rewiring, propagation, pruning)
-`bitstar_tree.Tree`; this module runs the batches and keeps the best solution. Who runs the batch's
+`bitstar_batch.NeighbourTables`, the search of a batch (queues, cheap tests, rewiring, propagation) one compiled
+loop (`bitstar_loop`, driven by `bitstar_search.CompiledQueues`), the tree (states, pruning) `bitstar_tree.Tree`;
+this module runs the batches and keeps the best solution. The same algorithm in plain Python, one step of the
+paper per method, is `bitstar_reference.ReferenceBITStar` (the test oracle and the teaching view). Who runs the batch's
 row-parallel work is handed in as an object (`planner.work`, a `batch_work.BatchWork`): BIT* runs it in
 the calling thread, MEO-BIT* on its threads.
 
@@ -31,10 +32,10 @@ Where this kit differs from OMPL, and why:
   one thread, such a batch also finds a state's neighbours only when the search first expands it
   (`lazy_rows`, `bitstar_batch.LazyRows`), as OMPL's BIT* does: the same rows where the search reads them.
   The cheap tests run, in order, at pop time.
-* **The search is compiled** (`bitstar_search`): the queues, the cheap tests, rewiring and propagation
-  run as one loop that returns to Python only at an improvement (to stamp its time), for the clock and
-  to grow its arrays; same pops, tree and path as the Python queues, which serve observed runs (the
-  teaching figures record the queue) and costs whose turn is not rate x angle.
+* **The search is compiled** (`bitstar_loop`): the queues, the cheap tests, rewiring and propagation
+  run as one loop that returns to Python only at an improvement (to stamp its time), for the clock, to
+  grow its arrays, to record the queue for an observer, and to price a turn that is not rate x angle
+  through the cost's own `segment_costs`. Observed or not, every batch is searched by that loop.
 * **Samples come from water cells directly** (`sampling.InformedSampler`), and the r-disc radius uses
   the informed water's area, not the map's.
 * **Turning costs.** With a cost that charges for turning, c(u, v) depends on u's parent (the `prev`
@@ -64,7 +65,6 @@ from rivernav.planning.base import (
 )
 from rivernav.planning.batch_work import BatchWork, SerialWork
 from rivernav.planning.bitstar_batch import EdgeCosts, LazyRows, NeighbourTables, cost_traits, rows_by_search
-from rivernav.planning.bitstar_queues import SearchQueues
 from rivernav.planning.bitstar_search import DONE, IMPROVED, CompiledQueues
 from rivernav.planning.bitstar_tree import Incumbent, Tree
 from rivernav.planning.edge_cache import EdgeCache
@@ -154,10 +154,10 @@ class _Search:
 
 @dataclass
 class _Batch:
-    """One batch: its implicit graph (neighbour tables) and the queues that search it."""
+    """One batch: its implicit graph (neighbour tables) and the compiled search of it."""
 
     tables: NeighbourTables
-    queues: SearchQueues | CompiledQueues
+    queues: CompiledQueues
     new_samples: np.ndarray  # (B, 2) the samples this batch drew
     c_best_at_start: float  # the informed set the batch sampled from
 
@@ -177,10 +177,7 @@ class BITStar:
     name = "BIT*"
     default_clock = "process"
     default_budget = Budget(batches=20)
-    # The batch search runs as one compiled loop (`bitstar_search`) unless an observer records the queues or
-    # the cost's turn is not rate x angle; False: always the Python queues (`bitstar_queues`), same results.
-    compiled_search = True
-    # Lazy collision checks (exact costs, compiled search): the search looks an edge's collision result up in the
+    # Lazy collision checks (exact costs): the search looks an edge's collision result up in the
     # cache, or checks it, when it first reads it, as OMPL's BIT* does, instead of the edge pass resolving every
     # useful edge of the table up front. False: the pass resolves them (as it always does for costs it prices).
     lazy_checks = True
@@ -188,7 +185,7 @@ class BITStar:
     # a state's neighbours are found when the search first expands it (`bitstar_batch.LazyRows`), as OMPL's
     # BIT* does, instead of for every state up front. Same rows where the search reads them, same results.
     lazy_rows = True
-    # Prices left to the search (a priced cost with a compiled kernel, `search_prices`; compiled search, tables built
+    # Prices left to the search (a priced cost with a compiled kernel, `search_prices`; tables built
     # by this planner for the batch it searches next): the search prices an edge when it first needs its price,
     # bit for bit as the edge pass's up-front pricing would, instead of every useful unpriced edge up front.
     search_prices = True
@@ -320,25 +317,17 @@ class BITStar:
         search.batch_seconds += time.perf_counter() - tic
         return _Batch(tables, queues, new, c_best)
 
-    def _queues(self, search: _Search, tables: NeighbourTables) -> SearchQueues | CompiledQueues:
-        """The queues that search one batch's tables: the compiled loop or the Python queues (`_compiled`)."""
-        if self._compiled(search):
-            traits = search.edge_costs.traits
-            return CompiledQueues(search.tree, tables, traits.turn_rate, traits.turning)
-        return SearchQueues(search.tree, tables, search.best, record=self.observer is not None)
-
-    def _compiled(self, search: _Search) -> bool:
-        """Whether this search's batches run the compiled loop (see `compiled_search`)."""
-        traits = search.edge_costs.traits
-        return self.compiled_search and self.observer is None and (not traits.turning or traits.turn_rate is not None)
+    def _queues(self, search: _Search, tables: NeighbourTables) -> CompiledQueues:
+        """The compiled search of one batch's tables (recording its first queue when an observer watches)."""
+        return CompiledQueues(search.tree, tables, search.edge_costs, record=self.observer is not None)
 
     def _tables(self, search: _Search) -> NeighbourTables | LazyRows:
         """The implicit graph of the search's states as they are now (one batch's neighbour tables)."""
-        lazy = self.lazy_checks and self._compiled(search)
+        lazy = self.lazy_checks
         problem, traits = search.problem, search.edge_costs.traits
         if lazy and self.lazy_rows and type(self.work) is SerialWork and rows_by_search(traits, problem.cost):
             return LazyRows(search.tree, problem, self.config, search.sampler, search.cache, traits, search.best.cost)
-        pricing = pricing_kernel(problem.cost) if self.search_prices and self._compiled(search) else None
+        pricing = pricing_kernel(problem.cost) if self.search_prices else None
         memo = search.knn_memo if self.carry_rows else None
         tables = NeighbourTables(search.tree, search.problem, self.config, search.sampler, search.cache,
                                  search.edge_costs.traits, search.best.cost, self.work, lazy=lazy, pricing=pricing,
@@ -347,12 +336,11 @@ class BITStar:
         return tables
 
     def _close_batch(self, search: _Search, batch: _Batch) -> None:
-        """After a compiled search: the tree's children sets brought up to date, and the edges it checked
-        lazily held for the cache (stored when the next batch starts)."""
-        if isinstance(batch.queues, CompiledQueues):
-            keys, free = batch.queues.finish()
-            search.cache.stage(keys, free, *batch.queues.prices())
-            search.edges_checked += len(keys)
+        """After the search: the edges it checked lazily and the prices it made held for the cache (stored when the
+        next batch starts)."""
+        keys, free = batch.queues.finish()
+        search.cache.stage(keys, free, *batch.queues.prices())
+        search.edges_checked += len(keys)
 
     def _add_samples(self, search: _Search, pts: np.ndarray) -> None:
         search.tree.add_samples(pts)
@@ -377,57 +365,26 @@ class BITStar:
 
     # ----- the search within a batch -----------------------------------------------------------
     def _search_batch(self, search: _Search, batch: _Batch, clock: Stopwatch) -> bool:
-        """Run the batch's queues; True if the batch finished, False if the budget ran out."""
+        """Run the batch's search; True if the batch finished, False if the budget ran out."""
         queues = batch.queues
-        if isinstance(queues, CompiledQueues):
-            while True:
-                status = queues.run(search.best.cost)
-                if status == DONE:
-                    return True
-                if status == IMPROVED:
-                    self._improve(search, clock, queues.improved_path())
-                elif clock.exhausted():
-                    return False
-        for v in np.flatnonzero(search.tree.in_tree()):
-            queues.push_vertex(v)
-        checks = 0
         while True:
-            checks += 1
-            if checks % 32 == 0 and clock.exhausted():
-                return False
-            edge = queues.next_edge()
-            if edge is None:
+            status = queues.run(search.best.cost)
+            if status == DONE:
                 return True
-            self._process_edge(search, batch, *edge, clock)
+            if status == IMPROVED:
+                self._improve(search, clock, queues.improved_path())
+            elif clock.exhausted():
+                return False
 
-    def _process_edge(self, search: _Search, batch: _Batch, u: int, j: int, clock: Stopwatch) -> None:
-        tables, tree = batch.tables, search.tree
-        v = int(tables.knn[u, j])
-        g = tree.g
-        c_hat = tables.c_hat[u, j]
-        if g[u] + c_hat >= g[v]:
-            return
-        c_true = search.edge_costs.edge(tree.X, tree.parent[u], u, v, tables.base_cost[u, j])
-        if g[u] + c_true + tables.h_hat[v] >= search.best.cost or g[u] + c_true >= g[v]:
-            return
-        if not tables.free[u, j]:
-            return
-        if tree.connect(v, u, c_true, tables.base_cost[u, j]):
-            tree.propagate(v, search.edge_costs, batch.queues.push_vertex)
-        batch.queues.push_vertex(v)
-        # Relative 1e-12: g(goal) and the settled path_cost of the same path may differ by rounding only.
-        if np.isfinite(g[1]) and g[1] < search.best.cost * (1 - 1e-12):
-            self._improve(search, clock)
-
-    def _improve(self, search: _Search, clock: Stopwatch, path: np.ndarray | None = None) -> None:
-        """The tree reached the goal more cheaply: keep that path (`path`, or the tree's), costed for now by g(goal).
+    def _improve(self, search: _Search, clock: Stopwatch, path: np.ndarray) -> None:
+        """The tree reached the goal more cheaply: keep that path, costed for now by g(goal).
 
         g(goal) is the sum of the tree's exact edge costs (turns included, kept exact by `Tree.propagate`), so
         it equals `cost.path_cost(path)` up to rounding; the protocol call itself is made once per batch in
         `_settle`, not at each of the hundreds of improvements a batch makes.
         """
         best = search.best
-        best.cost, best.path = float(search.tree.g[1]), search.tree.path_to(1) if path is None else path
+        best.cost, best.path = float(search.tree.g[1]), path
         best.settled = False
         now = search.elapsed + clock.elapsed()
         best.time_to_first = min(best.time_to_first, now)

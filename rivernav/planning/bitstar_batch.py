@@ -1,6 +1,6 @@
 """BIT*'s implicit graph for one batch: the neighbour tables of the batch's fixed set of states, with their
 heuristic costs, collision results and turn-free true costs precomputed, and the cost helper that adds the
-turn at an edge's tail (see `bitstar.py` for the algorithm, `bitstar_queues` for the search of the tables).
+turn at an edge's tail (see `bitstar.py` for the algorithm, `bitstar_loop` for the search of the tables).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from numba import njit
 from rivernav.energy import LengthCost
 from rivernav.planning import bitstar_knn
 from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass
-from rivernav.planning.bitstar_search import link_children
+from rivernav.planning.bitstar_tree import link_children
 from rivernav.planning.search_prices import HEAD, TAIL
 
 # Rows of heavy batch work worth a parallel block of their own (our choice): 128 rows of k-NN queries or of
@@ -277,7 +277,7 @@ class NeighbourTables:
 
 class LazyRows:
     """One batch's implicit graph with each state's row filled by the compiled search when it first expands the
-    state (`bitstar_search.fill_row`), as OMPL's BIT* finds a vertex's neighbours when it expands it; for a
+    state (`bitstar_loop.fill_row`), as OMPL's BIT* finds a vertex's neighbours when it expands it; for a
     cost whose lower bound is exact and proportional to length (c^ = per_metre x distance), searched in one
     thread. A filled row equals `NeighbourTables`'s lazy row (k nearest from `bitstar_knn`, the useful test
     against the batch's starting c_best, collision results left to the search), so the search pops, connects
@@ -330,7 +330,7 @@ def _row_inputs(X, parent, resolution: float, length: bool, cells, bounds, a, b,
     grid (returned), the positions in cell units (`GridMap.to_cell_coords`: X / resolution) into `cells`, and h^ (to
     the goal) then g^ (from the start) into `bounds` as LengthCost gives them (`length`: hypot of b - a) or else
     the point pairs to ask the cost for them into a and b; and, in the same call, the tree's child lists from
-    `parent` into `links` (`bitstar_search.link_children`: first child, next and previous sibling)."""
+    `parent` into `links` (`bitstar_tree.link_children`: first child, next and previous sibling)."""
     n = len(X)
     order, start = np.empty((2, 2 * n + 8), np.int64)  # a grid of about n / PER_CELL cells has fewer than 2 n + 8
     origin = np.empty(2)

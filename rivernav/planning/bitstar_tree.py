@@ -1,10 +1,11 @@
 """BIT*'s states and the tree over them, and the best solution found so far.
 
 `Tree` owns one row per state (index 0 the start, 1 the goal, then vertices and samples): position,
-cost-to-come, parent, the tree edge's true and turn-free cost, a stable id, whether it was expanded in an
-earlier batch, and its children. It keeps the rows aligned when samples are added or pruned, rewires
-vertices and propagates a cost change down a subtree. A state is a vertex while its cost-to-come is finite,
-a sample while it is inf.
+cost-to-come, parent, the tree edge's true and turn-free cost, a stable id, and whether it was expanded in an
+earlier batch. It keeps the rows aligned when samples are added or pruned; the compiled search
+(`bitstar_loop`) rewires vertices and propagates a cost change down a subtree in these arrays, with the children
+as linked lists (`link_children`, `link`, `unlink`). A state is a vertex while its cost-to-come is finite, a
+sample while it is inf.
 """
 
 from __future__ import annotations
@@ -26,7 +27,6 @@ class Tree:
         self.edge_base = np.zeros(2)  # the same edge's cost without the turn (to re-cost it when the parent moves)
         self.ids = np.array([0, 1], dtype=np.int64)  # stable id of each state, for the cross-batch collision cache
         self.expanded_before = np.zeros(2, dtype=bool)  # expanded in an earlier batch (BIT*'s V_old)
-        self._children: list[set] | None = None  # the tree's children of each state, built when first asked for
         self.next_id = 2
 
     def __len__(self) -> int:
@@ -34,18 +34,11 @@ class Tree:
 
     @property
     def children(self) -> list[set]:
-        """The tree's children of each state: built from `parent` when first asked for (the compiled search keeps
-        its own, `children_changed` drops these), then kept up to date by `connect` and `prune`."""
-        if self._children is None:
-            kids: list[set] = [set() for _ in range(len(self.parent))]
-            for c in np.flatnonzero(self.parent >= 0).tolist():
-                kids[self.parent[c]].add(c)
-            self._children = kids
-        return self._children
-
-    def children_changed(self) -> None:
-        """Parents changed outside `connect` (a compiled search): the children sets are rebuilt when next asked."""
-        self._children = None
+        """The tree's children of each state, from `parent` (for inspection and tests)."""
+        kids: list[set] = [set() for _ in range(len(self.parent))]
+        for c in np.flatnonzero(self.parent >= 0).tolist():
+            kids[self.parent[c]].add(c)
+        return kids
 
     def in_tree(self) -> np.ndarray:
         """True for each state that is a vertex (reached by the tree)."""
@@ -63,46 +56,7 @@ class Tree:
         _grow(self.X, self.g, self.parent, self.edge_cost, self.edge_base, self.ids, self.expanded_before, points,
               self.next_id, *grown)
         self.X, self.g, self.parent, self.edge_cost, self.edge_base, self.ids, self.expanded_before = grown
-        if self._children is not None:
-            self._children.extend(set() for _ in range(m))
         self.next_id += m
-
-    def connect(self, v: int, u: int, cost: float, base: float) -> bool:
-        """Make u the parent of v through an edge of true cost `cost` (turn-free `base`); True if v was
-        already a vertex (a rewiring: its subtree still holds the old costs, see `propagate`)."""
-        g, children = self.g, self.children
-        was_vertex = np.isfinite(g[v])
-        old_parent = int(self.parent[v])
-        self.parent[v] = u
-        self.edge_cost[v] = cost
-        self.edge_base[v] = base
-        g[v] = g[u] + cost
-        children[u].add(v)
-        if was_vertex:
-            children[old_parent].discard(v)
-        return was_vertex
-
-    def propagate(self, v: int, edge_costs, requeue) -> None:
-        """v was rewired: re-cost the edges to its children (turning at v, `edge_costs.children`) and pass
-        the change down the subtree, calling requeue(c) for every state whose cost-to-come changed."""
-        g, X, parent = self.g, self.X, self.parent
-        kids = sorted(self.children[v])
-        if kids:
-            costs = edge_costs.children(X, parent[v], v, kids, self.edge_base)
-            if costs is not None:
-                self.edge_cost[kids] = costs
-        frontier = [v]
-        while frontier:
-            nxt = []
-            for p in frontier:
-                kids = list(self.children[p])
-                if not kids:
-                    continue
-                g[kids] = g[p] + self.edge_cost[kids]
-                for c in kids:
-                    requeue(c)
-                nxt.extend(kids)
-            frontier = nxt
 
     def mark_expanded(self, expanded: np.ndarray) -> None:
         """Vertices expanded in the batch that just ended belong to V_old from now on."""
@@ -123,7 +77,6 @@ class Tree:
         self.edge_cost = np.where(vertex, self.edge_cost[order], 0.0)
         self.edge_base = np.where(vertex, self.edge_base[order], 0.0)
         self.expanded_before = self.expanded_before[order] & vertex
-        self._children = None
 
     def path_to(self, v: int) -> np.ndarray:
         """Positions from the start to v along the tree (a copy)."""
@@ -146,6 +99,39 @@ def _grow(X, g, parent, edge_cost, edge_base, ids, expanded, points, next_id, X2
     X2[n:], g2[n:], parent2[n:], cost2[n:], base2[n:], expanded2[n:] = points, np.inf, -1, 0.0, 0.0, False
     for i in range(m):
         ids2[n + i] = next_id + i
+
+
+@njit(nogil=True, cache=True)
+def link_children(parent, first, nxt, prev):
+    """Fill (first child, next sibling, previous sibling) per state (-1: none) from `parent`."""
+    first[:], nxt[:], prev[:] = -1, -1, -1
+    for v in range(len(parent)):
+        p = parent[v]
+        if p >= 0:
+            link(first, nxt, prev, p, v)
+
+
+@njit(nogil=True, cache=True, inline="always")
+def link(first, nxt, prev, p, v):
+    """Make v the first child of p in the child lists."""
+    head = first[p]
+    nxt[v], prev[v] = head, -1
+    if head >= 0:
+        prev[head] = v
+    first[p] = v
+
+
+@njit(nogil=True, cache=True, inline="always")
+def unlink(first, nxt, prev, p, v):
+    """Take v out of p's child list."""
+    if prev[v] >= 0:
+        nxt[prev[v]] = nxt[v]
+    else:
+        first[p] = nxt[v]
+    if nxt[v] >= 0:
+        prev[nxt[v]] = prev[v]
+    nxt[v], prev[v] = -1, -1
+
 
 
 def extract_path(X: np.ndarray, parent: np.ndarray, v: int) -> np.ndarray:

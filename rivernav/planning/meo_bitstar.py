@@ -124,7 +124,7 @@ class MEOBITStar(BITStar):
         Lookahead.apply(search, prepared, self.config)
         search.samples += len(prepared.new_samples)
         search.edges_checked += prepared.tables.checked
-        queues = self._queues(search, prepared.tables)  # as BIT* makes them (compiled where it can)
+        queues = self._queues(search, prepared.tables)  # as BIT* makes them
         search.batch_seconds += time.perf_counter() - tic
         return _Batch(prepared.tables, queues, prepared.new_samples, prepared.c_best)
 
