@@ -301,3 +301,59 @@ def test_an_unknown_navigator_is_one_error_naming_the_known_ones_in_every_entry_
         main(["navigate", "--navigator", "hybird"])
     err = capsys.readouterr().err
     assert exit.value.code == 2 and "invalid choice: 'hybird'" in err and "'rule-aware'" in err
+
+
+# ----- size: no module over 500 lines, no function with more than 10 parameters (compiled kernels aside) ------
+MAX_MODULE_LINES = 500  # the house standard (helper rules): a module a reader can hold in mind at once
+MAX_PARAMETERS = 10  # the house standard: more is a sign the function wants a named tuple or a config
+# numba's decorators: a compiled kernel takes its arrays one by one (numba types plain arguments fastest).
+COMPILED = {"njit", "jit", "vectorize", "guvectorize", "cfunc"}
+
+
+def compiled(node: ast.FunctionDef) -> bool:
+    """Whether a function is a numba kernel: decorated `@njit`, `@numba.njit(...)`, `@jit(...)` and the like."""
+    for decorator in node.decorator_list:
+        target = decorator.func if isinstance(decorator, ast.Call) else decorator
+        chain = dotted(target)
+        if chain and chain[-1] in COMPILED:
+            return True
+    return False
+
+
+def parameter_count(node: ast.FunctionDef) -> int:
+    """A function's parameters, `self` and `cls` aside, `*args` and `**kwargs` one each."""
+    a = node.args
+    names = [x.arg for x in a.posonlyargs + a.args + a.kwonlyargs]
+    return len([n for n in names if n not in ("self", "cls")]) + (a.vararg is not None) + (a.kwarg is not None)
+
+
+def long_signatures(tree: ast.Module) -> list[tuple[str, int, int]]:
+    """(name, line, parameters) of every function with more than `MAX_PARAMETERS`, compiled kernels aside."""
+    return [(node.name, node.lineno, parameter_count(node)) for node in ast.walk(tree)
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and not compiled(node)
+            and parameter_count(node) > MAX_PARAMETERS]
+
+
+def test_no_module_is_over_500_lines():
+    long = {str(path.relative_to(PACKAGE.parent)): n for path, _ in sources().values()
+            if (n := len(path.read_text().splitlines())) > MAX_MODULE_LINES}
+    assert not long, f"modules over {MAX_MODULE_LINES} lines (split them by concept): {long}"
+
+
+def test_no_function_outside_the_compiled_kernels_takes_more_than_10_parameters():
+    found = [f"{path.relative_to(PACKAGE.parent)}:{line}: {name} ({n})" for path, tree in sources().values()
+             for name, line, n in long_signatures(tree)]
+    assert not found, (f"functions with more than {MAX_PARAMETERS} parameters (group them in a named tuple or a "
+                       "config):\n" + "\n".join(found))
+
+
+@pytest.mark.parametrize("code, expected", [
+    ("def f(a, b, c, d, e, f, g, h, i, j, k): pass", [("f", 1, 11)]),
+    ("class A:\n    def m(self, a, b, c, d, e, f, g, h, i, j): pass", []),  # self aside: 10
+    ("def f(a, b, c, d, e, f, g, h, i, *rest, key=1, **more): pass", [("f", 1, 12)]),
+    ("@njit(cache=True)\ndef f(a, b, c, d, e, f, g, h, i, j, k): pass", []),
+    ("import numba\n@numba.njit\ndef f(a, b, c, d, e, f, g, h, i, j, k): pass", []),
+    ("@functools.cache\ndef f(a, b, c, d, e, f, g, h, i, j, k): pass", [("f", 2, 11)]),
+])
+def test_the_signature_check_counts_parameters_and_spares_compiled_kernels(code, expected):
+    assert long_signatures(ast.parse(code)) == expected

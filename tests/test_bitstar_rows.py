@@ -11,7 +11,7 @@ from rivernav import load_map
 from rivernav.planning import BITStar, Budget, PlanningProblem
 from rivernav.planning import bitstar_knn as knn
 from rivernav.planning.batch_work import SerialWork
-from rivernav.planning.bitstar_batch import LazyRows, NeighbourTables, nearest
+from rivernav.planning.bitstar_batch import LazyRows, NeighbourTables, TableOptions, nearest
 from rivernav.planning.bitstar_loop import fill_row
 from rivernav.planning.bitstar_search import DONE, CompiledQueues
 from rivernav.planning.bitstar_tree import Tree
@@ -131,7 +131,7 @@ def test_rows_filled_one_by_one_equal_the_tables_filled_up_front(chonchi, warm):
     the useful test against the batch's starting c_best, collision results left unchecked."""
     planner, search = first_batch(chonchi, seed=2, warm=warm)
     full = NeighbourTables(search.tree, chonchi, planner.config, search.sampler, search.cache,
-                           search.edge_costs.traits, search.best.cost, SerialWork(), lazy=True)
+                           search.edge_costs.traits, search.best.cost, SerialWork(), TableOptions(lazy=True))
     rows = LazyRows(search.tree, chonchi, planner.config, search.sampler, search.cache, search.edge_costs.traits,
                     search.best.cost)
     queues = CompiledQueues(search.tree, rows, search.edge_costs)

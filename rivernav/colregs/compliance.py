@@ -25,6 +25,7 @@ least ACTION_MIN_DEG is an action. The checks, by own ship's class (each a named
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -95,6 +96,19 @@ class EncounterAssessment:
         return out
 
 
+class Pair(NamedTuple):
+    """Own ship and one target over a recorded episode, per track point: what an encounter's assessment reads."""
+
+    own: np.ndarray  # (T+1, 2) own positions
+    own_course: np.ndarray  # (T+1,) own course over ground (env radians)
+    target: np.ndarray  # (T+1, 2) the target's positions
+    target_v: np.ndarray  # (T+1, 2) the target's velocities
+    distance: np.ndarray  # (T+1,) m between them
+    dcpa: np.ndarray  # (T+1,) m, predicted from both velocities
+    tcpa: np.ndarray  # (T+1,) s
+    held_before: float | None  # own heading before its first step, when known (`assess_track`'s initial_heading)
+
+
 def courses(track: np.ndarray) -> np.ndarray:
     """Course over ground per step (env radians), from a (T+1, 2) track: step t sails track[t] -> track[t+1].
 
@@ -150,19 +164,19 @@ def assess_track(own_track, target_tracks, dt: float, safe_radius: float, detect
     target_v = _velocities(targets, dt)
     out = []
     for k in range(targets.shape[1]):
-        kind = (kinds or {}).get(k)
-        out.extend(_encounters_with(k, own, own_course, own_v, targets[:, k], target_v[:, k], safe_radius,
-                                    detection_range, risk_dcpa, kind, held_before))
+        target = targets[:, k]
+        dcpa, tcpa = cpa_tcpa(own, own_v, target, target_v[:, k])
+        pair = Pair(own, own_course, target, target_v[:, k], np.hypot(*(target - own).T), dcpa, tcpa, held_before)
+        out.extend(_encounters_with(k, pair, safe_radius, detection_range, risk_dcpa, (kinds or {}).get(k)))
     return out
 
 
-def _encounters_with(k, own, own_course, own_v, target, target_v, safe_radius, detection_range, risk_dcpa, kind,
-                     held_before=None):
-    distance = np.hypot(*(target - own).T)
-    dcpa, tcpa = cpa_tcpa(own, own_v, target, target_v)
+def _encounters_with(k: int, pair: Pair, safe_radius: float, detection_range: float, risk_dcpa: float,
+                     kind: str | None) -> list[EncounterAssessment]:
+    """The encounters with target k (one per stay within detection range on a collision risk)."""
+    distance, dcpa, tcpa, last = pair.distance, pair.dcpa, pair.tcpa, len(pair.own) - 1
     at_risk = (distance <= detection_range) & (dcpa < risk_dcpa) & (tcpa > 0)
     found, step = [], 0
-    last = len(own) - 1
     while step < last:
         starts = np.flatnonzero(at_risk[step:last])
         if not len(starts):
@@ -173,14 +187,17 @@ def _encounters_with(k, own, own_course, own_v, target, target_v, safe_radius, d
         cpa = start + int(np.argmin(distance[start:end]))
         passed = np.flatnonzero(tcpa[start + 1:end] == 0)  # the predicted CPA is behind us from here on
         until = min(cpa, start + 1 + int(passed[0])) if len(passed) else cpa
-        found.append(_assess(k, start, until, cpa, own, own_course, target, target_v, distance, dcpa, tcpa,
-                             safe_radius, kind, held_before))
+        found.append(_assess(k, (start, until, cpa), pair, safe_radius, kind))
         step = end  # one encounter per stay within detection range
     return found
 
 
-def _assess(k, start, until, cpa, own, own_course, target, target_v, distance, dcpa, tcpa, safe_radius, kind=None,
-            held_before=None):
+def _assess(k: int, steps: tuple[int, int, int], pair: Pair, safe_radius: float,
+            kind: str | None) -> EncounterAssessment:
+    """The encounter with target k at `steps` (its start, the step until which own ship's manoeuvres count, its CPA)."""
+    (start, until, cpa), held_before = steps, pair.held_before
+    own, own_course, target, target_v = pair.own, pair.own_course, pair.target, pair.target_v
+    distance, dcpa, tcpa = pair.distance, pair.dcpa, pair.tcpa
     held = held_before if start == 0 and held_before is not None else own_course[max(start - 1, 0)]
     target_course = np.arctan2(target_v[:, 1], target_v[:, 0])
     bearing = relative_bearing(own[start], held, target[start])

@@ -1,9 +1,12 @@
 """The DQN agent: epsilon-greedy acting, replay, and the TD update with a periodically synced target.
 
-One `learn()` is one gradient step on a uniform minibatch (paper Sec. 2.3 and Fig. 5):
+One `learn()` is one gradient step on a uniform minibatch (paper Sec. 2.3 and Fig. 5), with the target and loss of
+`rivernav.dqn.td`:
     target = r + gamma * (1 - terminated) * max_a' Q_target(s', a')
     loss   = MSE(Q_online(s, a), target)
-and every `target_sync_interval` gradient steps the target network copies the online one.
+and every `target_sync_interval` gradient steps the target network copies the online one. The step is
+`td_loss`, autograd and torch's Adam (`_torch_step`), or, with `config.learner="numpy"` (the default, for
+speed), the same step written out in NumPy (`numpy_learner.NumpyAdamTD.step`, on the same `td` functions).
 """
 
 from __future__ import annotations
@@ -16,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 from rivernav.dqn import checkpoint
 from rivernav.dqn.buffer import Batch, ReplayBuffer
 from rivernav.dqn.config import DQNConfig
 from rivernav.dqn.network import QNetwork
 from rivernav.dqn.numpy_learner import NumpyAdamTD, blas_threads
+from rivernav.dqn.td import td_loss, td_target
 from rivernav.errors import RivernavError, is_count
 
 
@@ -41,11 +44,14 @@ class DQNAgent:
         generator = torch.Generator().manual_seed(int(seed))
         self.online = QNetwork(obs_dim, n_actions, config.hidden_sizes, config.init, config.init_std, generator)
         self.target = copy.deepcopy(self.online).requires_grad_(False)
+        # Who takes a gradient step (`learn`), and on whose threads: the NumPy learner, or autograd and torch's Adam.
         if config.learner == "numpy":
             self.optimizer = NumpyAdamTD(self.online, self.target, config.gamma, config.learning_rate)
+            self._step, self._threads = self.optimizer.step, blas_threads
         else:
             self.optimizer = torch.optim.Adam(self.online.parameters(), lr=config.learning_rate,
                                               fused=config.fused_adam)
+            self._step, self._threads = self._torch_step, torch_threads
         self.buffer = ReplayBuffer(config.buffer_size, obs_dim)
         self.rng = np.random.default_rng(seed)  # exploration and minibatch sampling
         self.epsilon = config.epsilon_start
@@ -135,36 +141,37 @@ class DQNAgent:
 
     # --- learning ---
     def td_loss(self, batch: Batch) -> torch.Tensor:
-        """The paper's MSE between Q_online(s, a) and the target-network TD target."""
+        """The paper's MSE between Q_online(s, a) and the target-network TD target (`rivernav.dqn.td`)."""
         obs = torch.from_numpy(batch.obs)
         q = self.online(obs).gather(1, torch.from_numpy(batch.actions)[:, None]).squeeze(1)
         with torch.no_grad():
-            next_q = self.target(torch.from_numpy(batch.next_obs)).max(dim=1).values
-            alive = 1.0 - torch.from_numpy(batch.terminated).float()  # truncation still bootstraps
-            target = torch.from_numpy(batch.rewards) + self.config.gamma * alive * next_q
-        return F.mse_loss(q, target)
+            next_q = self.target(torch.from_numpy(batch.next_obs))
+            terminated = torch.from_numpy(batch.terminated).float()
+            target = td_target(torch.from_numpy(batch.rewards), terminated, next_q, self.config.gamma, torch)
+        return td_loss(q, target)
 
     def learn(self, batch: Batch | None = None) -> float:
         """One gradient step on `batch` (default: a minibatch from the buffer); returns the loss before it.
 
-        `config.learner` says who computes it: "numpy" (`NumpyAdamTD`: the same loss, gradient and Adam
-        update written out, on the networks' own weights) or "torch" (`td_loss`, autograd, torch's Adam).
+        `config.learner` says who takes it (`self._step`): "torch" (`_torch_step`: `td_loss`, autograd, torch's Adam)
+        or "numpy" (`NumpyAdamTD.step`: the same loss, its gradient and the Adam update written out, on the
+        networks' own weights).
         """
         batch = batch if batch is not None else self.buffer.sample(self.config.batch_size, self.rng)
-        if self.config.learner == "numpy":
-            with blas_threads(self.config.torch_threads), flushed_denormals():
-                loss = self.optimizer.step(batch)
-        else:
-            with torch_threads(self.config.torch_threads), flushed_denormals():
-                loss_tensor = self.td_loss(batch)
-                self.optimizer.zero_grad(set_to_none=True)
-                loss_tensor.backward()
-                self.optimizer.step()
-            loss = loss_tensor.item()
+        with self._threads(self.config.torch_threads), flushed_denormals():
+            loss = self._step(batch)
         self.gradient_steps += 1
         if self.gradient_steps % self.config.target_sync_interval == 0:
             self.target.load_state_dict(self.online.state_dict())  # copies in place: the NumPy views stay valid
         return loss
+
+    def _torch_step(self, batch: Batch) -> float:
+        """CleanRL's update: the loss, its gradient by autograd, one step of torch's Adam; the loss before it."""
+        loss = self.td_loss(batch)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        return loss.item()
 
     # --- persistence ---
     def _header(self) -> dict:

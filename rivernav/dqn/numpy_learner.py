@@ -1,11 +1,12 @@
 """One TD step written out in NumPy: the forward pass, the backward pass and Adam, on views of torch's weights.
 
 The maths is `DQNAgent.td_loss` followed by autograd and `torch.optim.Adam` at PyTorch's defaults
-(betas 0.9 and 0.999, eps 1e-8, no weight decay), for the MLP of `QNetwork` (Linear, ReLU, ..., Linear):
+(betas 0.9 and 0.999, eps 1e-8, no weight decay), for the MLP of `QNetwork` (Linear, ReLU, ..., Linear); the
+target and the loss are `rivernav.dqn.td`'s, the ones `DQNAgent.td_loss` calls:
 
     forward   h_0 = s,  h_k = relu(W_k h_(k-1) + b_k),  Q = W_L h_(L-1) + b_L
-    target    y = r + gamma * (1 - terminated) * max_a' Q_target(s', a')
-    loss      L = (1/B) sum_i (Q(s_i, a_i) - y_i)^2
+    target    y = r + gamma * (1 - terminated) * max_a' Q_target(s', a')      (`td.td_target`)
+    loss      L = (1/B) sum_i (Q(s_i, a_i) - y_i)^2                             (`td.td_loss`)
     backward  delta_L = dL/dQ: 2 (Q(s_i, a_i) - y_i) / B in the taken action's column, 0 elsewhere;
               dW_k = delta_k^T h_(k-1),  db_k = sum_i delta_k,  delta_(k-1) = (delta_k W_k) * [h_(k-1) > 0]
     Adam      m <- b1 m + (1 - b1) g,  v <- b2 v + (1 - b2) g^2,
@@ -36,6 +37,7 @@ import numpy as np
 from torch import nn
 
 from rivernav.dqn.buffer import Batch
+from rivernav.dqn.td import td_loss, td_target
 from rivernav.errors import RivernavError
 
 
@@ -71,10 +73,12 @@ class NumpyAdamTD:
         buf = self._buffers_for(len(batch.actions))
         rows, taken = buf["rows"], batch.actions
         next_q = self._forward(self.target, batch.next_obs, buf["target"])[-1]
-        y = batch.rewards + self.gamma * (1.0 - batch.terminated.astype(np.float32)) * next_q.max(axis=1)
+        y = td_target(batch.rewards, batch.terminated.astype(np.float32), next_q, self.gamma, np).astype(
+            np.float32, copy=False)
         acts = self._forward(self.online, batch.obs, buf["online"])
-        error = acts[-1][rows, taken] - y.astype(np.float32, copy=False)
-        loss = float(np.mean(error * error))
+        q_taken = acts[-1][rows, taken]
+        loss = td_loss(q_taken, y)
+        error = q_taken - y  # dL/dQ = 2 error / B in the taken action's column (`td.td_loss`'s gradient)
         delta = buf["delta_out"]
         delta.fill(0.0)
         delta[rows, taken] = error * np.float32(2.0 / len(taken))

@@ -64,7 +64,14 @@ from rivernav.planning.base import (
     load_compiled_loops,
 )
 from rivernav.planning.batch_work import BatchWork, SerialWork
-from rivernav.planning.bitstar_batch import EdgeCosts, LazyRows, NeighbourTables, cost_traits, rows_by_search
+from rivernav.planning.bitstar_batch import (
+    EdgeCosts,
+    LazyRows,
+    NeighbourTables,
+    TableOptions,
+    cost_traits,
+    rows_by_search,
+)
 from rivernav.planning.bitstar_search import DONE, IMPROVED, CompiledQueues
 from rivernav.planning.bitstar_tree import Incumbent, Tree
 from rivernav.planning.edge_cache import EdgeCache
@@ -329,9 +336,9 @@ class BITStar:
             return LazyRows(search.tree, problem, self.config, search.sampler, search.cache, traits, search.best.cost)
         pricing = pricing_kernel(problem.cost) if self.search_prices else None
         memo = search.knn_memo if self.carry_rows else None
+        options = TableOptions(lazy, pricing, memo)
         tables = NeighbourTables(search.tree, search.problem, self.config, search.sampler, search.cache,
-                                 search.edge_costs.traits, search.best.cost, self.work, lazy=lazy, pricing=pricing,
-                                 memo=memo)
+                                 search.edge_costs.traits, search.best.cost, self.work, options)
         search.edges_checked += tables.checked
         return tables
 

@@ -143,6 +143,18 @@ def neighbourhood(config, sampler, n: int, best: float) -> tuple[int, float]:
     return min(config.max_radius_neighbours, n - 1), radius
 
 
+class TableOptions(NamedTuple):
+    """How `NeighbourTables` leaves work to the search (see its docstring): collision results (`lazy`), prices
+    (`pricing`, a `search_prices.kernel`), and the rows carried from the previous batch (`memo`, a `KnnMemo`)."""
+
+    lazy: bool = False
+    pricing: tuple | None = None
+    memo: object = None
+
+
+FILLED = TableOptions()  # every collision result and price made up front, the rows queried afresh
+
+
 class NeighbourTables:
     """One batch's implicit graph: n x k neighbour tables over the batch's states, from one k-nearest query
     and one compiled pass (`batch_edges.edge_pass`) by blocks of rows on a `BatchWork`.
@@ -150,7 +162,8 @@ class NeighbourTables:
     knn[u, j]: u's j-th neighbour v (0 in an invalid slot); c_hat: the heuristic edge cost (inf: invalid);
     useful: the edge could still improve c_best; free: collision-free; c_plus_h: c^ + h^(v); base_cost: the
     turn-free true cost (the c_hat array itself when the lower bound is exact); h_hat (n,): lower bound to
-    the goal. raw_idx, raw_dist: the k-nearest query's answer. lazy (only for an exact lower bound): the collision
+    the goal. raw_idx, raw_dist: the k-nearest query's answer. The `options` (`TableOptions`): lazy (only for an
+    exact lower bound): the collision
     results of useful edges are left `unchecked`, for the search to look up or check when it reads them;
     ids, cells, blocked and the cache are what it does that with. pricing (`search_prices.kernel`, for a cost
     that is priced): the prices are left to the compiled search, which makes each when it first needs it; the
@@ -159,12 +172,12 @@ class NeighbourTables:
     """
 
     def __init__(self, tree, problem, config, sampler, cache, traits: CostTraits, best: float, work,
-                 lazy: bool = False, pricing: tuple | None = None, memo=None):
+                 options: TableOptions = FILLED):
         self.tree, self.problem, self.cache, self.traits, self.best, self.work = (
             tree, problem, cache, traits, best, work)
-        self.lazy = lazy and traits.exact
-        self.pricing = None if traits.exact else pricing
-        self.memo = memo if config.neighbours == "k" else None  # `knn_memo.KnnMemo`: rows carried between batches
+        self.lazy = options.lazy and traits.exact
+        self.pricing = None if traits.exact else options.pricing
+        self.memo = options.memo if config.neighbours == "k" else None  # `KnnMemo`: rows carried between batches
         self.checked = 0  # edges collision-checked for these tables (new to the cache)
         self._neighbours(config, sampler)
         self._edge_tables()
