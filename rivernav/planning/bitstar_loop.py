@@ -185,7 +185,8 @@ def _push_vertex(t, b, hp, v, best):
 
 @njit(nogil=True, cache=True)
 def _expand(t, b, hp, v, best):
-    """Queue v's outgoing edges that could help (`SearchQueues.expand`), its row filled first if need be."""
+    """Queue v's outgoing edges that could help (to samples, and rewiring edges if v is new), its row filled first if
+    need be."""
     if b.rows.shape[0] > 0 and not b.rows[v]:
         fill_row(b, v)
     hp.expanded[v] = True
