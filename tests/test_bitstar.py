@@ -13,7 +13,7 @@ from rivernav import GridMap, RivernavError
 from rivernav.energy import EnergyCost, LengthCost
 from rivernav.flow import FlowField
 from rivernav.planning import BITStar, Budget, InformedSampler, PlanningProblem, Status, reference_optimum
-from rivernav.planning.bitstar_batch import cost_traits, neighbour_count, turn_angle
+from rivernav.planning.bitstar_batch import EdgeCosts, cost_traits, neighbour_count, turn_angle
 from rivernav.planning.bitstar_search import DONE, CompiledQueues
 from rivernav.planning.edge_cache import EdgeCache, find
 
@@ -191,31 +191,39 @@ def test_lazy_tables_leave_collision_results_to_the_search_which_resolves_them_e
     assert np.isfinite(search.tree.g[1])  # and the search reached the goal
 
 
-def test_compiled_search_equals_the_python_search(bend):
-    """The compiled loop pops, rewires and propagates as the Python queues do: the same path, cost and
-    number of edges popped per batch, for length (lazy first batch and all) and for energy with turning."""
-    energy = EnergyCost(FlowField.from_map(bend, mean_current=1.0))
-    for cost in (LengthCost(), energy):
-        problem = PlanningProblem(bend, bend.default_start, bend.default_goal, cost=cost, clearance=10.0)
-        for seed in (0, 1):
-            runs = []
-            for compiled in (False, True):
-                popped = []
-                planner = BITStar(seed=seed, batch_size=120)
-                planner.compiled_search = compiled
-                close = planner._close_batch
+def test_an_observer_changes_nothing_but_what_is_recorded(bend):
+    """Observed, a batch is searched by the same compiled loop: the same path, cost, edges checked, pops and tree;
+    the queue it records at the first pop is the best queued edges in key order (f = g + c^ + h^ not decreasing)."""
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal, clearance=10.0)
+    snaps = []
+    watched = BITStar(seed=1, batch_size=120, observer=snaps.append).plan(problem, Budget(batches=4))
+    unwatched = BITStar(seed=1, batch_size=120).plan(problem, Budget(batches=4))
+    assert watched.cost == unwatched.cost and np.array_equal(watched.path, unwatched.path)
+    assert watched.edges_checked == unwatched.edges_checked
+    first = snaps[0].queued_edges
+    assert len(snaps) == 4 and 0 < len(first) <= 500 and snaps[0].edges_popped > 0
+    # With the straight-line heuristic from the start (the only vertex when batch 0's first edge is popped),
+    # an edge's key is |start - tail| + |tail - head| + |head - goal|: in key order, best first.
+    start, goal = np.asarray(problem.start), np.asarray(problem.goal)
+    f = (np.hypot(*(first[:, 0] - start).T) + np.hypot(*(first[:, 1] - first[:, 0]).T)
+         + np.hypot(*(first[:, 1] - goal).T))
+    assert (np.diff(f) >= -1e-9 * f[1:]).all()
 
-                def note(search, batch, close=close, popped=popped, compiled=compiled):
-                    assert isinstance(batch.queues, CompiledQueues) == compiled
-                    popped.append((batch.queues.popped, batch.queues.queue_peak))
-                    close(search, batch)
 
-                planner._close_batch = note
-                result = planner.plan(problem, Budget(batches=6))
-                runs.append((result, popped))
-            (a, pa), (b, pb) = runs
-            assert a.solved and a.cost == b.cost and np.array_equal(a.path, b.path)
-            assert pa == pb and len(pa) == 6
+def test_a_turn_priced_through_the_cost_plans_what_the_rate_times_angle_shortcut_plans(bend):
+    """A turning cost whose rate BIT* is not told: the compiled loop asks the cost for every turned edge and for a
+    rewired vertex's children (`ASK_COST`, `ASK_CHILDREN`), and finds the route the rate x angle shortcut finds."""
+    problem = PlanningProblem(bend, bend.default_start, bend.default_goal, cost=TurnLinearCost(200.0))
+    results = []
+    for told in (True, False):
+        planner = BITStar(seed=4, batch_size=120)
+        planner.setup(problem)
+        if not told:
+            edge_costs = planner._search.edge_costs
+            planner._search.edge_costs = EdgeCosts(edge_costs.cost, edge_costs.traits._replace(turn_rate=None))
+        results.append(planner.plan(problem, Budget(batches=4)))
+    assert results[0].solved and np.array_equal(results[0].path, results[1].path)
+    assert results[1].cost == pytest.approx(results[0].cost, rel=1e-12)
 
 
 def test_a_zero_per_metre_bound_is_taken_as_zero(bend):

@@ -63,6 +63,25 @@ def test_length_within_one_percent_of_the_fast_bitstar(name, batches):
     assert abs(reference.cost / fast.cost - 1) < 0.01
 
 
+@pytest.mark.parametrize("name", ["river_bend", "gap wall"])
+def test_the_fast_bitstar_searches_as_the_reference_until_their_prunes_part(name):
+    """The compiled search against the readable one: on the same samples (one seeded stream, drawn in the same
+    order), with the same k nearest, keys, cheap tests, rewiring and propagation, the first three batches end
+    with the same best cost, the same number of edges popped and the same tree, bit for bit. (Later batches may
+    part: BITStar prunes only when at least 5 % of the states can go, the reference whenever c_best improves.)"""
+    problem = problem_on(name)
+    for seed in range(3):
+        runs = []
+        for cls in (BITStar, ReferenceBITStar):
+            snaps = []
+            cls(seed=seed, batch_size=100, observer=snaps.append).plan(problem, Budget(batches=3))
+            runs.append(snaps)
+        for fast, reference in zip(*runs, strict=True):
+            assert (fast.c_best, fast.edges_popped) == (reference.c_best, reference.edges_popped), (seed, fast.batch)
+            assert np.array_equal(*(np.unique(s.tree_edges.reshape(-1, 4), axis=0) for s in (fast, reference)))
+        assert np.isfinite(runs[0][-1].c_best)
+
+
 def test_energy_within_one_percent_of_the_fast_bitstar():
     grid = load_map("river_bend")
     cost = EnergyCost(FlowField.from_map(grid, mean_current=1.0))
