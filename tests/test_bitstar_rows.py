@@ -225,8 +225,8 @@ def test_compiled_jitter_places_points_as_the_numpy_arithmetic_does(bend):
 
 
 def test_tree_rows_grow_and_paths_follow_parents_as_defined():
-    """`Tree.add_samples` (one compiled call) appends samples with fresh ids, and `path_to` follows the parents
-    from the root, as the plain definitions do."""
+    """`Tree.add_samples` (one compiled call) appends samples with fresh ids, and `path_to` and `children` follow the
+    parents from the root, as the plain definitions do."""
     tree = Tree((0.0, 0.0), (9.0, 9.0))
     pts = np.random.default_rng(1).random((7, 2)) * 9
     tree.add_samples(pts)
@@ -237,8 +237,8 @@ def test_tree_rows_grow_and_paths_follow_parents_as_defined():
     np.testing.assert_array_equal(tree.ids, np.arange(12))
     assert np.isinf(tree.g[1:]).all() and (tree.parent == -1).all() and not tree.expanded_before.any()
     chain = [0, 4, 7, 2, 1]
-    for parent, child in zip(chain[:-1], chain[1:]):
-        tree.connect(child, parent, 1.0, 1.0)
+    for parent, child in zip(chain[:-1], chain[1:]):  # as the compiled search connects a state
+        tree.parent[child], tree.g[child], tree.edge_cost[child] = parent, tree.g[parent] + 1.0, 1.0
     np.testing.assert_array_equal(tree.path_to(1), tree.X[chain])
     np.testing.assert_array_equal(tree.path_to(0), tree.X[:1])
     assert tree.children[4] == {7} and tree.children[0] == {4}
