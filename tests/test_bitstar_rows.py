@@ -11,8 +11,9 @@ from rivernav import load_map
 from rivernav.planning import BITStar, Budget, PlanningProblem
 from rivernav.planning import bitstar_knn as knn
 from rivernav.planning.batch_work import SerialWork
-from rivernav.planning.bitstar_batch import LazyRows, NeighbourTables, nearest
-from rivernav.planning.bitstar_search import DONE, CompiledQueues, fill_row
+from rivernav.planning.bitstar_batch import LazyRows, NeighbourTables, TableOptions, nearest
+from rivernav.planning.bitstar_loop import fill_row
+from rivernav.planning.bitstar_search import DONE, CompiledQueues
 from rivernav.planning.bitstar_tree import Tree
 from rivernav.planning.sampling import jittered
 
@@ -130,10 +131,10 @@ def test_rows_filled_one_by_one_equal_the_tables_filled_up_front(chonchi, warm):
     the useful test against the batch's starting c_best, collision results left unchecked."""
     planner, search = first_batch(chonchi, seed=2, warm=warm)
     full = NeighbourTables(search.tree, chonchi, planner.config, search.sampler, search.cache,
-                           search.edge_costs.traits, search.best.cost, SerialWork(), lazy=True)
+                           search.edge_costs.traits, search.best.cost, SerialWork(), TableOptions(lazy=True))
     rows = LazyRows(search.tree, chonchi, planner.config, search.sampler, search.cache, search.edge_costs.traits,
                     search.best.cost)
-    queues = CompiledQueues(search.tree, rows, None, False)
+    queues = CompiledQueues(search.tree, rows, search.edge_costs)
     for u in np.random.default_rng(0).permutation(len(search.tree)):
         fill_row(queues.batch, u)
     assert rows.rows.all()
@@ -153,7 +154,7 @@ def test_a_search_filling_rows_pops_connects_and_checks_what_it_would_on_full_ta
         planner.lazy_rows = lazy_rows
         tables = planner._tables(search)
         assert isinstance(tables, LazyRows) == lazy_rows
-        queues = CompiledQueues(search.tree, tables, None, False)
+        queues = CompiledQueues(search.tree, tables, search.edge_costs)
         best = np.inf
         while queues.run(best) != DONE:
             best = float(search.tree.g[1])
@@ -224,8 +225,8 @@ def test_compiled_jitter_places_points_as_the_numpy_arithmetic_does(bend):
 
 
 def test_tree_rows_grow_and_paths_follow_parents_as_defined():
-    """`Tree.add_samples` (one compiled call) appends samples with fresh ids, and `path_to` follows the parents
-    from the root, as the plain definitions do."""
+    """`Tree.add_samples` (one compiled call) appends samples with fresh ids, and `path_to` and `children` follow the
+    parents from the root, as the plain definitions do."""
     tree = Tree((0.0, 0.0), (9.0, 9.0))
     pts = np.random.default_rng(1).random((7, 2)) * 9
     tree.add_samples(pts)
@@ -236,8 +237,8 @@ def test_tree_rows_grow_and_paths_follow_parents_as_defined():
     np.testing.assert_array_equal(tree.ids, np.arange(12))
     assert np.isinf(tree.g[1:]).all() and (tree.parent == -1).all() and not tree.expanded_before.any()
     chain = [0, 4, 7, 2, 1]
-    for parent, child in zip(chain[:-1], chain[1:]):
-        tree.connect(child, parent, 1.0, 1.0)
+    for parent, child in zip(chain[:-1], chain[1:]):  # as the compiled search connects a state
+        tree.parent[child], tree.g[child], tree.edge_cost[child] = parent, tree.g[parent] + 1.0, 1.0
     np.testing.assert_array_equal(tree.path_to(1), tree.X[chain])
     np.testing.assert_array_equal(tree.path_to(0), tree.X[:1])
     assert tree.children[4] == {7} and tree.children[0] == {4}

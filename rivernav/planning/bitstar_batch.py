@@ -1,6 +1,6 @@
 """BIT*'s implicit graph for one batch: the neighbour tables of the batch's fixed set of states, with their
 heuristic costs, collision results and turn-free true costs precomputed, and the cost helper that adds the
-turn at an edge's tail (see `bitstar.py` for the algorithm, `bitstar_queues` for the search of the tables).
+turn at an edge's tail (see `bitstar.py` for the algorithm, `bitstar_loop` for the search of the tables).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from numba import njit
 from rivernav.energy import LengthCost
 from rivernav.planning import bitstar_knn
 from rivernav.planning.batch_edges import BOTH, Blocked, Cache, Neighbours, States, Tables, edge_pass
-from rivernav.planning.bitstar_search import link_children
+from rivernav.planning.bitstar_tree import link_children
 from rivernav.planning.search_prices import HEAD, TAIL
 
 # Rows of heavy batch work worth a parallel block of their own (our choice): 128 rows of k-NN queries or of
@@ -143,6 +143,18 @@ def neighbourhood(config, sampler, n: int, best: float) -> tuple[int, float]:
     return min(config.max_radius_neighbours, n - 1), radius
 
 
+class TableOptions(NamedTuple):
+    """How `NeighbourTables` leaves work to the search (see its docstring): collision results (`lazy`), prices
+    (`pricing`, a `search_prices.kernel`), and the rows carried from the previous batch (`memo`, a `KnnMemo`)."""
+
+    lazy: bool = False
+    pricing: tuple | None = None
+    memo: object = None
+
+
+FILLED = TableOptions()  # every collision result and price made up front, the rows queried afresh
+
+
 class NeighbourTables:
     """One batch's implicit graph: n x k neighbour tables over the batch's states, from one k-nearest query
     and one compiled pass (`batch_edges.edge_pass`) by blocks of rows on a `BatchWork`.
@@ -150,7 +162,8 @@ class NeighbourTables:
     knn[u, j]: u's j-th neighbour v (0 in an invalid slot); c_hat: the heuristic edge cost (inf: invalid);
     useful: the edge could still improve c_best; free: collision-free; c_plus_h: c^ + h^(v); base_cost: the
     turn-free true cost (the c_hat array itself when the lower bound is exact); h_hat (n,): lower bound to
-    the goal. raw_idx, raw_dist: the k-nearest query's answer. lazy (only for an exact lower bound): the collision
+    the goal. raw_idx, raw_dist: the k-nearest query's answer. The `options` (`TableOptions`): lazy (only for an
+    exact lower bound): the collision
     results of useful edges are left `unchecked`, for the search to look up or check when it reads them;
     ids, cells, blocked and the cache are what it does that with. pricing (`search_prices.kernel`, for a cost
     that is priced): the prices are left to the compiled search, which makes each when it first needs it; the
@@ -159,12 +172,12 @@ class NeighbourTables:
     """
 
     def __init__(self, tree, problem, config, sampler, cache, traits: CostTraits, best: float, work,
-                 lazy: bool = False, pricing: tuple | None = None, memo=None):
+                 options: TableOptions = FILLED):
         self.tree, self.problem, self.cache, self.traits, self.best, self.work = (
             tree, problem, cache, traits, best, work)
-        self.lazy = lazy and traits.exact
-        self.pricing = None if traits.exact else pricing
-        self.memo = memo if config.neighbours == "k" else None  # `knn_memo.KnnMemo`: rows carried between batches
+        self.lazy = options.lazy and traits.exact
+        self.pricing = None if traits.exact else options.pricing
+        self.memo = options.memo if config.neighbours == "k" else None  # `KnnMemo`: rows carried between batches
         self.checked = 0  # edges collision-checked for these tables (new to the cache)
         self._neighbours(config, sampler)
         self._edge_tables()
@@ -277,7 +290,7 @@ class NeighbourTables:
 
 class LazyRows:
     """One batch's implicit graph with each state's row filled by the compiled search when it first expands the
-    state (`bitstar_search.fill_row`), as OMPL's BIT* finds a vertex's neighbours when it expands it; for a
+    state (`bitstar_loop.fill_row`), as OMPL's BIT* finds a vertex's neighbours when it expands it; for a
     cost whose lower bound is exact and proportional to length (c^ = per_metre x distance), searched in one
     thread. A filled row equals `NeighbourTables`'s lazy row (k nearest from `bitstar_knn`, the useful test
     against the batch's starting c_best, collision results left to the search), so the search pops, connects
@@ -330,7 +343,7 @@ def _row_inputs(X, parent, resolution: float, length: bool, cells, bounds, a, b,
     grid (returned), the positions in cell units (`GridMap.to_cell_coords`: X / resolution) into `cells`, and h^ (to
     the goal) then g^ (from the start) into `bounds` as LengthCost gives them (`length`: hypot of b - a) or else
     the point pairs to ask the cost for them into a and b; and, in the same call, the tree's child lists from
-    `parent` into `links` (`bitstar_search.link_children`: first child, next and previous sibling)."""
+    `parent` into `links` (`bitstar_tree.link_children`: first child, next and previous sibling)."""
     n = len(X)
     order, start = np.empty((2, 2 * n + 8), np.int64)  # a grid of about n / PER_CELL cells has fewer than 2 n + 8
     origin = np.empty(2)
