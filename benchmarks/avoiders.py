@@ -28,7 +28,7 @@ def navigators(env, hybrid: bool, only=None) -> dict:
             "planner-only": HybridNavigator(WaypointFollower(env.config.heading_step), env=env)}
     if hybrid:
         from rivernav.dqn import DQNAgent
-        from rivernav.profiles import shipped_agent_path
+        from rivernav.study.profiles import shipped_agent_path
 
         navs["hybrid"] = HybridNavigator.from_agent(DQNAgent.load(shipped_agent_path()), env=env)
     return {k: v for k, v in navs.items() if only is None or k in only}
@@ -57,8 +57,8 @@ def run_imazu_set(hybrid: bool, seeds: int | None, only=None) -> pd.DataFrame:
 def run_dense(hybrid: bool, episodes: int, map_name: str = "achao", only=None) -> pd.DataFrame:
     from rivernav.dqn import validation_seeds
     from rivernav.env import RiverEnv
-    from rivernav.experiments import episode_routes
     from rivernav.maps import load_map
+    from rivernav.study.navigation_runs import episode_routes
 
     env, grid = RiverEnv(), load_map(map_name)
     navs = navigators(env, hybrid, only)

@@ -37,7 +37,7 @@ NAVIGATORS = ("hybrid", "rule-aware hybrid")
 @lru_cache(maxsize=4)
 def _navigators(sigma: float, names: tuple[str, ...]):
     from rivernav.dqn.agent import DQNAgent
-    from rivernav.profiles import shipped_agent_path
+    from rivernav.study.profiles import shipped_agent_path
 
     return evaluation_navigators(DQNAgent.load(shipped_agent_path()), sigma, names)
 

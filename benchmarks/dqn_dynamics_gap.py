@@ -1,8 +1,8 @@
 """The sim-to-sim gap of the shipped DQN (trained on the kinematic vessel) on the dynamics ladder (issue 23 item 3).
 
 The DQN alone (greedy, no route, no shield) on the first N held-out evaluation episodes of the paper world on
-each rung (`rivernav.comparison.dqn_dynamics_episodes`), shipped as data/sweeps/comparison-dqn-dynamics.csv
-with what made it beside it; `rivernav.comparison.dqn_dynamics_gap` reads it (data/sweeps/comparison.rule.md).
+each rung (`rivernav.study.comparison.dqn_dynamics_episodes`), shipped as data/sweeps/comparison-dqn-dynamics.csv
+with what made it beside it; `rivernav.study.comparison.dqn_dynamics_gap` reads it (data/sweeps/comparison.rule.md).
 
     python benchmarks/dqn_dynamics_gap.py --episodes 100
 """
@@ -12,10 +12,10 @@ from __future__ import annotations
 import argparse
 import time
 
-from rivernav.comparison import dqn_dynamics_episodes, dqn_dynamics_gap
 from rivernav.dqn import DQNAgent
-from rivernav.profiles import shipped_agent_path
-from rivernav.sweeps.claims import ship_table
+from rivernav.study.comparison import dqn_dynamics_episodes, dqn_dynamics_gap
+from rivernav.study.profiles import shipped_agent_path
+from rivernav.study.shipped import ship_table
 
 
 def main() -> None:

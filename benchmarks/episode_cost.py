@@ -3,7 +3,7 @@
 Two worker processes sail the same episodes: one on this checkout, one on a copy of the `--against`
 commit (default c403a5f, made with `git archive` into `--copy`, its numba cache kept there). Each worker
 loads its own kit (PYTHONPATH), warms up on a seed outside the measured ones, then sails one episode per
-request exactly as a sweep task does (`rivernav.sweeps.episodes.episode_task`: the env's start and goal,
+request exactly as a sweep task does (`rivernav.study.episode_sweeps.episode_task`: the env's start and goal,
 the episode's first plan on one thread, then the navigator's `navigate` with its replans). The plan cache
 of the sweep module is emptied before every episode, so each episode pays its own first plan (in a sweep,
 navigators sharing a worker and a seed share it). Requests alternate between the two workers (which goes
@@ -32,7 +32,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 NAVIGATORS = ("hybrid", "planner-only", "DQN-only", "planner-shielded")
-# The dense regimes of rivernav.sweeps.named.CLAIM_REGIMES (copied: the old code may not have them all).
+# The dense regimes of rivernav.study.named_sweeps.CLAIM_REGIMES (copied: the old code may not have them all).
 REGIMES = {
     "dense": {"obstacle_speed_ratio": 0.3, "n_obstacles": 40},
     "dense fast": {"obstacle_speed_ratio": 1.2, "n_obstacles": 40},
@@ -49,15 +49,15 @@ def worker() -> None:
     import torch
 
     torch.set_num_threads(1)
-    from rivernav.sweeps import episodes
+    from rivernav.study import episode_sweeps
 
-    agent = episodes.agent_identity(None)["path"]
-    print(json.dumps({"ready": episodes.__file__}), flush=True)
+    agent = episode_sweeps.agent_identity(None)["path"]
+    print(json.dumps({"ready": episode_sweeps.__file__}), flush=True)
     for line in sys.stdin:
         request = json.loads(line)
-        episodes._PLANS.clear()  # every episode pays its own first plan
+        episode_sweeps._PLANS.clear()  # every episode pays its own first plan
         tic = time.process_time()
-        rows = episodes.episode_task(request["condition"], (request["seed"],), agent)
+        rows = episode_sweeps.episode_task(request["condition"], (request["seed"],), agent)
         cpu = time.process_time() - tic
         row = {k: v for k, v in rows[0].items() if k not in SKIPPED}
         print(json.dumps({"row": row, "cpu": cpu}, default=float), flush=True)

@@ -54,8 +54,8 @@ def digest(value) -> str:
 
 
 def planner_prints() -> dict[str, str]:
-    from rivernav.experiments import planner_job, planner_jobs
     from rivernav.planning.registry import PLANNERS
+    from rivernav.study.planner_runs import planner_job, planner_jobs
 
     out = {}
     for job in planner_jobs("quick"):
@@ -69,7 +69,7 @@ def planner_prints() -> dict[str, str]:
 
 def episode_prints(agent: str) -> dict[str, str]:
     from rivernav.navigation import NAVIGATORS
-    from rivernav.sweeps.episodes import episode_task
+    from rivernav.study.episode_sweeps import episode_task
 
     out = {}
     for key in NAVIGATORS:
@@ -83,7 +83,7 @@ def colregs_prints() -> dict[str, str]:
     from rivernav.colregs_runs.evaluation import evaluation_navigators, run_episode
     from rivernav.dqn.agent import DQNAgent
     from rivernav.encounters.sets import load_set
-    from rivernav.profiles import shipped_agent_path
+    from rivernav.study.profiles import shipped_agent_path
 
     agent = DQNAgent.load(shipped_agent_path())
     specs = load_set("tuning")[::50][:ENCOUNTERS]
@@ -113,7 +113,7 @@ def dqn_prints() -> dict[str, str]:
 
 
 def compute(only: str = "") -> dict[str, str]:
-    from rivernav.profiles import shipped_agent_path
+    from rivernav.study.profiles import shipped_agent_path
 
     families = {"planner": planner_prints, "episode": lambda: episode_prints(str(shipped_agent_path())),
                 "colregs": colregs_prints, "dqn": dqn_prints}

@@ -11,7 +11,7 @@ plan per episode shared by every navigator (cached under --cache, so a later see
 
 Each group (a navigator, or the hybrid with one seed's shipped finalist) is written to --cache when done, so
 the job resumes; `ship` writes data/training_seeds/held_out_navigators.csv (one row per episode) for
-rivernav.seed_stats (data/training_seeds/claim4_rule.md).
+rivernav.study.seed_stats (data/training_seeds/claim4_rule.md).
 """
 
 from __future__ import annotations
@@ -32,9 +32,9 @@ COLUMNS = ["navigator", "training_seed", "seed", "success", "outcome", "min_dist
 def _world(cache: Path, episodes: int):
     from rivernav.dqn import evaluation_seeds
     from rivernav.env import RiverEnv, WaypointFollower
-    from rivernav.experiments import episode_routes
     from rivernav.hybrid import HybridNavigator
     from rivernav.maps import load_map
+    from rivernav.study.navigation_runs import episode_routes
 
     env, grid = RiverEnv(), load_map("achao")
     routes = episode_routes(grid, evaluation_seeds(episodes), env)

@@ -18,8 +18,8 @@ import time
 
 from rivernav.dqn.evaluation import evaluation_seeds
 from rivernav.hybrid import NavigatorConfig
-from rivernav.sweeps import episodes
-from rivernav.sweeps.episodes import CapWatch, agent_identity, episode_task
+from rivernav.study import episode_sweeps
+from rivernav.study.episode_sweeps import CapWatch, agent_identity, episode_task
 
 
 def timed(records: list):
@@ -49,7 +49,7 @@ def main() -> None:
         load = []
         for navigator in ("planner-only", "hybrid"):
             for n in (10, 40):
-                episodes._PLANS.clear()  # every cell plans its own first routes, as on a fresh worker
+                episode_sweeps._PLANS.clear()  # every cell plans its own first routes, as on a fresh worker
                 episode_task({"navigator": navigator, "n_obstacles": n}, seeds, agent)
                 load.append(os.getloadavg()[0])
     finally:

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from rivernav.sweeps.claims import ship_table
+from rivernav.study.named_sweeps import SWEEPS
+from rivernav.study.shipped import ship_table
 from rivernav.sweeps.engine import canonical
-from rivernav.sweeps.named import SWEEPS
 
 
 def finished_cells(folder: Path, name: str = "comparison", leave_out=()) -> tuple[pd.DataFrame, list[str], set[str]]:

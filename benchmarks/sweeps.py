@@ -2,7 +2,7 @@
 against a bare `concurrent.futures.ProcessPoolExecutor` running the same tasks, side by side in one process.
 
 Throughput: the same hybrid episodes (one cell, `--episodes` evaluation seeds, `--per-task` per task)
-through `rivernav.sweeps.run_cells` on a fresh `LocalCluster` of 1 and of 2 workers, in alternating
+through `rivernav.sweeps.engine.run_cells` on a fresh `LocalCluster` of 1 and of 2 workers, in alternating
 order over `--rounds` rounds (the machine is shared: the load drifts, so the speed-up is taken per
 round, 1 and 2 workers side by side). Every worker is warmed first (imports, compiled loops, the agent,
 one episode on another seed), so the figure is the sweep's steady state; the warm-up is printed apart.
@@ -27,9 +27,9 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from functools import partial
 
-from rivernav.sweeps import Cell, connect, episodes, run_cells
-from rivernav.sweeps.engine import run_task
-from rivernav.sweeps.episodes import agent_identity, episode_task
+from rivernav.study import episode_sweeps
+from rivernav.study.episode_sweeps import agent_identity, episode_task
+from rivernav.sweeps.engine import Cell, RunOptions, connect, run_cells, run_task
 
 CONDITION = {"navigator": "hybrid", "n_obstacles": 10}
 WARM_SEED = 1_999_999_999  # not an evaluation seed: the warm-up never pre-plans a measured episode
@@ -42,7 +42,7 @@ def empty_task(condition: dict, seeds: tuple[int, ...]) -> list[dict]:
 def fresh_episode_task(condition: dict, seeds: tuple[int, ...], agent: str) -> list[dict]:
     """`episode_task` with this process's plan cache emptied first (every run plans its episodes afresh),
     each row carrying the task's CPU seconds: how much of a core the worker got."""
-    episodes._PLANS.clear()
+    episode_sweeps._PLANS.clear()
     t0 = time.process_time()
     rows = episode_task(condition, seeds, agent)
     cpu = (time.process_time() - t0) / len(rows)
@@ -66,7 +66,8 @@ def time_sweep(client, task, task_id, cells, per_task) -> tuple[float, float]:
     """(wall seconds, worker CPU seconds) of run_cells on `client`, into a fresh folder (nothing cached)."""
     with tempfile.TemporaryDirectory(prefix="rivernav-bench-") as folder:
         t0 = time.perf_counter()
-        results = run_cells(task, task_id, cells, folder, per_task=per_task, client=client, progress=False)
+        how = RunOptions(client=client, progress=False)
+        results = run_cells(task, task_id, cells, folder, per_task=per_task, how=how)
         wall = time.perf_counter() - t0
     return wall, sum(row.get("cpu_s", 0.0) for rows in results for row in rows)
 

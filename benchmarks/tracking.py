@@ -45,7 +45,7 @@ def navigator(kind: str, sigma: float, tracking: bool):
     from rivernav.env import EnvConfig
     from rivernav.env.traffic import TrafficModel
     from rivernav.hybrid import HybridNavigator
-    from rivernav.profiles import shipped_agent_path
+    from rivernav.study.profiles import shipped_agent_path
 
     env = imazu_env(EnvConfig(traffic=TrafficModel(kind="paper", observation_noise=sigma, tracking=tracking)))
     agent = DQNAgent.load(shipped_agent_path(), env=env)
@@ -82,7 +82,7 @@ def run(kind: str, seeds: int, out: Path) -> None:
 
 def table(rows: pd.DataFrame) -> pd.DataFrame:
     """One row per (sigma, tracking): success with its interval, contacts, closest approach, compliance."""
-    from rivernav.experiments import wilson_interval
+    from rivernav.stats import wilson_interval
 
     out = []
     for (sigma, tracking), g in rows.groupby(["sigma", "tracking"]):
@@ -115,7 +115,7 @@ def achao(out: Path) -> pd.DataFrame:
     """`noise_runs` on Achao at every sigma, tracking off and on (cached in `out`, a CSV)."""
     from rivernav.dqn.agent import DQNAgent
     from rivernav.env.traffic import TrafficModel
-    from rivernav.profiles import shipped_agent_path
+    from rivernav.study.profiles import shipped_agent_path
     from rivernav.teaching.traffic_figures import noise_runs
 
     if not out.is_file():

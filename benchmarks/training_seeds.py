@@ -1,6 +1,6 @@
 """Claim 4 of notebook 09 ("Table 1 trains stably"): the paper profile's DQN trained from several seeds.
 
-Each seed: `make train`'s config and world (rivernav.profiles.PROFILES["paper"]) with that seed, its best
+Each seed: `make train`'s config and world (rivernav.study.profiles.PROFILES["paper"]) with that seed, its best
 validated weights evaluated on the 100 held-out evaluation episodes; the curves and results go to
 data/training_seeds/ (rivernav.dqn.seed_runs; `load_seed_runs()` reads them back).
 
@@ -33,8 +33,8 @@ from rivernav.dqn import DQNAgent, checkpoint, evaluate, summarize
 from rivernav.dqn.evaluation import VALIDATION_SEED_BASE
 from rivernav.dqn.seed_runs import SEED_RUNS_DIR, finals_rows, seed_run_files, train_seed_run
 from rivernav.env import EnvConfig, RiverEnv
-from rivernav.pipeline import outputs
-from rivernav.profiles import PROFILES
+from rivernav.study.profiles import PROFILES
+from rivernav.study.training_run import outputs
 
 SECOND_OPINION_BASE = VALIDATION_SEED_BASE + 800_000  # validation seeds beyond any periodic or finalist validation
 

@@ -26,10 +26,10 @@ from pathlib import Path
 import pandas as pd
 
 from rivernav.dqn.evaluation import evaluation_seeds
-from rivernav.experiments import success_rates
 from rivernav.flow import MEAN_CURRENT
 from rivernav.maps import load_map, unseen_map_names
-from rivernav.sweeps.episodes import agent_identity, episode_task
+from rivernav.study.compare import success_rates
+from rivernav.study.episode_sweeps import agent_identity, episode_task
 
 
 def map_condition(name: str, navigator: str = "hybrid") -> dict:
@@ -91,9 +91,9 @@ def fix_task(condition: dict, seeds: tuple[int, ...], agent: str) -> list[dict]:
 
     from rivernav.dqn.agent import DQNAgent
     from rivernav.env import RiverEnv
-    from rivernav.experiments import episode_routes
-    from rivernav.profiles import ROOT
-    from rivernav.sweeps.episodes import SingleThreadNavigator, split_settings
+    from rivernav.study.episode_sweeps import SingleThreadNavigator, split_settings
+    from rivernav.study.navigation_runs import episode_routes
+    from rivernav.study.profiles import ROOT
 
     _, env_config, nav_config = split_settings(condition)
     env, grid = RiverEnv(env_config), load_map(env_config.map_name)

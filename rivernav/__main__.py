@@ -19,7 +19,7 @@ import sys
 from rivernav.book import add_book
 from rivernav.commands import add_navigate, add_plan, add_reproduce, add_train
 from rivernav.errors import RivernavError
-from rivernav.sweeps.cli import add_sweep
+from rivernav.study.sweep_command import add_sweep
 
 COMMANDS = [add_train, add_plan, add_navigate, add_reproduce, add_book, add_sweep]
 

@@ -29,7 +29,9 @@ from pathlib import Path
 import nbformat
 
 from rivernav.errors import RivernavError
-from rivernav.profiles import ROOT
+from rivernav.resources import kit_root
+
+ROOT = kit_root()  # the checkout, or the data an installed wheel carries (as rivernav.study.profiles.ROOT)
 
 GUIDE = ROOT / "docs" / "teachers_guide"
 EXERCISES = ROOT / "notebooks" / "exercises"

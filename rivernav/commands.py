@@ -55,7 +55,7 @@ def _positive(kind):
 
 
 def add_train(sub) -> None:
-    from rivernav.profiles import PROFILES
+    from rivernav.study.profiles import PROFILES
 
     p = sub.add_parser("train", help="train the DQN and ship its checkpoint", description=run_train.__doc__)
     p.add_argument("--profile", choices=sorted(PROFILES), default="quick", help="training profile (default: quick)")
@@ -71,7 +71,7 @@ def run_train(args) -> int:
     """Train a DQN profile, ship the best validated weights and evaluate them on held-out seeds."""
     import sys
 
-    from rivernav.pipeline import run_training, training_outputs
+    from rivernav.study.training_run import run_training, training_outputs
 
     try:
         run_training(args.profile, args.out, resume=args.resume, overwrite=args.overwrite,
@@ -190,8 +190,9 @@ def run_navigate(args) -> int:
     from rivernav.dqn import DQNAgent, checkpoint
     from rivernav.env.observation import OBS_DIM
     from rivernav.env.river_env import N_ACTIONS
-    from rivernav.experiments import run_navigation_comparison, success_rates
-    from rivernav.profiles import PROFILES, shipped_agent_path
+    from rivernav.study.compare import success_rates
+    from rivernav.study.navigation_runs import run_navigation_comparison
+    from rivernav.study.profiles import PROFILES, shipped_agent_path
 
     if args.episodes < 1:
         raise RivernavError(f"--episodes must be >= 1, got {args.episodes}")
@@ -210,7 +211,7 @@ def run_navigate(args) -> int:
 
 
 def add_reproduce(sub) -> None:
-    from rivernav.reproduce import add_arguments, run
+    from rivernav.study.reproduce import add_arguments, run
 
     p = sub.add_parser("reproduce", help="run every notebook through papermill and collect build/report",
                        description=run.__doc__)

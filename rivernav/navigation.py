@@ -41,7 +41,7 @@ class Navigator(Protocol):
     """What the experiments, sweeps and notebooks use of a navigator (`HybridNavigator` is one).
 
     `planner(seed)` makes the global planner `plan` and `navigate` use; a sweep worker replaces it with a
-    one-thread MEO-BIT* (`rivernav.sweeps.episodes.on_one_thread`).
+    one-thread MEO-BIT* (`rivernav.study.episode_sweeps.on_one_thread`).
     """
 
     env: RiverEnv
@@ -75,7 +75,7 @@ class NavigatorEntry:
         """A fresh navigator on `env`; `settings` go to the factory (config=, planner_factory=)."""
         if self.uses_agent and agent is None:
             raise RivernavError(f"navigator {self.key!r} steers with a DQN; pass agent=DQNAgent.load(...) "
-                                f"(e.g. rivernav.profiles.shipped_agent_path())")
+                                f"(e.g. rivernav.study.profiles.shipped_agent_path())")
         return self.factory(agent, env, **settings)
 
 

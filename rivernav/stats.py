@@ -3,7 +3,10 @@
 A top-level module (not inside a study package) because the layers below the studies use it too: the
 COLREG runs' compliance summary and the teaching figures give Wilson intervals, while the studies import
 the navigators, which import the COLREG runs; statistics inside a study package would close that loop
-into an import cycle. It reads counts, never tables (`rivernav.sweeps.compare` applies it to sweep tables).
+into an import cycle (`tests/test_architecture.py` forbids one). It reads counts, never tables
+(`rivernav.study.compare` applies it to sweep tables). Every test of counts in the package is here, but for
+`rivernav.colregs.independent`'s own Wilson interval (a checker written apart from everything it grades);
+the rliable readings of scores over training runs (IQM, bootstrap intervals) are `rivernav.study.seed_stats`.
 
 Two arms (navigators) with their own episodes: each rate has its 95 % Wilson interval (`wilson_interval`,
 Wilson 1927), the difference a two-sided pooled two-proportion z-test (`two_proportion_test`) and a verdict
@@ -12,7 +15,8 @@ that can say "no" (`proportion_verdict`: "better" or "worse" only when significa
 `pair_resolvable_difference`; `episodes_per_arm` the inverse), so a tie reads either "no gap of that
 size" or "too few episodes".
 
-Both arms on the same seeds: McNemar's exact test on the discordant pairs (`mcnemar_exact`), Newcombe's
+Paired outcomes (MEO-BIT*'s route against BIT*'s on one start-goal pair): the sign test (`sign_test`). Both
+arms on the same seeds: McNemar's exact test, the sign test on the discordant pairs (`mcnemar_exact`), Newcombe's
 interval of the paired difference (`paired_interval`) and what the pairs resolve at their discordance
 (`paired_resolvable_difference`, Connor 1987; `connor_pairs` and `paired_episodes` the inverse).
 """
@@ -115,18 +119,26 @@ def episodes_per_arm(rate: float, difference: float, alpha: float = 0.05, power:
 
 
 # ----- paired: both arms on the same seeds (episodes paired by seed) ----------------------------------
+def sign_test(wins: int, losses: int) -> float:
+    """Two-sided p of the sign test: under "no difference" each of the d = wins + losses pairs that differ goes
+    either way with probability 1/2, so
+
+        p = min(1, 2 P(X <= min(wins, losses))),  X ~ Binomial(d, 1/2)
+
+    (`scipy.stats.binomtest`). Pairs that do not differ (ties) are left out before; p = 1 with d = 0."""
+    if not (is_count(wins) and is_count(losses)):
+        raise RivernavError(f"a sign test counts pairs: whole numbers >= 0, got {wins!r} and {losses!r}")
+    if wins + losses == 0:
+        return 1.0
+    return float(binomtest(wins, wins + losses, 0.5).pvalue)
+
+
 def mcnemar_exact(a_only: int, b_only: int) -> float:
-    """Two-sided p of McNemar's exact test: under "no difference" each of the d = a_only + b_only discordant
-    pairs (one navigator succeeds, the other fails) goes either way with probability 1/2, so
-
-        p = min(1, 2 P(X <= min(a_only, b_only))),  X ~ Binomial(d, 1/2)
-
-    (`scipy.stats.binomtest`). Pairs where both succeed or both fail say nothing. p = 1 with d = 0."""
+    """Two-sided p of McNemar's exact test: the sign test (`sign_test`) on the discordant pairs (one navigator
+    succeeds, the other fails); pairs where both succeed or both fail say nothing. p = 1 with none."""
     if not (is_count(a_only) and is_count(b_only)):
         raise RivernavError(f"discordant counts must be whole numbers >= 0, got {a_only!r} and {b_only!r}")
-    if a_only + b_only == 0:
-        return 1.0
-    return float(binomtest(a_only, a_only + b_only, 0.5).pvalue)
+    return sign_test(a_only, b_only)
 
 
 def paired_interval(both: int, a_only: int, b_only: int, neither: int, z: float = 1.96) -> tuple[float, float]:

@@ -281,10 +281,10 @@ def test_the_name_scan_finds_names_in_literals_and_navigator_settings(code, expe
 def test_an_unknown_navigator_is_one_error_naming_the_known_ones_in_every_entry_point(capsys):
     from rivernav.__main__ import main
     from rivernav.errors import RivernavError
-    from rivernav.experiments import navigators
     from rivernav.navigation import make_navigator
-    from rivernav.sweeps.claims import compare_against
-    from rivernav.sweeps.episodes import EpisodeSweep, episode_task
+    from rivernav.study.compare import compare_against
+    from rivernav.study.episode_sweeps import EpisodeSweep, episode_task
+    from rivernav.study.navigation_runs import navigators
 
     known = "hybrid, planner-only, DQN-only, hybrid-unshielded, planner-shielded, DQN-route, rule-aware"
     refused = [

@@ -8,7 +8,8 @@ import argparse
 import nbformat
 import pytest
 
-from rivernav import atomic, reproduce
+from rivernav import atomic
+from rivernav.study import reproduce
 
 
 def _args(out, **kw):

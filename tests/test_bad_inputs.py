@@ -582,7 +582,7 @@ NOTEBOOK_PARAMETER_CASES = [
 @pytest.mark.parametrize("stem, params, phrase", [c[1:] for c in NOTEBOOK_PARAMETER_CASES],
                          ids=[c[0] for c in NOTEBOOK_PARAMETER_CASES])
 def test_bad_notebook_parameters_are_refused_before_the_run(stem, params, phrase):
-    from rivernav.reproduce import check_parameters
+    from rivernav.study.reproduce import check_parameters
 
     with pytest.raises(RivernavError) as err:
         check_parameters(stem, params)
@@ -606,7 +606,7 @@ class _Shell:
 def test_papermill_run_directly_checks_its_injected_values(monkeypatch, previous, phrase):
     import IPython
 
-    from rivernav.reproduce import check_injected_parameters
+    from rivernav.study.reproduce import check_injected_parameters
 
     monkeypatch.setattr(IPython, "get_ipython", lambda: _Shell(previous))
     if phrase is None:
@@ -619,7 +619,7 @@ def test_papermill_run_directly_checks_its_injected_values(monkeypatch, previous
 def test_every_notebook_checks_its_injected_parameters_right_after_its_parameters_cell():
     import nbformat
 
-    from rivernav.reproduce import NOTEBOOKS
+    from rivernav.study.reproduce import NOTEBOOKS
 
     for path in sorted(NOTEBOOKS.glob("[0-9][0-9]_*.ipynb")):
         cells = nbformat.read(path, as_version=4).cells
@@ -628,8 +628,8 @@ def test_every_notebook_checks_its_injected_parameters_right_after_its_parameter
 
 
 def test_every_shipped_profile_passes_its_notebooks_parameter_check():
-    from rivernav.profiles import NOTEBOOK_PROFILES
-    from rivernav.reproduce import check_parameters
+    from rivernav.study.profiles import NOTEBOOK_PROFILES
+    from rivernav.study.reproduce import check_parameters
 
     files = sorted(NOTEBOOK_PROFILES.glob("*/*.json"))
     assert files
@@ -804,9 +804,9 @@ def test_plan_reads_a_map_without_checksums_only_when_told(tmp_path, capsys):
 def test_a_damaged_sweep_cell_is_one_line_from_the_command(tmp_path, capsys):
     """`sweep quick` over a folder whose first cell holds `"rows": []`: exit 2, the cell named, nothing changed."""
     from rivernav.__main__ import main
-    from rivernav.sweeps import SWEEPS
+    from rivernav.study.episode_sweeps import agent_identity
+    from rivernav.study.named_sweeps import SWEEPS
     from rivernav.sweeps.engine import CellCache, cell_record, kit_version
-    from rivernav.sweeps.episodes import agent_identity
 
     spec = SWEEPS["quick"]
     task_id = {"kind": "navigation", "agent": agent_identity(spec.agent)}

@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 
 from rivernav.errors import RivernavError
-from rivernav.sweeps.claims import compare_against, compare_combined, robustness_verdict
+from rivernav.study.claims import robustness_verdict
+from rivernav.study.compare import compare_against, compare_combined
 
 OTHERS = ("planner-only", "DQN-only", "planner-shielded", "DQN-route")
 SETTINGS = {"paper": {"n_obstacles": 10, "obstacle_speed_ratio": 0.3},
@@ -92,7 +93,7 @@ def test_tables_of_different_regimes_or_without_the_hybrid_are_refused():
 
 
 def test_the_shipped_claims_table_combines_with_a_subset_of_itself():
-    from rivernav.sweeps.claims import load_shipped
+    from rivernav.study.shipped import load_shipped
 
     try:
         claims, _ = load_shipped("claims")

@@ -9,9 +9,7 @@ import pandas as pd
 import pytest
 
 from rivernav.errors import RivernavError
-from rivernav.sweeps.claims import compare_against, paired_against
-from rivernav.sweeps.compare import (
-    compare_paired,
+from rivernav.stats import (
     connor_pairs,
     mcnemar_exact,
     pair_resolvable_difference,
@@ -19,6 +17,7 @@ from rivernav.sweeps.compare import (
     paired_interval,
     paired_resolvable_difference,
 )
+from rivernav.study.compare import compare_against, compare_paired, paired_against
 
 Z_A, Z_B = 1.959964, 0.841621  # z_0.975, z_0.80
 
@@ -143,7 +142,7 @@ def test_bad_input_is_one_clear_error(call, message):
 
 
 def test_the_shipped_large_sweep_read_as_pairs():
-    from rivernav.sweeps.claims import load_shipped
+    from rivernav.study.shipped import load_shipped
 
     try:
         large, _ = load_shipped("claims-large")

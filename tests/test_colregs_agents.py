@@ -22,8 +22,8 @@ from rivernav.colregs_runs.navigation import RuleAwareFusion
 from rivernav.dqn import DQNAgent
 from rivernav.env import ACTION_TURNS, N_ACTIONS, OBS_DIM, EnvConfig, RiverEnv
 from rivernav.errors import RivernavError
-from rivernav.profiles import shipped_agent_path
 from rivernav.scenarios import open_water
+from rivernav.study.profiles import shipped_agent_path
 
 
 @pytest.fixture(scope="module")

@@ -18,7 +18,7 @@ from rivernav.encounters import load_set
 @pytest.fixture(scope="module")
 def navigators():
     from rivernav.dqn.agent import DQNAgent
-    from rivernav.profiles import shipped_agent_path
+    from rivernav.study.profiles import shipped_agent_path
 
     return evaluation_navigators(DQNAgent.load(shipped_agent_path()), 0.0)
 

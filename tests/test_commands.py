@@ -101,7 +101,7 @@ def test_an_existing_output_is_refused_before_planning_and_replaced_only_with_fo
 
 
 def test_a_change_to_the_kit_reruns_every_notebook(monkeypatch):
-    from rivernav import reproduce
+    from rivernav.study import reproduce
 
     notebook = reproduce.NOTEBOOKS / "00_quickstart.ipynb"
     before = reproduce.fingerprint(notebook, {"seed": 0})
@@ -132,12 +132,12 @@ def test_navigate_prints_every_outcome_count(monkeypatch, capsys):
     """The summary line reads success_rates' columns by their names (land, vessel, timeout)."""
     import pandas as pd
 
-    import rivernav.experiments as experiments
+    from rivernav.study import navigation_runs
 
     table = pd.DataFrame({"navigator": ["hybrid"] * 4, "success": [True, False, False, False],
                           "outcome": ["success", "land", "vessel", "timeout"], "energy": [5e6] * 4,
                           "decision_latency": [1e-5] * 4, "replans": [0, 1, 2, 3]})
-    monkeypatch.setattr(experiments, "run_navigation_comparison", lambda *a, **k: table)
+    monkeypatch.setattr(navigation_runs, "run_navigation_comparison", lambda *a, **k: table)
     assert main(["navigate", "--episodes", "4", "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert "success 25%" in out and "land 1, vessel 1, time-outs 1" in out

@@ -1,12 +1,13 @@
-"""The comparison sweep's reading (rivernav.comparison): verdicts per regime and rung, winners, sim-to-sim gaps."""
+"""The comparison sweep's reading (rivernav.study.comparison): verdicts per regime and rung, winners, sim-to-sim
+gaps."""
 
 import pandas as pd
 import pytest
 
-from rivernav import comparison as C
 from rivernav.errors import RivernavError
 from rivernav.navigation import navigator_entry
-from rivernav.sweeps.named import COMPARISON_NAVIGATORS, SWEEPS
+from rivernav.study import comparison as C
+from rivernav.study.named_sweeps import COMPARISON_NAVIGATORS, SWEEPS
 
 
 def _table(rates: dict, n: int = 40) -> pd.DataFrame:

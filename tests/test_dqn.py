@@ -325,7 +325,7 @@ def tiny_profile(monkeypatch):
     """The quick profile shrunk to seconds: 80 steps on the bend, one evaluation episode."""
     from dataclasses import replace
 
-    from rivernav import profiles
+    from rivernav.study import profiles
 
     run = profiles.TrainingRun(DQNConfig(total_steps=80, learning_starts=20, batch_size=16, eval_interval=0,
                                          checkpoint_interval=40, hidden_sizes=(16,)),
@@ -349,22 +349,22 @@ def test_train_out_keeps_every_file_of_the_run_beside_it(tmp_path, tiny_profile,
 
 
 def test_train_out_in_a_missing_folder_is_refused_before_training(tmp_path, tiny_profile, capsys, monkeypatch):
-    from rivernav import pipeline
     from rivernav.__main__ import main
+    from rivernav.study import training_run
 
-    monkeypatch.setattr(pipeline, "train", lambda *a, **k: pytest.fail("trained before checking --out"))
+    monkeypatch.setattr(training_run, "train", lambda *a, **k: pytest.fail("trained before checking --out"))
     assert main(["train", "--out", str(tmp_path / "nowhere" / "agent.pt"), "--no-progress"]) == 2
     assert "does not exist" in capsys.readouterr().err
 
 
 def test_an_interrupt_before_anything_was_saved_does_not_suggest_resume(tmp_path, tiny_profile, capsys, monkeypatch):
-    from rivernav import pipeline
     from rivernav.__main__ import main
+    from rivernav.study import training_run
 
     def stop(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(pipeline, "train", stop)
+    monkeypatch.setattr(training_run, "train", stop)
     out = tmp_path / "agent.pt"
     assert main(["train", "--out", str(out), "--no-progress"]) == 130
     err = capsys.readouterr().err
@@ -374,21 +374,21 @@ def test_an_interrupt_before_anything_was_saved_does_not_suggest_resume(tmp_path
 
 def test_an_interrupted_run_hints_resume_with_its_out_and_reports_total_minutes(tmp_path, tiny_profile, capsys,
                                                                                  monkeypatch):
-    from rivernav import pipeline
     from rivernav.__main__ import main
+    from rivernav.study import training_run
 
-    real_train = pipeline.train
+    real_train = training_run.train
 
     def train_then_stop(*args, **kwargs):
         real_train(*args, **{**kwargs, "progress": False})  # writes the resumable checkpoint
         raise KeyboardInterrupt("training stopped")
 
-    monkeypatch.setattr(pipeline, "train", train_then_stop)
+    monkeypatch.setattr(training_run, "train", train_then_stop)
     out = tmp_path / "agent.pt"
     assert main(["train", "--out", str(out), "--no-progress"]) == 130
     err = capsys.readouterr().err
     assert f"--out {out} --resume" in err
-    monkeypatch.setattr(pipeline, "train", real_train)
+    monkeypatch.setattr(training_run, "train", real_train)
     assert main(["train", "--out", str(out), "--resume", "--no-progress"]) == 0
     assert "all parts of the resumed run" in capsys.readouterr().out
     data = checkpoint.load(tmp_path / "agent.full.pt")
@@ -430,10 +430,10 @@ def test_a_checkpoint_with_nan_weights_is_refused(tmp_path):
 
 
 def test_navigate_refuses_a_foreign_checkpoint_before_any_work(tmp_path, capsys, monkeypatch):
-    from rivernav import experiments
     from rivernav.__main__ import main
+    from rivernav.study import navigation_runs
 
-    monkeypatch.setattr(experiments, "run_navigation_comparison", lambda *a, **k: pytest.fail("navigated"))
+    monkeypatch.setattr(navigation_runs, "run_navigation_comparison", lambda *a, **k: pytest.fail("navigated"))
     assert main(["navigate", "--checkpoint", str(_agent_file(tmp_path, 35, 5)), "--episodes", "1"]) == 2
     assert "35 observation values" in capsys.readouterr().err
 

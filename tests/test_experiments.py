@@ -4,7 +4,9 @@ import pandas as pd
 import pytest
 
 from rivernav import RivernavError
-from rivernav.experiments import profile, success_rates, wilson_interval
+from rivernav.stats import wilson_interval
+from rivernav.study.compare import success_rates
+from rivernav.study.profiles import experiment_size
 
 
 def test_wilson_interval_matches_the_closed_form_at_the_extremes():
@@ -33,12 +35,12 @@ def test_success_rates_count_outcomes_per_group():
 
 def test_unknown_profile_names_the_known_ones():
     with pytest.raises(RivernavError, match="quick"):
-        profile("huge")
+        experiment_size("huge")
 
 
 def test_tune_fusion_sails_every_setting_on_validation_seeds_only():
     from rivernav.dqn import evaluation_seeds, validation_seeds
-    from rivernav.experiments import tune_fusion
+    from rivernav.study.navigation_runs import tune_fusion
 
     class IndifferentAgent:  # every heading alike: the route and the shields decide
         def q_values(self, obs):
@@ -53,10 +55,9 @@ def test_tune_fusion_sails_every_setting_on_validation_seeds_only():
 
 def test_planner_comparison_on_two_workers_plans_the_same_routes_as_in_order(tmp_path):
     """Counted work makes every job's route independent of where it ran: only the timings may differ."""
-    from rivernav.experiments import run_planner_comparison
     from rivernav.planning import Budget
-    from rivernav.profiles import ExperimentSize
-    from rivernav.sweeps import run_planner_sweep
+    from rivernav.study.planner_runs import run_planner_comparison, run_planner_sweep
+    from rivernav.study.profiles import ExperimentSize
 
     size = ExperimentSize(seeds=2, planner_budget=Budget(batches=2, iterations=300, seconds=30.0), episodes=1,
                           encounter_episodes=1, maps=("achao",))

@@ -179,8 +179,8 @@ def test_the_current_has_one_name_and_one_default(bend):
     import inspect
 
     from rivernav.env import EnvConfig
-    from rivernav.experiments import run_planner_comparison
     from rivernav.flow import MEAN_CURRENT
+    from rivernav.study.planner_runs import run_planner_comparison
 
     grid, _ = bend
     assert inspect.signature(FlowField.from_map).parameters["mean_current"].default == MEAN_CURRENT

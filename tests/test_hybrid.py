@@ -10,10 +10,10 @@ import pytest
 from rivernav import RivernavError, load_map
 from rivernav.env import ACTION_TURNS, EnvConfig, RiverEnv, WaypointFollower
 from rivernav.env.observation import observe
-from rivernav.experiments import navigators
 from rivernav.hybrid import HybridNavigator, NavigatorConfig, RouteFusion, VesselShield, plan_seed, track_loops
 from rivernav.planning import AStar, Budget, MEOBITStar
 from rivernav.scenarios import encounter_traffic
+from rivernav.study.navigation_runs import navigators
 
 CONFIG = EnvConfig(map_name="river_bend", route_distance=(900.0, 1400.0), n_obstacles=0, clearance=20.0)
 

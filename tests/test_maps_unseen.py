@@ -60,14 +60,14 @@ def test_held_out_maps_are_not_bundled_and_bundled_maps_are_not_held_out():
 
 def test_nothing_trains_or_tunes_on_a_held_out_map():
     """The training profiles' env, the experiment sizes' maps and the tuning default all use bundled maps."""
-    from rivernav import experiments, profiles
+    from rivernav.study import navigation_runs, profiles
 
     unseen = set(unseen_map_names())
     assert EnvConfig().map_name not in unseen
     for prof in profiles.PROFILES.values():
         assert prof.training.env.get("map_name", EnvConfig().map_name) not in unseen
         assert not set(prof.experiments.maps) & unseen
-    assert inspect.signature(experiments.tune_fusion).parameters["map_name"].default not in unseen
+    assert inspect.signature(navigation_runs.tune_fusion).parameters["map_name"].default not in unseen
 
 
 def test_an_unseen_map_in_the_wrong_folder_would_be_a_bundled_one():

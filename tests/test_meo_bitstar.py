@@ -180,7 +180,7 @@ def test_a_helper_queued_behind_a_busy_pool_thread_is_not_waited_for():
 
 def test_run_thread_speedup_reports_the_whole_plan_beside_the_batch_stage(monkeypatch):
     import rivernav.scheduler
-    from rivernav.experiments import run_thread_speedup
+    from rivernav.study.planner_runs import run_thread_speedup
 
     monkeypatch.setattr(rivernav.scheduler, "parallel_capacity", lambda: 1.5)  # the calibration has its own test
     runs = run_thread_speedup("quick", map_name="river_bend", batches=3, batch_size=100)

@@ -23,7 +23,7 @@ from rivernav.navigation import (
 @pytest.fixture(scope="module")
 def agent():
     from rivernav.dqn import DQNAgent
-    from rivernav.profiles import shipped_agent_path
+    from rivernav.study.profiles import shipped_agent_path
 
     return DQNAgent.load(shipped_agent_path())
 
@@ -66,15 +66,15 @@ def test_names_descriptions_and_order():
 
 
 def test_the_experiments_build_the_names_asked_for_in_registry_order(agent, env):
-    from rivernav.experiments import navigators
+    from rivernav.study.navigation_runs import navigators
 
     assert list(navigators(agent, env=env)) == ["hybrid", "planner-only", "DQN-only"]
     assert list(navigators(agent, env=env, names=["rule-aware", "planner-only"])) == ["planner-only", "rule-aware"]
 
 
 def test_a_sweep_worker_plans_on_one_thread_with_any_navigator(env):
-    from rivernav.profiles import shipped_agent_path
-    from rivernav.sweeps.episodes import _navigator
+    from rivernav.study.episode_sweeps import _navigator
+    from rivernav.study.profiles import shipped_agent_path
 
     for name in ("planner-only", "rule-aware"):
         planner = _navigator(name, str(shipped_agent_path()), env, NavigatorConfig()).planner(seed=3)
@@ -83,7 +83,7 @@ def test_a_sweep_worker_plans_on_one_thread_with_any_navigator(env):
 
 
 def test_a_new_entry_is_one_line_and_every_entry_point_knows_it(monkeypatch, env):
-    from rivernav.sweeps.episodes import EpisodeSweep, split_settings
+    from rivernav.study.episode_sweeps import EpisodeSweep, split_settings
 
     def slow_follower(agent, env, **settings):
         return make_navigator("planner-only", agent, env, **settings)

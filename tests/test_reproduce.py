@@ -8,8 +8,8 @@ import ast
 import nbformat
 import pytest
 
-from rivernav import reproduce
 from rivernav.errors import RivernavError
+from rivernav.study import reproduce
 
 SWEEP_CALLS = ("run_sweep", "run_energy_sweep", "run_planner_sweep")
 

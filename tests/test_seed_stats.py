@@ -1,4 +1,4 @@
-"""Claim 4 over training seeds, rliable's statistics (rivernav.seed_stats): intervals, profile, improvement,
+"""Claim 4 over training seeds, rliable's statistics (rivernav.study.seed_stats): intervals, profile, improvement,
 the ten-seed rule, and the shipped figures recomputed to the last digit."""
 
 import json
@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from rivernav import seed_stats as S
 from rivernav.errors import RivernavError
+from rivernav.study import seed_stats as S
 
 TEN = [0.93, 0.81, 0.87, 0.90, 0.85, 0.88, 0.79, 0.91, 0.86, 0.84]
 

@@ -1,4 +1,4 @@
-"""rivernav.stats: one home for the statistics, importable under its old names, light to import."""
+"""rivernav.stats: one home for the statistics (defined nowhere else), light to import."""
 
 from __future__ import annotations
 
@@ -8,15 +8,26 @@ from rivernav import stats
 from rivernav.errors import RivernavError
 
 
-def test_the_old_names_are_the_same_functions():
-    from rivernav import experiments
-    from rivernav.sweeps import compare
+def test_no_statistic_is_defined_twice():
+    """Every function of rivernav.stats is defined nowhere else in the package (the independent COLREG checker,
+    written apart from everything it grades, aside), and no scipy test is called outside it."""
+    import ast
+    from pathlib import Path
 
-    assert experiments.wilson_interval is stats.wilson_interval
-    for name in ("two_proportion_test", "resolvable_difference", "pair_resolvable_difference", "episodes_per_arm",
-                 "mcnemar_exact", "paired_interval", "connor_pairs", "paired_resolvable_difference",
-                 "paired_episodes", "wilson_interval"):
-        assert getattr(compare, name) is getattr(stats, name), name
+    package = Path(stats.__file__).parent
+    mine = {n.name for n in ast.parse(Path(stats.__file__).read_text()).body if isinstance(n, ast.FunctionDef)}
+    assert {"wilson_interval", "two_proportion_test", "sign_test", "mcnemar_exact", "paired_interval"} <= mine
+    twice, scipy_tests = [], []
+    for path in package.rglob("*.py"):
+        if path.name == "stats.py" and path.parent == package or "independent" in path.parts:
+            continue
+        tree = ast.parse(path.read_text())
+        twice += [f"{path.name}: {n.name}" for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and n.name in mine]
+        scipy_tests += [f"{path.name}: {a.name}" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
+                        and (n.module or "").startswith("scipy.stats") for a in n.names
+                        if a.name in ("binomtest", "norm", "chi2_contingency", "fisher_exact")]
+    assert not twice, f"statistics defined again outside rivernav.stats: {twice}"
+    assert not scipy_tests, f"scipy tests called outside rivernav.stats: {scipy_tests}"
 
 
 @pytest.mark.parametrize("difference, p, verdict", [
@@ -43,3 +54,14 @@ def test_stats_stands_on_no_other_area_of_the_package():
     modules = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
     modules |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
     assert {m for m in modules if m.startswith("rivernav")} == {"rivernav.errors"}
+
+
+def test_the_sign_test_counts_only_the_pairs_that_differ():
+    from scipy.stats import binomtest
+
+    assert stats.sign_test(0, 0) == 1.0  # no pair differs: no evidence
+    assert stats.sign_test(9, 1) == pytest.approx(binomtest(9, 10, 0.5).pvalue) == pytest.approx(22 / 1024)
+    assert stats.sign_test(1, 9) == stats.sign_test(9, 1)  # two-sided
+    assert stats.mcnemar_exact(9, 1) == stats.sign_test(9, 1)  # McNemar's exact test is the sign test
+    with pytest.raises(RivernavError, match="a sign test counts pairs"):
+        stats.sign_test(-1, 3)

@@ -8,12 +8,8 @@ import pandas as pd
 import pytest
 
 from rivernav.errors import RivernavError
-from rivernav.sweeps.compare import (
-    compare_navigators,
-    episodes_per_arm,
-    pair_resolvable_difference,
-    resolvable_difference,
-)
+from rivernav.stats import episodes_per_arm, pair_resolvable_difference, resolvable_difference
+from rivernav.study.compare import compare_navigators
 
 Z = 1.959964 + 0.841621  # z_0.975 + z_0.80: two-sided 5 %, 80 % power
 

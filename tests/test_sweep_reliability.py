@@ -14,8 +14,17 @@ import pandas as pd
 import pytest
 
 from rivernav.errors import RivernavError
-from rivernav.sweeps import Cell, EpisodeSweep, run_cells, run_sweep
-from rivernav.sweeps.engine import CAP_BOUND, LoadDependentWarning, cell_record, kit_version, rows_sha256
+from rivernav.study.episode_sweeps import EpisodeSweep, run_sweep
+from rivernav.sweeps.engine import (
+    CAP_BOUND,
+    Cell,
+    LoadDependentWarning,
+    RunOptions,
+    cell_record,
+    kit_version,
+    rows_sha256,
+    run_cells,
+)
 
 TINY = dict(fixed={"max_episode_steps": 12, "plan_batches": 2, "replan_batches": 2, "map_name": "river_bend"},
             per_task=1)  # planner-only on the small synthetic map: the engine, not the navigation
@@ -59,12 +68,12 @@ DAMAGED_CELLS = [
 
 @pytest.mark.parametrize("spoil, phrase", [c[1:] for c in DAMAGED_CELLS], ids=[c[0] for c in DAMAGED_CELLS])
 def test_a_damaged_cell_is_named_with_the_fix(tmp_path, client, spoil, phrase):
-    run_cells(square_task, {"t": 1}, CELLS, tmp_path, client=client, progress=False)
+    run_cells(square_task, {"t": 1}, CELLS, tmp_path, how=RunOptions(client=client, progress=False))
     (path,) = tmp_path.glob("*.json")
     spoil(path)
     before = path.read_bytes()
     with pytest.raises(RivernavError) as err:
-        run_cells(square_task, {"t": 1}, CELLS, tmp_path, client=client, progress=False)
+        run_cells(square_task, {"t": 1}, CELLS, tmp_path, how=RunOptions(client=client, progress=False))
     assert phrase in str(err.value) and "\n" not in str(err.value)
     if "sweep cell file" not in phrase:
         assert f"delete it (rm {path})" in str(err.value)
@@ -72,19 +81,20 @@ def test_a_damaged_cell_is_named_with_the_fix(tmp_path, client, spoil, phrase):
 
 
 def test_a_cell_stores_its_row_count_and_hash_and_a_legacy_cell_still_loads(tmp_path, client):
-    rows = run_cells(square_task, {"t": 1}, CELLS, tmp_path, client=client, progress=False)[0]
+    rows = run_cells(square_task, {"t": 1}, CELLS, tmp_path, how=RunOptions(client=client, progress=False))[0]
     (path,) = tmp_path.glob("*.json")
     stored = json.loads(path.read_text())
     assert stored["row_count"] == 3 and stored["rows_sha256"] == rows_sha256(rows)
     record = cell_record({"t": 1}, CELLS[0], kit_version())
     path.write_text(json.dumps({**record, "rows": rows}))  # as the engine wrote cells before the check
-    assert run_cells(square_task, {"t": 1}, CELLS, tmp_path, progress=False) == [rows]  # no client: read back
+    assert run_cells(square_task, {"t": 1}, CELLS, tmp_path,
+                     how=RunOptions(progress=False)) == [rows]  # no client: read back
 
 
 def test_a_cell_whose_cap_bound_is_returned_but_not_cached(tmp_path, client):
     cells = [Cell({"x": 2, "capped": True}, (1, 2)), Cell({"x": 3}, (1,))]
     with pytest.warns(LoadDependentWarning, match=r"in 1 cell\(s\) \(numbers 0\).*not cached"):
-        results = run_cells(square_task, {"t": 1}, cells, tmp_path, client=client, progress=False)
+        results = run_cells(square_task, {"t": 1}, cells, tmp_path, how=RunOptions(client=client, progress=False))
     assert [len(r) for r in results] == [2, 1] and results[0][0][CAP_BOUND]
     assert len(list(tmp_path.glob("*.json"))) == 1  # only the cell computed within its work budget
 

@@ -13,8 +13,8 @@ import pandas as pd
 import pytest
 
 from rivernav.errors import RivernavError
-from rivernav.sweeps import Cell, CellCache, EpisodeSweep, run_cells, run_sweep
-from rivernav.sweeps.engine import cell_key, cell_record
+from rivernav.study.episode_sweeps import EpisodeSweep, run_sweep
+from rivernav.sweeps.engine import Cell, CellCache, RunOptions, cell_key, cell_record, run_cells
 from rivernav.sweeps.notebooks import run_notebook_sweep
 
 # Planner-only (no torch) on short episodes with a small plan: the engine's behaviour, not the navigation.
@@ -89,31 +89,35 @@ def test_cache_refuses_a_file_for_another_cell(tmp_path):
 def test_run_cells_resumes_from_the_cache(tmp_path, threads_client):
     cells = [Cell({"x": x}, (1, 2, 3)) for x in (1, 2)]
     CALLS.clear()
-    first = run_cells(square_task, {"kind": "square"}, cells, tmp_path, per_task=2, client=threads_client,
-                      progress=False)
+    first = run_cells(square_task, {"kind": "square"}, cells, tmp_path, per_task=2,
+                      how=RunOptions(client=threads_client, progress=False))
     assert first == [[{"seed": s, "value": x * s} for s in (1, 2, 3)] for x in (1, 2)]
     assert sorted(CALLS) == [(1, 2), (1, 2), (3,), (3,)]
     CALLS.clear()
-    again = run_cells(square_task, {"kind": "square"}, cells, tmp_path, per_task=2, progress=False)  # no client
+    again = run_cells(square_task, {"kind": "square"}, cells, tmp_path, per_task=2,
+                      how=RunOptions(progress=False))  # no client
     assert again == first and CALLS == []  # every cell read back: no task, no cluster
 
 
 def test_run_cells_on_a_scheduler_address(tmp_path, threads_client):
     cells = [Cell({"x": 3}, (1, 2))]
     address = threads_client.scheduler.address  # what --scheduler tcp://HOST:PORT gives for a class cluster
-    assert run_cells(square_task, {"kind": "square"}, cells, tmp_path, scheduler=address, progress=False) == [
+    assert run_cells(square_task, {"kind": "square"}, cells, tmp_path,
+                     how=RunOptions(progress=False, scheduler=address)) == [
         [{"seed": 1, "value": 3}, {"seed": 2, "value": 6}]]
     with pytest.raises(RivernavError, match="tcp://HOST:PORT"):
-        run_cells(square_task, {"kind": "square"}, cells, tmp_path, scheduler="localhost:8786", progress=False)
+        run_cells(square_task, {"kind": "square"}, cells, tmp_path,
+                  how=RunOptions(progress=False, scheduler="localhost:8786"))
 
 
 def test_a_failing_cell_keeps_the_finished_ones(tmp_path, threads_client):
     cells = [Cell({"x": 1}, (1,)), Cell({"x": 2, "fail": True}, (1,))]
     with pytest.raises(RuntimeError, match="this cell fails"):
-        run_cells(square_task, {"kind": "square"}, cells, tmp_path, client=threads_client, progress=False, retries=0)
+        run_cells(square_task, {"kind": "square"}, cells, tmp_path,
+                  how=RunOptions(client=threads_client, progress=False, retries=0))
     assert len(list(tmp_path.glob("*.json"))) == 1  # the good cell is saved: a rerun computes only the other
     CALLS.clear()
-    done = run_cells(square_task, {"kind": "square"}, cells[:1], tmp_path, progress=False)
+    done = run_cells(square_task, {"kind": "square"}, cells[:1], tmp_path, how=RunOptions(progress=False))
     assert done == [[{"seed": 1, "value": 1}]] and CALLS == []
 
 
@@ -187,7 +191,7 @@ def test_notebook_sweep_runs_one_notebook_per_value(tmp_path, threads_client):
     source = tmp_path / "times7.ipynb"
     nbformat.write(nb, source)
     table = run_notebook_sweep(source, "x", [2, 3], tmp_path / "out", kernel="python3", cwd=None,
-                               client=threads_client, progress=False)
+                               how=RunOptions(client=threads_client, progress=False))
     assert table.x.tolist() == [2, 3]
     for value, path in zip(table.x, table.notebook):
         done = nbformat.read(path, as_version=4)
@@ -196,11 +200,11 @@ def test_notebook_sweep_runs_one_notebook_per_value(tmp_path, threads_client):
 
 def test_sweep_command_reads_a_finished_sweep_from_its_folder(tmp_path, threads_client, monkeypatch, capsys):
     from rivernav.__main__ import main
-    from rivernav.sweeps import named
+    from rivernav.study import named_sweeps
 
     tiny = EpisodeSweep("tiny", grid={"navigator": ["planner-only"], "n_obstacles": [2]}, episodes=2, **TINY)
     run_sweep(tiny, tmp_path, client=threads_client, progress=False)  # the cells are cached: no cluster below
-    monkeypatch.setitem(named.SWEEPS, "tiny", tiny)
+    monkeypatch.setitem(named_sweeps.SWEEPS, "tiny", tiny)
     assert main(["sweep", "tiny", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "planner-only" in out and (tmp_path / "tiny.csv").is_file()
@@ -211,7 +215,7 @@ def test_sweep_command_reads_a_finished_sweep_from_its_folder(tmp_path, threads_
 
 # ----- comparisons that can say "no" --------------------------------------------------------------
 def test_two_proportion_test_matches_the_textbook_value():
-    from rivernav.sweeps.compare import two_proportion_test
+    from rivernav.stats import two_proportion_test
 
     diff, p = two_proportion_test(90, 100, 80, 100)  # pooled 0.85: z = 0.1 / 0.0505 = 1.98
     assert diff == pytest.approx(0.1) and p == pytest.approx(0.0477, abs=5e-4)
@@ -221,7 +225,7 @@ def test_two_proportion_test_matches_the_textbook_value():
 
 
 def test_compare_navigators_counts_only_significant_leads():
-    from rivernav.sweeps.compare import compare_navigators
+    from rivernav.study.compare import compare_navigators
 
     def cell(count, hybrid_wins, planner_wins, n=100):
         return [{"n_obstacles": count, "navigator": nav, "success": i < wins}
@@ -238,7 +242,7 @@ def test_verdict_heat_map_marks_each_regime():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from rivernav.sweeps.compare import compare_navigators, draw_verdicts, verdict_grid
+    from rivernav.study.compare import compare_navigators, draw_verdicts, verdict_grid
 
     def cell(speed, count, hybrid_wins, planner_wins, n=100):
         return [{"obstacle_speed_ratio": speed, "n_obstacles": count, "navigator": nav, "success": i < wins}
@@ -273,8 +277,8 @@ def test_the_ablations_are_the_halves_with_what_the_hybrid_adds():
 
     from rivernav.env import RiverEnv, WaypointFollower
     from rivernav.hybrid import NavigatorConfig, RouteFusion
-    from rivernav.profiles import shipped_agent_path
-    from rivernav.sweeps.episodes import _navigator
+    from rivernav.study.episode_sweeps import _navigator
+    from rivernav.study.profiles import shipped_agent_path
 
     env, cfg, agent = RiverEnv(), NavigatorConfig(), str(shipped_agent_path())
     unshielded = _navigator("hybrid-unshielded", agent, env, cfg).policy
@@ -311,7 +315,7 @@ def test_fairway_traffic_episodes_sail_the_fairway():
     from rivernav.colregs_runs.traffic_runs import fairway_routes
     from rivernav.env import EnvConfig, RiverEnv
     from rivernav.maps import load_map
-    from rivernav.sweeps.episodes import sweep_routes
+    from rivernav.study.episode_sweeps import sweep_routes
 
     grid = load_map("achao")
     fairway = sweep_routes(grid, [4, 5], RiverEnv(EnvConfig(traffic={"kind": "fairway"})))
@@ -322,8 +326,8 @@ def test_fairway_traffic_episodes_sail_the_fairway():
 
 
 def test_energy_sweep_pairs_and_its_verdict():
-    from rivernav.sweeps.claims import energy_verdict
-    from rivernav.sweeps.energy import EnergySweep, energy_task, saving_summary
+    from rivernav.study.claims import energy_verdict
+    from rivernav.study.energy_sweeps import EnergySweep, energy_task, saving_summary
 
     with pytest.raises(RivernavError, match="pairs"):
         EnergySweep("bad", maps=("achao",), currents=(0.5,), pairs=0)
@@ -345,7 +349,8 @@ def test_energy_sweep_pairs_and_its_verdict():
 
 
 def test_robustness_verdict_needs_a_significant_lead_in_a_paper_regime():
-    from rivernav.sweeps.claims import compare_against, regimes_beating, robustness_verdict
+    from rivernav.study.claims import regimes_beating, robustness_verdict
+    from rivernav.study.compare import compare_against
 
     def regime(name, wins, n=100):
         return [{"regime": name, "navigator": nav, "success": i < k} for nav, k in wins.items() for i in range(n)]
@@ -368,7 +373,7 @@ def test_robustness_verdict_needs_a_significant_lead_in_a_paper_regime():
 
 
 def test_convergence_verdict_needs_three_seeds_and_a_narrow_spread():
-    from rivernav.sweeps.claims import convergence_verdict
+    from rivernav.study.claims import convergence_verdict
 
     with pytest.raises(RivernavError, match=">= 3 training seeds"):
         convergence_verdict(True, pd.Series({0: 0.9, 1: 0.9}))

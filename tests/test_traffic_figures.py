@@ -106,8 +106,8 @@ class SteadyAgent:
 def test_noise_runs_sail_the_same_episodes_at_every_sigma():
     import pandas as pd
 
-    from rivernav.experiments import episode_routes, navigators
     from rivernav.maps import load_map
+    from rivernav.study.navigation_runs import episode_routes, navigators
 
     runs = tf.noise_runs(SteadyAgent(), "river_bend", [1000], sigmas=(0.0, 0.3))
     assert list(runs.sigma) == [0.0, 0.3] and list(runs.seed) == [1000, 1000]

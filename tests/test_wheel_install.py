@@ -39,8 +39,8 @@ import rivernav
 from rivernav import resources
 from rivernav.dqn.seed_runs import load_seed_runs
 from rivernav.encounters.sets import load_set
-from rivernav.profiles import PROFILES, shipped_agent_path
-from rivernav.sweeps.claims import shipped_paths
+from rivernav.study.profiles import PROFILES, shipped_agent_path
+from rivernav.study.shipped import shipped_paths
 
 files = sorted(p for p in resources.data_path().rglob("*") if p.is_file())
 files += sorted(p for p in resources.notebook_profiles_path().rglob("*") if p.is_file())
@@ -190,8 +190,8 @@ def test_in_a_checkout_every_path_is_the_checkouts_own():
 
 
 def test_in_a_checkout_runs_write_where_they_did():
-    from rivernav.pipeline import training_outputs
-    from rivernav.profiles import ROOT, shipped_agent_path
+    from rivernav.study.profiles import ROOT, shipped_agent_path
+    from rivernav.study.training_run import training_outputs
 
     assert ROOT == CHECKOUT
     assert shipped_agent_path() == CHECKOUT / "data" / "checkpoints" / "dqn_achao.pt"

@@ -84,7 +84,7 @@ def _check_finite(weights: dict, path) -> None:
     for name, tensor in weights.items():
         if torch.is_tensor(tensor) and tensor.is_floating_point() and not torch.isfinite(tensor).all():
             raise RivernavError(f"checkpoint {path} has NaN or infinite weights in {name!r}, so it cannot act; "
-                                "train again, or use the shipped agent (rivernav.profiles.shipped_agent_path())")
+                                "train again, or use the shipped agent (rivernav.study.profiles.shipped_agent_path())")
 
 
 def check_fits(obs_dim: int, n_actions: int, expected: tuple[int, int], path) -> None:

@@ -1,125 +1,170 @@
-"""The verdicts of claims 1 and 3 from the sweeps, by rules that can say "no", and the shipped sweep tables.
+"""The claims the kit tests, each one declaration on its verdict rule: `@claim(...)` on the rule's function.
 
-Claim 3 ("the hybrid is better than either layer alone"): every other navigator against the hybrid per
-regime (`compare_against`; with a larger sweep of some regimes and pairs beside it, `compare_combined`
-lets the larger one decide those), then `robustness_verdict` on the paper's regimes; `paired_against` reads
-the same seeds as pairs beside it (and decides nothing). Claim 1 (MEO-BIT* saves
-energy): `energy_verdict` on `rivernav.sweeps.energy.saving_summary`. A measured sweep table ships as
-`data/sweeps/<name>.csv` with `<name>.json` beside it (the command, commit, date and load it ran with),
-so a notebook can show it without rerunning it.
+A `Claim` is its key (the verdict table's `claim`), the paper claim it reads (`paper_id`, whose statement is
+read from data/paper/claims.json; None for a claim of the kit's own, which states itself), what the kit
+measures, the named sweeps its evidence comes from (`rivernav.study.named_sweeps`), and its rule: a function
+of the evidence that returns (verdict, reason), one of VERDICTS, and whose docstring states the rule in
+words as it was written before the numbers were seen. `claims()` is every claim by key, `claim_entry(key)`
+one (an unknown key is a RivernavError naming the known ones); `Claim.decide(evidence)` applies the rule and
+`Claim.card(verdict, reason)` is its Markdown for a notebook.
+
+The paper's four, in the order notebook 09 tests them: energy (`energy_verdict` on
+`rivernav.study.energy_sweeps.saving_summary`), multithreading (`multithreading_verdict` on
+`rivernav.study.planner_runs.run_thread_speedup` and the simulated P/E placement), robustness
+(`robustness_verdict` on `rivernav.study.compare.compare_combined`), convergence (`convergence_verdict`;
+over ten training seeds `rivernav.study.seed_stats.ten_seed_verdict`, declared beside its rliable
+estimators). How to add a claim: docs/developers.md.
 """
 
 from __future__ import annotations
 
+import importlib
+import inspect
 import json
-import math
-import subprocess
-from datetime import UTC, datetime
-from numbers import Real
+from collections.abc import Callable
+from dataclasses import dataclass
 
-import numpy as np
 import pandas as pd
 
-from rivernav.errors import RivernavError
+from rivernav.errors import RivernavError, lookup
 from rivernav.navigation import navigator_entry
-from rivernav.sweeps.compare import compare_navigators, compare_paired
+from rivernav.study.compare import SWEEP_NAMES
 
+VERDICTS = ("reproduced", "partly", "not reproduced")
+RULE_MODULES = ("rivernav.study.claims", "rivernav.study.seed_stats")  # the modules whose functions carry @claim
+Rule = Callable[..., tuple[str, str]]  # evidence -> (verdict, reason)
+
+
+@dataclass(frozen=True)
+class Claim:
+    key: str  # the verdict table's `claim`
+    measure: str  # what the kit measures, in one line
+    rule: Rule  # evidence -> (verdict, reason); its docstring states the rule
+    paper_id: str | None = None  # the paper claim (data/paper/claims.json's `id`) it tests; None: the kit's own
+    evidence: tuple[str, ...] = ()  # the named sweeps (rivernav.study.named_sweeps) whose tables it reads
+    own_statement: str = ""  # the claim in words, for a claim of the kit's own
+
+    @property
+    def statement(self) -> str:
+        """The claim in words: the paper's (data/paper/claims.json), or the kit's own."""
+        return paper_claims()[self.paper_id]["claim"] if self.paper_id else self.own_statement
+
+    @property
+    def rule_text(self) -> str:
+        """The rule in words: its function's docstring."""
+        return inspect.getdoc(self.rule) or ""
+
+    def decide(self, *evidence, **options) -> tuple[str, str]:
+        """(verdict, reason) of the rule on `evidence`; a verdict outside VERDICTS is a RivernavError."""
+        verdict, reason = self.rule(*evidence, **options)
+        if verdict not in VERDICTS:
+            raise RivernavError(f"claim {self.key!r}: its rule gave the verdict {verdict!r}; a rule decides one of "
+                                f"{', '.join(VERDICTS)}")
+        return verdict, reason
+
+    def card(self, verdict: str | None = None, reason: str = "") -> str:
+        """Markdown of the claim: its statement, what the kit measures, the rule, and the verdict if given."""
+        lines = [f"**Claim `{self.key}`**: {self.statement}", "", f"*Measured:* {self.measure}", "",
+                 f"*Rule:* {' '.join(self.rule_text.split())}"]
+        if verdict is not None:
+            lines += ["", f"Verdict: **{verdict}**" + (f" ({reason})" if reason else "")]
+        return "\n".join(lines)
+
+
+_DECLARED: dict[str, Claim] = {}
+
+
+def claim(key: str, measure: str, *, paper_id: str | None = None, evidence: tuple[str, ...] = (),
+          statement: str = "") -> Callable[[Rule], Rule]:
+    """Declare claim `key` on the function below it, its verdict rule (returned unchanged)."""
+    if not paper_id and not statement:
+        raise RivernavError(f"claim {key!r}: give the paper claim it tests (paper_id=) or its own statement=")
+
+    def declare(rule: Rule) -> Rule:
+        known = _DECLARED.get(key)
+        if known is not None and (known.rule.__module__, known.rule.__qualname__) != (rule.__module__,
+                                                                                       rule.__qualname__):
+            raise RivernavError(f"claim {key!r} is declared twice ({known.rule.__module__}.{known.rule.__qualname__} "
+                                f"and {rule.__module__}.{rule.__qualname__}); give the new one another key")
+        _DECLARED[key] = Claim(key, measure, rule, paper_id, tuple(evidence), statement)
+        return rule
+
+    return declare
+
+
+def claims() -> dict[str, Claim]:
+    """Every declared claim by key, in the order of RULE_MODULES and, within one, of the source."""
+    for module in RULE_MODULES:
+        importlib.import_module(module)
+    return dict(_DECLARED)
+
+
+def claim_entry(key: str) -> Claim:
+    """The claim `key`; an unknown key is a RivernavError naming the known ones."""
+    return lookup(claims(), key, "claim")
+
+
+def paper_claims() -> dict[str, dict]:
+    """The paper's claims the kit tests, by id, as data/paper/claims.json states them."""
+    from rivernav.resources import data_path
+
+    return {c["id"]: c for c in json.loads((data_path("paper") / "claims.json").read_text())["claims"]}
+
+
+# ----- claim 1: MEO-BIT* saves energy -----------------------------------------------------------------------
+@claim("energy", "MEO-BIT*'s route energy against BIT*'s shortest route, per start-goal pair, per map and "
+       "current (sign test)", paper_id="energy", evidence=("energy",))
+def energy_verdict(summary: pd.DataFrame, alpha: float = 0.05) -> tuple[str, str]:
+    """(verdict, reason) of claim 1 from `saving_summary`, by the rule written before the sweep ran.
+
+    Reproduced: in every (map, current) group the median saving is positive and MEO-BIT* saves on
+    significantly more pairs than it loses (sign test). Partly: that holds in some groups and no group is
+    significantly negative. Otherwise not reproduced.
+    """
+    if summary.empty:
+        raise RivernavError("no energy results: run the energy sweep first")
+    good = (summary["median %"] > 0) & (summary.saved > summary.lost) & (summary.sign_p < alpha)
+    bad = (summary["median %"] < 0) & (summary.lost > summary.saved) & (summary.sign_p < alpha)
+    groups = len(summary)
+    if good.all():
+        return "reproduced", f"a significant saving in all {groups} map x current groups"
+    if good.any() and not bad.any():
+        return "partly", f"a significant saving in {int(good.sum())} of {groups} map x current groups, no loss"
+    return "not reproduced", (f"a significant saving in {int(good.sum())} of {groups} groups, a significant loss "
+                              f"in {int(bad.sum())}")
+
+
+# ----- claim 2: multithreading and P/E-core scheduling speed planning up -------------------------------------
+FREE_BOX = 1.8  # parallel_capacity at which both cores count as free (2 when perfectly free): our choice
+MIN_SPEEDUP = 1.5  # whole-plan speed-up with 2 vs 1 workers the measured half needs: our choice, 75 % of 2
+
+
+@claim("multithreading", "MEO-BIT*'s whole-plan wall time with 2 vs 1 workers on fixed work, and the simulated "
+       "P/E-aware placement against round-robin on 8P+12E", paper_id="multithreading")
+def multithreading_verdict(threads: pd.DataFrame, makespan_ratio: float) -> tuple[str, str]:
+    """(verdict, reason) of claim 2 from `run_thread_speedup`'s table and the simulated makespan of P/E-aware
+    placement over round-robin's, by the rule written before the runs.
+
+    The measured half holds if the whole plan's median speed-up (1-worker over 2-worker `plan_s`) over the
+    repetitions with two free cores (the 1-worker run's `box` >= FREE_BOX) is at least MIN_SPEEDUP; with no
+    such repetition it does not hold (undecided). The simulated half holds if makespan_ratio < 1.
+    Reproduced if both hold; partly if one does; otherwise not reproduced.
+    """
+    paired = threads.pivot_table(index="repeat", columns="workers", values=["plan_s", "box"])
+    end_to_end = paired["plan_s"][1] / paired["plan_s"][2]
+    free = end_to_end[paired["box"][1] >= FREE_BOX]
+    measured_ok, simulated_ok = len(free) > 0 and free.median() >= MIN_SPEEDUP, makespan_ratio < 1
+    on_free = (f"{len(free)} of {len(end_to_end)} pairs with two free cores, median {free.median():.2f}x"
+               if len(free) else "no pair with two free cores: the measured half is undecided")
+    reason = f"{on_free}; simulated P/E makespan {makespan_ratio:.2f}x of round-robin"
+    verdict = "reproduced" if measured_ok and simulated_ok else "partly" if measured_ok or simulated_ok \
+        else "not reproduced"
+    return verdict, reason
+
+
+# ----- claim 3: the hybrid is better than either layer alone --------------------------------------------------
 PAPER_HALVES = ("planner-only", "DQN-only")  # the paper's baselines: each layer alone
 FAIR_HALVES = ("planner-shielded", "DQN-route")  # each layer alone, with what the hybrid has that it lacked
-
-
-def _pair(table: pd.DataFrame, a: str, others) -> list[str]:
-    """The navigators to set against `a` (default: every other one in the table), each a registry name."""
-    others = [n for n in (others or table.navigator.unique()) if n != a]
-    for name in (a, *others):
-        navigator_entry(name)  # an unknown name: a RivernavError listing the known ones
-    return others
-
-
-def compare_against(table: pd.DataFrame, by: list[str], a: str = "hybrid", others=None,
-                    alpha: float = 0.05) -> pd.DataFrame:
-    """`compare_navigators(a, b)` for every other navigator b in the table, stacked, with a `versus` column
-    ("a vs b") that `draw_verdicts` can take as its y axis: one heat-map row per navigator pair."""
-    others = _pair(table, a, others)
-    parts = [compare_navigators(table, by, a, b, alpha).assign(versus=f"{a} vs {b}", other=b) for b in others]
-    return pd.concat(parts, ignore_index=True)
-
-
-def paired_against(table: pd.DataFrame, by: list[str], a: str = "hybrid", others=None) -> pd.DataFrame:
-    """`compare_paired(a, b)` for every other navigator b in the table, stacked, with `versus` ("a vs b")
-    and `other` (b) columns, b's success rate in `other_success`: the paired look beside `compare_against`.
-    It decides no verdict (the rules read `compare_against`'s two-proportion tests)."""
-    others = _pair(table, a, others)
-    parts = [compare_paired(table, by, a, b).rename(columns={b: "other_success"}).assign(versus=f"{a} vs {b}", other=b)
-             for b in others]
-    return pd.concat(parts, ignore_index=True)
-
-
-SWEEP_NAMES = ("claims", "claims-large", "claims-5pt")  # claim 3's sweeps, smallest first: `compare_combined`'s names
-
-
-def compare_combined(small: pd.DataFrame, *larger: pd.DataFrame | None, by: str = "regime", a: str = "hybrid",
-                     names: tuple[str, ...] | None = None, alpha: float = 0.05) -> pd.DataFrame:
-    """`compare_against` on every sweep table, each (`by`, pair) decided by the table that holds both of its
-    navigators with the most episodes in the smaller arm (a tie: the later table): the rule for claim 3 on
-    `claims`, `claims-large` and `claims-5pt` (benchmarks/results/claims_sweep.md). Episodes of different
-    tables are not pooled.
-
-    `names` name the tables in order (default `SWEEP_NAMES`); a table given as None is left out. Two more
-    columns: `decided_by` (the deciding table's name) and `episodes_per_arm` (its episodes in the row's smaller
-    arm). Rows come in the first table's order, then any row only a later table has. A `by` value in two tables
-    must have the same settings in both (else a RivernavError: they would not be the same regime).
-    """
-    names = tuple(names or SWEEP_NAMES)
-    if len(names) < 1 + len(larger):
-        raise RivernavError(f"{1 + len(larger)} tables but only the names {names}; name every table")
-    tables = [(name, table) for name, table in zip(names, (small, *larger)) if table is not None]
-    for name, table in tables:
-        if by not in table or a not in set(table.navigator):
-            raise RivernavError(f"sweep table {name!r} needs a {by!r} column and navigator {a!r} in it; give the "
-                                f"table of `python -m rivernav sweep {name}`")
-    for k, (name, table) in enumerate(tables[1:], 1):
-        for other_name, other in tables[:k]:
-            _check_same_regimes(other, table, by, (other_name, name))
-    parts = [_with_arms(compare_against(table, [by], a, alpha=alpha), a).assign(decided_by=name)
-             for name, table in tables]
-    rows = pd.concat(parts, ignore_index=True)
-    keys = list(zip(rows[by], rows.other))
-    order = {key: i for i, key in enumerate(dict.fromkeys(keys))}  # first seen, first shown
-    deciding: dict = {}
-    for i, key in enumerate(keys):  # later tables come later, so `>=` lets a tie go to the later one
-        if key not in deciding or rows.episodes_per_arm[i] >= rows.episodes_per_arm[deciding[key]]:
-            deciding[key] = i
-    chosen = sorted(deciding.values(), key=lambda i: order[keys[i]])
-    return rows.iloc[chosen].reset_index(drop=True)
-
-
-def _with_arms(comparison: pd.DataFrame, a: str) -> pd.DataFrame:
-    """The comparison with `episodes_per_arm`: the episodes of each row's smaller arm."""
-    arms = [int(min(r[f"{a}_n"], r[f"{r.other}_n"])) for _, r in comparison.iterrows()]
-    return comparison.assign(episodes_per_arm=arms)
-
-
-def _setting(value) -> str:
-    """A setting as text that a live table and its CSV round trip agree on (40 = 40.0, None = NaN = "")."""
-    if value is None or (isinstance(value, Real) and math.isnan(value)):
-        return ""
-    if isinstance(value, Real) and not isinstance(value, (bool, np.bool_)):
-        return f"{float(value):g}"
-    return str(value)
-
-
-def _check_same_regimes(small: pd.DataFrame, large: pd.DataFrame, by: str, names: tuple[str, str]) -> None:
-    """Each `by` value in both tables sets the same settings (the settings columns both tables have)."""
-    from rivernav.sweeps.episodes import SETTINGS
-
-    shared = sorted((set(small) & set(large) & SETTINGS) - {"navigator", by})
-    for value in set(small[by]) & set(large[by]):
-        seen = [table.loc[table[by] == value, shared].map(_setting).drop_duplicates() for table in (small, large)]
-        if len(seen[0]) != 1 or not seen[0].reset_index(drop=True).equals(seen[1].reset_index(drop=True)):
-            raise RivernavError(f"{by} {value!r} has different settings in {names[0]!r} and {names[1]!r} "
-                                f"({seen[0].to_dict('records')} vs {seen[1].to_dict('records')}); combine tables "
-                                f"of the same regimes")
 
 
 def regimes_beating(comparison: pd.DataFrame, navigators, by: str = "regime") -> list:
@@ -131,6 +176,8 @@ def regimes_beating(comparison: pd.DataFrame, navigators, by: str = "regime") ->
     return [regime for regime, n in counts.items() if n == len(set(navigators))]
 
 
+@claim("robustness", "success of the hybrid against each layer alone (and the fair halves) per traffic "
+       "regime, two-proportion tests, the largest sweep deciding", paper_id="robustness", evidence=SWEEP_NAMES)
 def robustness_verdict(comparison: pd.DataFrame, paper_regimes, by: str = "regime") -> tuple[str, str]:
     """(verdict, reason) of claim 3 from `compare_against`'s table, by the rule written before the sweep ran.
 
@@ -159,72 +206,14 @@ def robustness_verdict(comparison: pd.DataFrame, paper_regimes, by: str = "regim
     return "not reproduced", "tied with every half in every paper regime (a tie is not a lead)"
 
 
-def energy_verdict(summary: pd.DataFrame, alpha: float = 0.05) -> tuple[str, str]:
-    """(verdict, reason) of claim 1 from `saving_summary`, by the rule written before the sweep ran.
-
-    Reproduced: in every (map, current) group the median saving is positive and MEO-BIT* saves on
-    significantly more pairs than it loses (sign test). Partly: that holds in some groups and no group is
-    significantly negative. Otherwise not reproduced.
-    """
-    if summary.empty:
-        raise RivernavError("no energy results: run the energy sweep first")
-    good = (summary["median %"] > 0) & (summary.saved > summary.lost) & (summary.sign_p < alpha)
-    bad = (summary["median %"] < 0) & (summary.lost > summary.saved) & (summary.sign_p < alpha)
-    groups = len(summary)
-    if good.all():
-        return "reproduced", f"a significant saving in all {groups} map x current groups"
-    if good.any() and not bad.any():
-        return "partly", f"a significant saving in {int(good.sum())} of {groups} map x current groups, no loss"
-    return "not reproduced", (f"a significant saving in {int(good.sum())} of {groups} groups, a significant loss "
-                              f"in {int(bad.sum())}")
-
-
-def failures(table: pd.DataFrame, by: list[str]) -> pd.DataFrame:
-    """Episodes and outcomes per group and navigator: successes, land and vessel contacts, time-outs, no plan."""
-    counts = table.groupby([*by, "navigator"], sort=False).outcome.value_counts().unstack(fill_value=0)
-    for kind in ("success", "land", "vessel", "timeout"):
-        if kind not in counts:
-            counts[kind] = 0
-    counts.insert(0, "episodes", counts.sum(axis=1))
-    return counts.reset_index()
-
-
-# ----- shipped tables ------------------------------------------------------------------------------
-def shipped_paths(name: str):
-    from rivernav.resources import data_path
-
-    folder = data_path("sweeps")
-    return folder / f"{name}.csv", folder / f"{name}.json"
-
-
-def ship_table(table: pd.DataFrame, name: str, command: str, **facts) -> None:
-    """Write `table` to data/sweeps/NAME.csv and what made it (command, commit, date, `facts`) to NAME.json."""
-    from rivernav.resources import output_root
-
-    csv, meta = shipped_paths(name)
-    csv.parent.mkdir(parents=True, exist_ok=True)
-    table.to_csv(csv, index=False)
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=output_root(), capture_output=True,
-                            text=True).stdout.strip()
-    meta.write_text(json.dumps({"command": command, "commit": commit, "date": datetime.now(UTC)
-                               .strftime("%Y-%m-%d %H:%M UTC"), "rows": len(table), **facts}, indent=1) + "\n")
-
-
-def load_shipped(name: str) -> tuple[pd.DataFrame, dict]:
-    """(table, what made it) of a shipped sweep table; a RivernavError naming the command if it is missing."""
-    csv, meta = shipped_paths(name)
-    if not csv.is_file() or not meta.is_file():
-        raise RivernavError(f"no shipped sweep table {csv.name} in {csv.parent}; run `python -m rivernav sweep {name}` "
-                            f"and ship it with rivernav.sweeps.claims.ship_table")
-    return pd.read_csv(csv), json.loads(meta.read_text())
-
-
-# ----- claim 4 -------------------------------------------------------------------------------------
+# ----- claim 4: Table 1's settings train the DQN stably -----------------------------------------------------
 MIN_SEEDS = 3  # training seeds the multi-seed rule needs (issue 13)
-STABLE_SUCCESS = 0.8  # held-out success every seed must reach: the single-agent threshold of the earlier rule
+STABLE_SUCCESS = 0.8  # held-out success every seed must reach (and, over ten seeds, the IQM's lower end): our rule
 STABLE_SPREAD = 0.15  # widest max - min held-out success over the seeds
 
 
+@claim("convergence", "held-out success of each training seed's kept weights (three or more seeds) and Table 1 "
+       "against the config", paper_id="convergence")
 def convergence_verdict(table_matches: bool, held_out: pd.Series) -> tuple[str, str]:
     """(verdict, reason) of claim 4 from the held-out success of each training seed's kept weights.
 

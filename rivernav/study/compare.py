@@ -1,35 +1,57 @@
-"""Two navigators' success per cell of a sweep table, by statistics that can say "no" (`rivernav.stats`).
+"""Navigators' success in a sweep table, by statistics that can say "no" (`rivernav.stats`).
+
+`success_rates`: per group of episodes, the success rate with its 95 % Wilson interval and the outcomes by kind.
 
 A lead counts only when it is significant: "better" or "worse" at level `alpha` of a two-sided
 two-proportion z-test (pooled), else "tied" (`rivernav.stats.proportion_verdict`). Each rate carries its
 95 % Wilson interval, and each comparison the smallest difference its episodes resolve
 (`pair_resolvable_difference`), so a tie reads either "no gap of that size" or "too few episodes".
+`compare_navigators` sets two navigators side by side per cell; `compare_against` one against every other
+(one heat-map row per pair); `compare_combined` reads several sweeps of the same regimes, each (regime,
+pair) decided by the table with the most episodes (claim 3's evidence, `rivernav.study.claims`).
 
-Where both navigators sail the same seeds, `compare_paired` reads the pairs instead: McNemar's exact test on
-the seeds where only one succeeded, Newcombe's interval of the paired difference and what the pairs
-resolve at their discordance (`paired_resolvable_difference`, Connor 1987). It decides no verdict.
-`verdict_grid` and `draw_verdicts` show `compare_navigators`' verdicts as a heat map. The statistics'
-names (`two_proportion_test`, `resolvable_difference`, `mcnemar_exact`, ...) are importable from here too.
+Where both navigators sail the same seeds, `compare_paired` (and `paired_against`) reads the pairs instead:
+McNemar's exact test on the seeds where only one succeeded, Newcombe's interval of the paired difference and
+what the pairs resolve at their discordance (`paired_resolvable_difference`, Connor 1987). It decides no
+verdict. `failures` counts how episodes ended; `verdict_grid` and `draw_verdicts` show
+`compare_navigators`' verdicts as a heat map.
 """
 
 from __future__ import annotations
 
+import math
+from numbers import Real
+
+import numpy as np
 import pandas as pd
 
+from rivernav.env.episode import LAND, TIMEOUT, VESSEL
 from rivernav.errors import RivernavError
-from rivernav.stats import (  # noqa: F401  (the statistics live in rivernav.stats; these names stay importable here)
-    connor_pairs,
-    episodes_per_arm,
+from rivernav.navigation import navigator_entry
+from rivernav.stats import (
     mcnemar_exact,
     pair_resolvable_difference,
-    paired_episodes,
     paired_interval,
     paired_resolvable_difference,
     proportion_verdict,
-    resolvable_difference,
     two_proportion_test,
     wilson_interval,
 )
+
+SWEEP_NAMES = ("claims", "claims-large", "claims-5pt")  # claim 3's sweeps, smallest first: `compare_combined`'s names
+
+
+def success_rates(table: pd.DataFrame, by: list[str]) -> pd.DataFrame:
+    """Success rate with its 95 % interval, and outcomes by kind, per group of episodes."""
+    rows = []
+    for key, group in table.groupby(by, sort=False):
+        n, wins = len(group), int(group.success.sum())
+        lo, hi = wilson_interval(wins, n)
+        outcome = group.outcome.value_counts()
+        rows.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "episodes": n,
+                     "success": wins / n, "success_lo": lo, "success_hi": hi,
+                     **{f"{k}": int(outcome.get(k, 0)) for k in (LAND, VESSEL, TIMEOUT)}})
+    return pd.DataFrame(rows)
 
 
 def compare_navigators(table: pd.DataFrame, by: list[str], a: str = "hybrid", b: str = "planner-only",
@@ -107,6 +129,108 @@ def compare_paired(table: pd.DataFrame, by: list[str], a: str = "hybrid", b: str
                      "diff_lo": lo, "diff_hi": hi,
                      "resolvable": paired_resolvable_difference(a_only + b_only, n, alpha, power)})
     return pd.DataFrame(rows)
+
+
+def _pair(table: pd.DataFrame, a: str, others) -> list[str]:
+    """The navigators to set against `a` (default: every other one in the table), each a registry name."""
+    others = [n for n in (others or table.navigator.unique()) if n != a]
+    for name in (a, *others):
+        navigator_entry(name)  # an unknown name: a RivernavError listing the known ones
+    return others
+
+
+def compare_against(table: pd.DataFrame, by: list[str], a: str = "hybrid", others=None,
+                    alpha: float = 0.05) -> pd.DataFrame:
+    """`compare_navigators(a, b)` for every other navigator b in the table, stacked, with a `versus` column
+    ("a vs b") that `draw_verdicts` can take as its y axis: one heat-map row per navigator pair."""
+    others = _pair(table, a, others)
+    parts = [compare_navigators(table, by, a, b, alpha).assign(versus=f"{a} vs {b}", other=b) for b in others]
+    return pd.concat(parts, ignore_index=True)
+
+
+def paired_against(table: pd.DataFrame, by: list[str], a: str = "hybrid", others=None) -> pd.DataFrame:
+    """`compare_paired(a, b)` for every other navigator b in the table, stacked, with `versus` ("a vs b")
+    and `other` (b) columns, b's success rate in `other_success`: the paired look beside `compare_against`.
+    It decides no verdict (the rules read `compare_against`'s two-proportion tests)."""
+    others = _pair(table, a, others)
+    parts = [compare_paired(table, by, a, b).rename(columns={b: "other_success"}).assign(versus=f"{a} vs {b}", other=b)
+             for b in others]
+    return pd.concat(parts, ignore_index=True)
+
+
+def compare_combined(small: pd.DataFrame, *larger: pd.DataFrame | None, by: str = "regime", a: str = "hybrid",
+                     names: tuple[str, ...] | None = None, alpha: float = 0.05) -> pd.DataFrame:
+    """`compare_against` on every sweep table, each (`by`, pair) decided by the table that holds both of its
+    navigators with the most episodes in the smaller arm (a tie: the later table): the rule for claim 3 on
+    `claims`, `claims-large` and `claims-5pt` (benchmarks/results/claims_sweep.md). Episodes of different
+    tables are not pooled.
+
+    `names` name the tables in order (default `SWEEP_NAMES`); a table given as None is left out. Two more
+    columns: `decided_by` (the deciding table's name) and `episodes_per_arm` (its episodes in the row's smaller
+    arm). Rows come in the first table's order, then any row only a later table has. A `by` value in two tables
+    must have the same settings in both (else a RivernavError: they would not be the same regime).
+    """
+    names = tuple(names or SWEEP_NAMES)
+    if len(names) < 1 + len(larger):
+        raise RivernavError(f"{1 + len(larger)} tables but only the names {names}; name every table")
+    tables = [(name, table) for name, table in zip(names, (small, *larger)) if table is not None]
+    for name, table in tables:
+        if by not in table or a not in set(table.navigator):
+            raise RivernavError(f"sweep table {name!r} needs a {by!r} column and navigator {a!r} in it; give the "
+                                f"table of `python -m rivernav sweep {name}`")
+    for k, (name, table) in enumerate(tables[1:], 1):
+        for other_name, other in tables[:k]:
+            _check_same_regimes(other, table, by, (other_name, name))
+    parts = [_with_arms(compare_against(table, [by], a, alpha=alpha), a).assign(decided_by=name)
+             for name, table in tables]
+    rows = pd.concat(parts, ignore_index=True)
+    keys = list(zip(rows[by], rows.other))
+    order = {key: i for i, key in enumerate(dict.fromkeys(keys))}  # first seen, first shown
+    deciding: dict = {}
+    for i, key in enumerate(keys):  # later tables come later, so `>=` lets a tie go to the later one
+        if key not in deciding or rows.episodes_per_arm[i] >= rows.episodes_per_arm[deciding[key]]:
+            deciding[key] = i
+    chosen = sorted(deciding.values(), key=lambda i: order[keys[i]])
+    return rows.iloc[chosen].reset_index(drop=True)
+
+
+def _with_arms(comparison: pd.DataFrame, a: str) -> pd.DataFrame:
+    """The comparison with `episodes_per_arm`: the episodes of each row's smaller arm."""
+    arms = [int(min(r[f"{a}_n"], r[f"{r.other}_n"])) for _, r in comparison.iterrows()]
+    return comparison.assign(episodes_per_arm=arms)
+
+
+def _setting(value) -> str:
+    """A setting as text that a live table and its CSV round trip agree on (40 = 40.0, None = NaN = "")."""
+    if value is None or (isinstance(value, Real) and math.isnan(value)):
+        return ""
+    if isinstance(value, Real) and not isinstance(value, (bool, np.bool_)):
+        return f"{float(value):g}"
+    return str(value)
+
+
+def _check_same_regimes(small: pd.DataFrame, large: pd.DataFrame, by: str, names: tuple[str, str]) -> None:
+    """Each `by` value in both tables sets the same settings (the settings columns both tables have)."""
+    from rivernav.study.episode_sweeps import SETTINGS
+
+    shared = sorted((set(small) & set(large) & SETTINGS) - {"navigator", by})
+    for value in set(small[by]) & set(large[by]):
+        seen = [table.loc[table[by] == value, shared].map(_setting).drop_duplicates() for table in (small, large)]
+        if len(seen[0]) != 1 or not seen[0].reset_index(drop=True).equals(seen[1].reset_index(drop=True)):
+            raise RivernavError(f"{by} {value!r} has different settings in {names[0]!r} and {names[1]!r} "
+                                f"({seen[0].to_dict('records')} vs {seen[1].to_dict('records')}); combine tables "
+                                f"of the same regimes")
+
+
+def failures(table: pd.DataFrame, by: list[str]) -> pd.DataFrame:
+    """Episodes and outcomes per group and navigator: successes, land and vessel contacts, time-outs, no plan."""
+    counts = table.groupby([*by, "navigator"], sort=False).outcome.value_counts().unstack(fill_value=0)
+    for kind in ("success", "land", "vessel", "timeout"):
+        if kind not in counts:
+            counts[kind] = 0
+    counts.insert(0, "episodes", counts.sum(axis=1))
+    return counts.reset_index()
+
 
 VERDICT_CODES = {"worse": -1, "tied": 0, "better": 1}
 

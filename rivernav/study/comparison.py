@@ -2,7 +2,7 @@
 ran (data/sweeps/comparison.rule.md), and the sim-to-sim gap of the shipped DQN on the dynamics ladder.
 
 - `comparison_verdicts(table)`: per regime and dynamics rung, the hybrid against every other navigator by
-  the kit's two-proportion test (`rivernav.sweeps.compare.compare_navigators`).
+  the kit's two-proportion test (`rivernav.study.compare.compare_navigators`).
 - `winners(table)`: per regime and rung, the navigator significantly better than every other one there, or
   none ("no winner resolved"), with the leaders (highest success) named beside it.
 - `sim_to_sim(table)`: a navigator's success on `nomoto` and `mmg` against its own on `kinematic`.
@@ -10,7 +10,7 @@ ran (data/sweeps/comparison.rule.md), and the sim-to-sim gap of the shipped DQN 
   evaluation episodes of the paper world on each rung, by the same test.
 
 A table is the sweep engine's (one row per episode: `regime`, `dynamics`, `navigator`, `success`, ...),
-live or read back from data/sweeps/comparison.csv (`rivernav.sweeps.claims.load_shipped`).
+live or read back from data/sweeps/comparison.csv (`rivernav.study.shipped.load_shipped`).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import pandas as pd
 
 from rivernav.errors import RivernavError
 from rivernav.stats import proportion_verdict, two_proportion_test
-from rivernav.sweeps.compare import compare_navigators
+from rivernav.study.compare import compare_navigators
 
 BY = ["regime", "dynamics"]  # the cells of the comparison: a regime of traffic on one rung of the ladder
 RUNGS = ("kinematic", "nomoto", "mmg")
@@ -34,7 +34,7 @@ def _check(table: pd.DataFrame) -> None:
     need = {*BY, "navigator", "success"}
     if not need <= set(table):
         raise RivernavError(f"a comparison table needs the columns {sorted(need)}, got {sorted(table)}; read it "
-                            f"with rivernav.sweeps.claims.load_shipped('comparison')")
+                            f"with rivernav.study.shipped.load_shipped('comparison')")
 
 
 def comparison_verdicts(table: pd.DataFrame, a: str = "hybrid", alpha: float = ALPHA) -> pd.DataFrame:

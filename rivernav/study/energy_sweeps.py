@@ -1,7 +1,7 @@
 """Claim 1 over many routes: MEO-BIT*'s energy against BIT*'s shortest route, per start-goal pair, on the engine.
 
 A cell is one map and one mean current; its seeds are start-goal pairs, drawn as the environment draws
-an episode's start and goal (`rivernav.experiments.episode_routes`, the DQN's evaluation seeds: a few km
+an episode's start and goal (`rivernav.study.navigation_runs.episode_routes`, the DQN's evaluation seeds: a few km
 apart on one water body), the same pairs at every current of a map. Per pair, MEO-BIT* minimises
 `EnergyCost` and BIT* (the same algorithm) minimises length, both seeded by the pair and given the same
 counted work (`batches`); both routes are scored with the same `EnergyCost`. The saving is
@@ -17,7 +17,8 @@ import numpy as np
 import pandas as pd
 
 from rivernav.errors import RivernavError, is_count
-from rivernav.sweeps.engine import CAP_BOUND, Cell, canonical, run_cells
+from rivernav.stats import sign_test
+from rivernav.sweeps.engine import CAP_BOUND, Cell, RunOptions, canonical, run_cells
 
 
 @dataclass(frozen=True)
@@ -53,11 +54,11 @@ def energy_task(condition: dict, seeds: tuple[int, ...]) -> list[dict]:
     """One row per pair: both routes' energy and length, and MEO-BIT*'s saving in %."""
     from rivernav.energy import EnergyCost, LengthCost
     from rivernav.env import EnvConfig, RiverEnv
-    from rivernav.experiments import episode_routes
     from rivernav.flow import flow_for
     from rivernav.maps import load_map
     from rivernav.planning import Budget, PlanningProblem
     from rivernav.planning.registry import PLANNERS
+    from rivernav.study.navigation_runs import episode_routes
 
     grid = load_map(condition["map_name"])
     env = RiverEnv(EnvConfig(map_name=condition["map_name"]))
@@ -83,9 +84,9 @@ def run_energy_sweep(sweep: EnergySweep, folder: str | os.PathLike, *, scheduler
                      n_workers: int = 2, client=None, progress: bool = True) -> pd.DataFrame:
     """One row per (map, current, pair); cells cached in `folder`, on a local cluster or `scheduler`."""
     cells = sweep.cells()
-    results = run_cells(energy_task, {"kind": "energy"}, cells, folder, per_task=sweep.per_task,
-                        scheduler=scheduler, n_workers=n_workers, client=client, progress=progress,
-                        desc=sweep.name)
+    how = RunOptions(scheduler=scheduler, n_workers=n_workers, client=client, progress=progress)
+    results = run_cells(energy_task, {"kind": "energy"}, cells, folder, per_task=sweep.per_task, desc=sweep.name,
+                        how=how)
     return pd.DataFrame([{"map": cell.condition["map_name"], "mean_current": cell.condition["mean_current"], **row}
                          for cell, rows in zip(cells, results) for row in rows])
 
@@ -96,22 +97,12 @@ def saving_summary(table: pd.DataFrame) -> pd.DataFrame:
     sign_p: two-sided binomial test of `saved` against `lost` at 1/2 (pairs where both routes cost the same,
     or a planner found none, count for neither side).
     """
-    from scipy.stats import binomtest
-
     rows = []
     for (map_name, current), group in table.groupby(["map", "mean_current"], sort=False):
         saving = group.saving_pct.dropna()
         saved, lost = int((saving > 0).sum()), int((saving < 0).sum())
-        p = binomtest(saved, saved + lost).pvalue if saved + lost else 1.0
+        p = sign_test(saved, lost)
         rows.append({"map": map_name, "mean_current": current, "pairs": len(saving), "q1 %": saving.quantile(0.25),
                      "median %": saving.median(), "q3 %": saving.quantile(0.75), "saved": saved, "lost": lost,
                      "sign_p": p})
     return pd.DataFrame(rows)
-
-
-ENERGY_SWEEPS = {
-    # 2 maps x 3 currents x 20 pairs x 2 planners = 240 plans of 20 batches (NavigatorConfig.plan_batches)
-    "energy": EnergySweep("energy", maps=("achao", "chonchi"), currents=(0.25, 0.5, 1.0), pairs=20),
-    "energy-quick": EnergySweep("energy-quick", maps=("achao", "chonchi"), currents=(0.25, 0.5, 1.0), pairs=2,
-                                batches=10),
-}

@@ -37,7 +37,7 @@ from rivernav.navigation import (  # noqa: F401
     shielded_follower,
 )
 from rivernav.planning.caps import CapWatch, watch_caps  # noqa: F401 (CapWatch: benchmarks/plan_caps.py)
-from rivernav.sweeps.engine import Cell, canonical, run_cells
+from rivernav.sweeps.engine import Cell, RunOptions, canonical, run_cells
 
 NAVIGATORS = COMPARED  # the navigators claim 3's sweeps compare; a sweep may name any of rivernav.navigation's
 ENV_SETTINGS = frozenset(f.name for f in fields(EnvConfig))
@@ -135,7 +135,7 @@ def split_settings(condition: dict) -> tuple[str, EnvConfig, NavigatorConfig]:
 
 def agent_identity(agent: str | None) -> dict:
     """The checkpoint's path (relative to the kit when inside it) and content hash: part of every cell's key."""
-    from rivernav.profiles import ROOT, shipped_agent_path
+    from rivernav.study.profiles import ROOT, shipped_agent_path
 
     path = Path(agent) if agent else shipped_agent_path()
     if not path.is_file():
@@ -149,7 +149,7 @@ def agent_identity(agent: str | None) -> dict:
 @lru_cache(maxsize=4)
 def _load_agent(path: str):
     from rivernav.dqn.agent import DQNAgent
-    from rivernav.profiles import ROOT
+    from rivernav.study.profiles import ROOT
 
     return DQNAgent.load(ROOT / path)  # an absolute path stays absolute
 
@@ -205,7 +205,7 @@ def sweep_routes(grid, seeds, env) -> list[tuple[int, np.ndarray, np.ndarray]]:
     traffic (whose vessels keep to the fairway, so a route off it would meet none of them), as notebook 10."""
     from rivernav.colregs_runs.traffic_runs import fairway_routes
     from rivernav.env.traffic import traffic_model
-    from rivernav.experiments import episode_routes
+    from rivernav.study.navigation_runs import episode_routes
 
     model = traffic_model(env.config)
     if model is not None and model.kind == "fairway":
@@ -259,9 +259,9 @@ def run_sweep(sweep: EpisodeSweep, folder: str | os.PathLike, *, scheduler: str 
     cells = sweep.cells()
     agent = agent_identity(sweep.agent)
     task = partial(episode_task, agent=agent["path"])
+    how = RunOptions(scheduler=scheduler, n_workers=n_workers, client=client, progress=progress, overwrite=overwrite)
     results = run_cells(task, {"kind": "navigation", "agent": agent}, cells, folder, per_task=sweep.per_task,
-                        scheduler=scheduler, n_workers=n_workers, client=client, progress=progress,
-                        overwrite=overwrite, desc=sweep.name)
+                        desc=sweep.name, how=how)
     keys = sweep.columns()
     labels = [label for label, _ in sweep.labelled_conditions()]
     rows = [{**{k: _shown({**cell.condition, "regime": label}.get(k)) for k in keys}, **row}

@@ -24,7 +24,8 @@ reading in data/sweeps/comparison.rule.md).
 from __future__ import annotations
 
 from rivernav.errors import lookup
-from rivernav.sweeps.episodes import NAVIGATORS, PAPER_NAVIGATORS, EpisodeSweep
+from rivernav.study.energy_sweeps import EnergySweep
+from rivernav.study.episode_sweeps import NAVIGATORS, PAPER_NAVIGATORS, EpisodeSweep
 
 # Where the navigators can differ, chosen from the difficulty corners (hybrid 70 %, planner-only 50 %,
 # DQN-only 40 % at 1.2x and 40 vessels; 95-100 % in the paper's own traffic): the paper's regime, its
@@ -71,6 +72,15 @@ SWEEPS = {
     "paper": EpisodeSweep(
         "paper", grid={"navigator": list(PAPER_NAVIGATORS), "obstacle_speed_ratio": [0.3, 0.6, 0.9, 1.2],
                        "n_obstacles": [5, 10, 20, 40]}, episodes=500, per_task=10),
+}
+
+
+# Claim 1's start-goal pairs (`rivernav.study.energy_sweeps`), by name.
+ENERGY_SWEEPS = {
+    # 2 maps x 3 currents x 20 pairs x 2 planners = 240 plans of 20 batches (NavigatorConfig.plan_batches)
+    "energy": EnergySweep("energy", maps=("achao", "chonchi"), currents=(0.25, 0.5, 1.0), pairs=20),
+    "energy-quick": EnergySweep("energy-quick", maps=("achao", "chonchi"), currents=(0.25, 0.5, 1.0), pairs=2,
+                                batches=10),
 }
 
 

@@ -1,150 +1,22 @@
-"""The paper's comparisons as named experiments, each with a `quick` and a `paper` profile.
+"""The paper's navigation experiments: hybrid vs planner-only vs DQN-only among moving traffic, and the
+fusion tuning that chose the hybrid's margins, each sized by a profile (`rivernav.study.profiles`).
 
-Every runner returns a pandas DataFrame with one row per (configuration, seed), so a notebook can
-show spreads, and `success_rates` turns episodes into rates with 95 % intervals. Runners compute; `rivernav.plotting`
-and the notebooks draw.
+Every runner returns a pandas DataFrame with one row per (configuration, episode), so a notebook can
+show spreads (`rivernav.study.compare.success_rates` turns them into rates with 95 % intervals).
+Runners compute; `rivernav.plotting` and the notebooks draw. The planner comparison is
+`rivernav.study.planner_runs`; the same episodes as Dask sweeps are `rivernav.study.episode_sweeps`.
 """
 
 from __future__ import annotations
-
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from rivernav import profiles
-from rivernav.energy import EnergyCost, LengthCost
-from rivernav.env.episode import LAND, TIMEOUT, VESSEL
-from rivernav.flow import MEAN_CURRENT, FlowField
 from rivernav.maps import GridMap, load_map
-from rivernav.planning.registry import PLANNERS
-from rivernav.profiles import ExperimentSize
-from rivernav.stats import wilson_interval  # experiments.wilson_interval stays importable
+from rivernav.study.profiles import experiment_size
 
 
-def profile(name: str | ExperimentSize) -> ExperimentSize:
-    """The experiment size of a profile (`rivernav.profiles`), or `name` itself if it already is one."""
-    return name if isinstance(name, ExperimentSize) else profiles.profile(name).experiments
-
-
-def success_rates(table: pd.DataFrame, by: list[str]) -> pd.DataFrame:
-    """Success rate with its 95 % interval, and outcomes by kind, per group of episodes."""
-    rows = []
-    for key, group in table.groupby(by, sort=False):
-        n, wins = len(group), int(group.success.sum())
-        lo, hi = wilson_interval(wins, n)
-        outcome = group.outcome.value_counts()
-        rows.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "episodes": n,
-                     "success": wins / n, "success_lo": lo, "success_hi": hi,
-                     **{f"{k}": int(outcome.get(k, 0)) for k in (LAND, VESSEL, TIMEOUT)}})
-    return pd.DataFrame(rows)
-
-
-# ----- global planners -------------------------------------------------------------------------
-def route_problems(grid: GridMap, flow: FlowField, clearance: float):
-    """The default route downstream (start -> goal) and back upstream, with the energy cost."""
-    from rivernav.planning import PlanningProblem
-
-    cost = EnergyCost(flow)
-    a, b = grid.default_start, grid.default_goal
-    return {
-        "downstream": PlanningProblem(grid, a, b, cost=cost, clearance=clearance),
-        "upstream": PlanningProblem(grid, b, a, cost=cost, clearance=clearance),
-    }
-
-
-def run_planner_comparison(profile_name="quick", mean_current: float = MEAN_CURRENT, clearance: float = 50.0,
-                           progress: bool = True) -> pd.DataFrame:
-    """Length, energy and time of every planner on each map, down- and upstream, over seeds.
-
-    Energy-aware planners (MEO-BIT*) minimise `EnergyCost`; the others minimise length, as in the
-    paper's comparison; every route is then scored on both. Each (map, planner, seed) is one job
-    (`planner_jobs`), planned with counted work, so `rivernav.sweeps.run_planner_sweep` runs the same
-    jobs on Dask workers and gets the same routes.
-    """
-    jobs = planner_jobs(profile_name, mean_current, clearance)
-    return pd.DataFrame([row for job in tqdm(jobs, desc="planners", disable=not progress) for row in planner_job(job)])
-
-
-def planner_jobs(profile_name="quick", mean_current: float = MEAN_CURRENT, clearance: float = 50.0) -> list[dict]:
-    """The planner comparison's jobs, one JSON-able dict per (map, planner, seed), in the table's order."""
-    prof = profile(profile_name)
-    budget = {"batches": prof.planner_budget.batches, "iterations": prof.planner_budget.iterations,
-              "seconds": prof.planner_budget.seconds}
-    return [{"map": m, "planner": key, "seed": seed, "mean_current": float(mean_current),
-             "clearance": float(clearance), "budget": budget}
-            for m in prof.maps for key in PLANNERS for seed in range(prof.seeds)]
-
-
-def planner_job(job: dict, seeds: tuple[int, ...] = ()) -> list[dict]:
-    """The two rows (downstream, upstream) of one planner with one seed on one map: a comparison job."""
-    from rivernav.planning import Budget, PlanningProblem
-
-    grid = load_map(job["map"])
-    flow = FlowField.from_map(grid, mean_current=job["mean_current"])
-    energy = EnergyCost(flow)
-    entry = PLANNERS[job["planner"]]
-    rows = []
-    for direction, energy_problem in route_problems(grid, flow, job["clearance"]).items():
-        problem = energy_problem if entry.objective == "energy" else PlanningProblem(
-            grid, energy_problem.start, energy_problem.goal, cost=LengthCost(), clearance=job["clearance"])
-        result = entry.make(job["seed"]).plan(problem, Budget(**job["budget"]))
-        solved = result.solved
-        rows.append({
-            "map": job["map"], "direction": direction, "planner": entry.name, "seed": job["seed"],
-            "success": solved,
-            "length_m": LengthCost().path_cost(result.path) if solved else np.nan,
-            "energy_MJ": energy.path_cost(result.path) / 1e6 if solved else np.nan,
-            "time_to_first_s": result.time_to_first,
-        })
-    return rows
-
-
-def run_thread_speedup(profile_name="quick", map_name: str = "achao", batches: int = 8,
-                       mean_current: float = MEAN_CURRENT, executor_factory=None,
-                       batch_size: int = 1000) -> pd.DataFrame:
-    """Wall seconds of MEO-BIT* with 1 and 2 workers on fixed work, repetitions interleaved; one row per run pair.
-
-    `plan_s`: the whole plan (first call to return) with the lookahead (`MEOBITStar(lookahead=True)`: the
-    search is the only serial part), the end-to-end figure; `batch_s` and `plain_plan_s`: the batch stage and
-    the whole plan of the plain planner; `box`: what the machine gave a perfectly parallel loop around the
-    repetition (`rivernav.scheduler.parallel_capacity`, ~2 when two cores were free). 8 batches of 1000 samples
-    by default (notebook 04's paper scale): small batches measure mostly thread hand-offs.
-
-    `executor_factory(workers)` gives the executor (default a plain thread pool of `workers - 1` threads beside
-    the calling one, as MEO-BIT*'s own; the core-affinity `AffinityExecutor` plugs in the same way).
-    """
-    import time
-
-    from rivernav.planning import Budget, MEOBITStar
-    from rivernav.scheduler import parallel_capacity
-
-    prof = profile(profile_name)
-    grid = load_map(map_name)
-    problem = route_problems(grid, FlowField.from_map(grid, mean_current=mean_current), 50.0)["upstream"]
-    make = executor_factory or (lambda n: ThreadPoolExecutor(max(n - 1, 1)))
-
-    def timed(n, lookahead):
-        with make(n) as pool:
-            planner = MEOBITStar(seed=0, executor=pool, workers=n, batch_size=batch_size, lookahead=lookahead)
-            tic = time.perf_counter()
-            result = planner.plan(problem, Budget(batches=batches, seconds=600.0))
-            return result, time.perf_counter() - tic
-
-    rows = []
-    for rep in range(prof.seeds):
-        before, pair = parallel_capacity(), []
-        for n in ((1, 2) if rep % 2 == 0 else (2, 1)):  # alternate the order: the box is shared
-            (plain, plain_s), (ahead, plan_s) = timed(n, False), timed(n, True)
-            pair.append({"workers": n, "repeat": rep, "plan_s": plan_s, "batch_s": plain.extra["batch_seconds"],
-                         "plain_plan_s": plain_s, "cost": ahead.cost, "plain_cost": plain.cost})
-        box = min(before, parallel_capacity())
-        rows += [{**row, "box": box} for row in pair]
-    return pd.DataFrame(rows)
-
-
-# ----- navigation among moving traffic -----------------------------------------------------------
 def navigators(agent, planner_factory=None, env=None, names=None) -> dict:
     """Navigators by name (default: the paper's three ways to cross traffic), each from
     `rivernav.navigation.make_navigator`; `names` in the registry's order."""
@@ -180,7 +52,7 @@ def run_navigation_comparison(agent, profile_name="quick", scenarios=None, map_n
     from rivernav.env import RiverEnv
     from rivernav.scenarios import SCENARIOS, encounter_traffic
 
-    prof = profile(profile_name)
+    prof = experiment_size(profile_name)
     env = RiverEnv()
     grid = load_map(map_name)
     routes = episode_routes(grid, evaluation_seeds(max(prof.episodes, prof.encounter_episodes)), env)

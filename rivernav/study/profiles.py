@@ -39,7 +39,7 @@ class TrainingRun:
 
 @dataclass(frozen=True)
 class ExperimentSize:
-    """How big an experiment of `rivernav.experiments` is."""
+    """How big an experiment of `rivernav.study` (planner and navigation runs) is."""
 
     seeds: int  # planner seeds per problem
     planner_budget: Budget  # per global plan in the planner comparison: each planner counts its own unit
@@ -103,6 +103,11 @@ PROFILES["colregs"] = Profile(
 def profile(name: str | Profile) -> Profile:
     """The named profile (or `name` itself if it already is one)."""
     return name if isinstance(name, Profile) else lookup(PROFILES, name, "profile")
+
+
+def experiment_size(name: str | ExperimentSize | Profile) -> ExperimentSize:
+    """The experiment size of a named profile (or of a `Profile`), or `name` itself if it already is one."""
+    return name if isinstance(name, ExperimentSize) else profile(name).experiments
 
 
 def shipped_agent_path() -> Path:

@@ -40,7 +40,9 @@ NOTEBOOKS = ROOT / "notebooks"
 
 def profile_parameters(profile: str, stem: str) -> dict:
     """The parameters a profile sets for one notebook ({} = the notebook's own fast defaults)."""
-    from rivernav import profiles  # here, not at the top: every notebook imports this module, profiles imports torch
+    from rivernav.study import (
+        profiles,  # here, not at the top: every notebook imports this module, profiles imports torch
+    )
 
     return profiles.profile(profile).notebook_parameters(stem)
 

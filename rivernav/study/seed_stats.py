@@ -1,7 +1,9 @@
 """Claim 4 over ten training seeds, the rliable way (Agarwal et al., "Deep RL at the edge of the statistical
 precipice", NeurIPS 2021): interquartile mean, stratified-bootstrap intervals, performance profile and the
 probability of improvement of the DQN hybrid over each classical avoider; the rules of
-data/training_seeds/claim4_rule.md, written before the runs.
+data/training_seeds/claim4_rule.md, written before the runs (`ten_seed_verdict`, declared here as the claim
+`convergence-ten-seeds` of `rivernav.study.claims`, beside the estimators it reads). STABLE_SUCCESS is the
+three-seed rule's threshold (`rivernav.study.claims.convergence_verdict`).
 
 Scores are a (runs x tasks) matrix, as rliable takes them; here one task (the held-out episodes of the paper
 world) and one run per training seed. The point estimates are rliable's own (`rliable.metrics.aggregate_iqm`,
@@ -23,12 +25,12 @@ import pandas as pd
 from rliable import metrics
 
 from rivernav.errors import RivernavError
+from rivernav.study.claims import STABLE_SUCCESS, claim  # the IQM's lower end must reach the three-seed rule's
 
 BOOTSTRAP_SEED = 23  # our choice (the issue's number), fixed so every interval reproduces to the last digit
 BOOTSTRAP_REPS = 50_000  # rliable's default for get_interval_estimates
 CONFIDENCE = 0.95  # rliable's default interval size
 SEED_RULE_RUNS = 10  # training seeds the ten-seed rule needs (issue 23 item 4)
-STABLE_SUCCESS = 0.8  # held-out success the IQM's lower end must reach: the three-seed rule's threshold
 PROFILE_SHARE = 0.9  # share of seeds at or above STABLE_SUCCESS (9 of 10) for "reproduced"
 PROFILE_TAUS = np.round(np.linspace(0.0, 1.0, 101), 2)  # the performance profile's thresholds
 
@@ -99,6 +101,8 @@ def improvement(scores_x: np.ndarray, scores_y: np.ndarray, seed: int = BOOTSTRA
 
 
 # ----- the verdicts of data/training_seeds/claim4_rule.md ------------------------------------------
+@claim("convergence-ten-seeds", "the IQM of the DQN's held-out success over ten training seeds, its stratified-"
+       "bootstrap interval and the share of seeds at STABLE_SUCCESS (rliable)", paper_id="convergence")
 def ten_seed_verdict(table_matches: bool, held_out: pd.Series, seed: int = BOOTSTRAP_SEED) -> tuple[str, str]:
     """(verdict, reason) of claim 4 over ten seeds: reproduced if the IQM's 95 % interval lies at or above
     STABLE_SUCCESS and at least PROFILE_SHARE of the seeds reach it; partly if the IQM itself does; else not

@@ -25,11 +25,11 @@ def _workers(text: str) -> int:
 
 
 def add_sweep(sub) -> None:
-    from rivernav.sweeps.named import SWEEPS
+    from rivernav.study.named_sweeps import SWEEPS
 
     p = sub.add_parser("sweep", help="run a named sweep of navigation conditions on Dask (cells cached, resumable)",
                        description=run_sweep_command.__doc__)
-    p.add_argument("name", choices=sorted(SWEEPS), help="the sweep (rivernav.sweeps.SWEEPS)")
+    p.add_argument("name", choices=sorted(SWEEPS), help="the sweep (rivernav.study.named_sweeps.SWEEPS)")
     p.add_argument("--out", help="folder of the cached cells and the table (default: build/sweeps/NAME)")
     p.add_argument("--scheduler", help="tcp://HOST:PORT of a running Dask scheduler (default: a local cluster)")
     p.add_argument("--workers", type=_workers, default=2, help="local worker processes (default: 2)")
@@ -40,10 +40,10 @@ def add_sweep(sub) -> None:
 def run_sweep_command(args) -> int:
     """Run a named sweep: each cell's episodes as Dask tasks, finished cells cached in --out so a rerun
     resumes, then print the success rates per cell and write the episodes to OUT/NAME.csv."""
-    from rivernav.experiments import success_rates
     from rivernav.resources import output_root
-    from rivernav.sweeps.episodes import run_sweep
-    from rivernav.sweeps.named import sweep
+    from rivernav.study.compare import success_rates
+    from rivernav.study.episode_sweeps import run_sweep
+    from rivernav.study.named_sweeps import sweep
 
     spec = sweep(args.name)
     out = Path(args.out) if args.out else output_root() / "build" / "sweeps" / spec.name

@@ -21,8 +21,8 @@ from rivernav.dqn.agent import DQNAgent
 from rivernav.dqn.evaluation import evaluate, evaluation_seeds, summarize
 from rivernav.dqn.training import train
 from rivernav.errors import RivernavError
-from rivernav.profiles import profile, training_out_path
 from rivernav.resources import output_root
+from rivernav.study.profiles import profile, training_out_path
 
 
 def outputs(out: Path, resume_dir: Path | None = None) -> dict[str, Path]:

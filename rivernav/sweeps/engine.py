@@ -278,32 +278,60 @@ def run_task(task: TaskFunction, condition: dict, seeds: tuple[int, ...]) -> dic
     return {"version": worker_version(), "rows": task(dict(condition), tuple(seeds))}
 
 
+@dataclass(frozen=True)
+class RunOptions:
+    """Where and how `run_cells` runs the tasks; none of it enters a cell's key or changes a row.
+
+    scheduler: "tcp://HOST:PORT" of a Dask scheduler (None: a `LocalCluster` of `n_workers` processes);
+    client: an existing `distributed.Client` (then neither is used); overwrite: replace a cached cell that
+    holds a different result; retries: reruns of a task that raised (a dead worker's tasks are rerun by the
+    scheduler anyway)."""
+
+    scheduler: str | None = None
+    n_workers: int = 2
+    client: object = None
+    progress: bool = True
+    overwrite: bool = False
+    retries: int = 2
+
+
 def run_cells(task: TaskFunction, task_id: dict, cells: Sequence[Cell], folder: str | os.PathLike, *,
-              per_task: int = 5, scheduler: str | None = None, n_workers: int = 2, client=None,
-              progress: bool = True, overwrite: bool = False, retries: int = 2,
-              desc: str = "sweep") -> list[list[dict]]:
-    """Every cell's rows, in cell order: from the folder's cache, the rest computed as Dask tasks.
+              per_task: int = 5, desc: str = "sweep", how: RunOptions = RunOptions()) -> list[list[dict]]:
+    """Every cell's rows, in cell order: from the folder's cache, the rest computed as Dask tasks of at most
+    `per_task` seeds (`desc` labels the progress bar).
 
     task_id: JSON-able identity of `task` and its fixed inputs (name, agent checksum, ...): part of each key.
-    client: an existing `distributed.Client` (else `connect(scheduler, n_workers)` makes one, only if
-    some cell is not cached yet). On a given scheduler or client every task's kit version must be the
-    client's (the key names the client's code); a local cluster runs this checkout.
-    retries: reruns of a task that raised (a dead worker's tasks are rerun by the scheduler anyway).
-    A task that still fails raises here; finished cells stay saved.
+    `how.client` is used if given, else `connect(how.scheduler, how.n_workers)` makes one, only if some cell
+    is not cached yet. On a given scheduler or client every task's kit version must be the client's (the key
+    names the client's code); a local cluster runs this checkout. A task that still fails after `how.retries`
+    raises here; finished cells stay saved.
     """
     if not is_count(per_task, least=1):
         raise RivernavError(f"per_task (seeds per task) must be a whole number >= 1, got {per_task!r}")
-    check_scheduler(scheduler)
-    cache, version = CellCache(folder, overwrite), kit_version()
+    check_scheduler(how.scheduler)
+    cache, version = CellCache(folder, how.overwrite), kit_version()
     records = [cell_record(task_id, cell, version) for cell in cells]
     results = [cache.load(record) for record in records]
     todo = [i for i, rows in enumerate(results) if rows is None]
     if not todo:
         return results
-    remote = client is not None or scheduler is not None  # a local cluster runs this very checkout
-    with _client(client, scheduler, n_workers) as cl:
-        _compute(cl, task, cells, records, todo, results, cache, per_task, progress, retries, desc, remote)
+    remote = how.client is not None or how.scheduler is not None  # a local cluster runs this very checkout
+    pending = _Pending(task, cells, records, cache, per_task, desc)
+    with _client(how.client, how.scheduler, how.n_workers) as cl:
+        _compute(cl, pending, todo, results, how, remote)
     return results
+
+
+@dataclass(frozen=True)
+class _Pending:
+    """What `_compute` computes the cells with: the task, every cell with its record, the cache."""
+
+    task: TaskFunction
+    cells: Sequence[Cell]
+    records: list[dict]
+    cache: CellCache
+    per_task: int
+    desc: str
 
 
 @contextmanager
@@ -315,22 +343,23 @@ def _client(client, scheduler, n_workers):
             yield own
 
 
-def _compute(client, task, cells, records, todo, results, cache, per_task, progress, retries, desc, remote) -> None:
+def _compute(client, pending: _Pending, todo: list[int], results: list, how: RunOptions, remote: bool) -> None:
     """Submit the tasks of the cells in `todo`, save each cell as its last task returns, fill `results`.
 
     `remote`: the workers may run another checkout, so each task's kit version must match the client's.
     """
     from distributed import as_completed
 
+    cells, records, desc = pending.cells, pending.records, pending.desc
     futures, parts, bound = {}, {}, []
     for i in todo:
-        chunks = cells[i].chunks(per_task)
+        chunks = cells[i].chunks(pending.per_task)
         parts[i] = [None] * len(chunks)
         for j, seeds in enumerate(chunks):
-            future = client.submit(run_task, task, cells[i].condition, seeds, pure=False, retries=retries)
+            future = client.submit(run_task, pending.task, cells[i].condition, seeds, pure=False, retries=how.retries)
             futures[future] = (i, j)
     try:
-        with tqdm(total=len(futures), desc=desc, unit="task", disable=not progress) as bar:
+        with tqdm(total=len(futures), desc=desc, unit="task", disable=not how.progress) as bar:
             for future in as_completed(futures):
                 i, j = futures[future]
                 out = future.result()
@@ -344,7 +373,7 @@ def _compute(client, task, cells, records, todo, results, cache, per_task, progr
                     if any(row.get(CAP_BOUND) for row in rows):
                         bound.append(i)
                     else:
-                        cache.save(records[i], results[i])
+                        pending.cache.save(records[i], results[i])
                 bar.update()
     finally:
         client.cancel([f for f in futures if not f.done()])

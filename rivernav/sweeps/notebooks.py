@@ -12,13 +12,14 @@ import hashlib
 import os
 import re
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
 from functools import partial
 from pathlib import Path
 
 import pandas as pd
 
 from rivernav.errors import RivernavError
-from rivernav.sweeps.engine import Cell, canonical, run_cells
+from rivernav.sweeps.engine import Cell, RunOptions, canonical, run_cells
 
 KERNEL = "rivernav"  # the kit's Jupyter kernel, as `make reproduce` runs notebooks
 
@@ -40,14 +41,16 @@ def notebook_task(condition: dict, seeds: tuple[int, ...], source: str, kernel: 
 
 def run_notebook_sweep(notebook: str | os.PathLike, parameter: str, values: list, folder: str | os.PathLike, *,
                        fixed: dict | None = None, cwd: str | None = "notebooks", kernel: str = KERNEL,
-                       scheduler: str | None = None, n_workers: int = 2, client=None, progress: bool = True,
-                       overwrite: bool = False) -> pd.DataFrame:
+                       how: RunOptions | None = None) -> pd.DataFrame:
     """Run `notebook` once per value of `parameter` (with the `fixed` parameters too) on the sweep engine.
 
     cwd: the working directory of each run, relative to the kit (the notebooks' own folder by default).
+    how: where the runs go (`RunOptions`: a local cluster, a scheduler or a client; `overwrite` also lets an
+    executed notebook replace a file of other content; default: a local cluster); its `retries` are not used.
     Returns one row per value: the value and the executed notebook's path. A notebook that fails raises
     papermill's error (no retries: it would fail again); the values finished before stay cached.
     """
+    how = how or RunOptions()
     path = Path(notebook)
     if not path.is_file():
         raise RivernavError(f"notebook {path} not found")
@@ -60,13 +63,12 @@ def run_notebook_sweep(notebook: str | os.PathLike, parameter: str, values: list
     task_id = {"kind": "notebook", "name": path.name, "sha256": hashlib.sha256(source.encode()).hexdigest()[:16],
                "kernel": kernel, "cwd": cwd}
     results = run_cells(partial(notebook_task, source=source, kernel=kernel, cwd=cwd), task_id, cells, folder,
-                        per_task=1, scheduler=scheduler, n_workers=n_workers, client=client, progress=progress,
-                        overwrite=overwrite, retries=0, desc=path.stem)
+                        per_task=1, desc=path.stem, how=replace(how, retries=0))
     rows = []
     for value, (row,) in zip(values, results):
         shown = re.sub(r"[^\w.+-]", "_", str(value))  # a value as a file name
         out = Path(folder) / f"{path.stem}_{parameter}={shown}.ipynb"
-        _write_new(out, row["notebook"], overwrite)
+        _write_new(out, row["notebook"], how.overwrite)
         rows.append({parameter: value, "notebook": str(out)})
     return pd.DataFrame(rows)
 

@@ -1,7 +1,7 @@
 """Notebook 08's side-by-side: one episode where the hybrid and its two halves end differently.
 
 `find_contrast(navs, grid, seeds)` sails the seeds in order, each with one first plan shared by every
-navigator (as `rivernav.experiments` does), and returns the first whose navigators end in as many
+navigator (as `rivernav.study.navigation_runs` does), and returns the first whose navigators end in as many
 different outcomes as there are navigators (three: hybrid, planner-only, DQN-only); if no seed of the
 list does, the seed with the most different outcomes (the first of them). The search is deterministic:
 same seeds, same agent, same answer. `draw_contrast` puts the three tracks side by side on one scene and
@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from rivernav.errors import RivernavError
-from rivernav.experiments import episode_routes
 from rivernav.plotting import draw_episode, draw_path, zoom_to
+from rivernav.study.navigation_runs import episode_routes
 
 # Our choice: seeds sailed at most (three episodes and a plan each, ~2-10 s on a loaded 2-core machine); the
 # ranked candidates put seeds that parted ways in the shipped sweep first, so the first try usually holds.
@@ -81,7 +81,8 @@ def find_contrast(navs: dict, grid, seeds, env=None, planner_budget: float | Non
     """The first of `seeds` where every navigator ends differently; else, of the first `tries` seeds sailed, the
     one with the most distinct outcomes (the earliest on a tie)."""
     if not navs:
-        raise RivernavError("find_contrast needs navigators to compare, e.g. rivernav.experiments.navigators(agent)")
+        raise RivernavError("find_contrast needs navigators to compare, e.g. "
+                            "rivernav.study.navigation_runs.navigators(agent)")
     best, searched = None, 0
     for seed in list(seeds)[:int(tries)]:
         searched += 1

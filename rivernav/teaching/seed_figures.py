@@ -1,4 +1,4 @@
-"""Teaching figures of claim 4 over training seeds (`rivernav.seed_stats`): they draw what `claim4_summary`
+"""Teaching figures of claim 4 over training seeds (`rivernav.study.seed_stats`): they draw what `claim4_summary`
 and `performance_profile` return and compute nothing of their own.
 
 - `draw_seed_iqm`: each seed's held-out success as a dot, the IQM as a bar with its 95 % bootstrap interval,
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rivernav.seed_stats import STABLE_SUCCESS
+from rivernav.study.claims import STABLE_SUCCESS
 
 
 def draw_seed_iqm(ax, summary: dict) -> None:

@@ -322,8 +322,8 @@ def noise_runs(agent, map_name: str, seeds, sigmas=STUDY_SIGMAS, navigator: str 
     level: the same start, goal, route and true traffic per seed, only the sensing differs (the noise has
     its own stream). `traffic`: the model the noise is added to (default: the paper's obstacles). One row
     per (sigma, episode): the `EpisodeRecord` summary."""
-    from rivernav.experiments import episode_routes
     from rivernav.navigation import make_navigator
+    from rivernav.study.navigation_runs import episode_routes
 
     seeds = [int(s) for s in seeds]
     if not seeds or not all(is_count(s) for s in seeds):
@@ -344,7 +344,7 @@ def noise_runs(agent, map_name: str, seeds, sigmas=STUDY_SIGMAS, navigator: str 
 def noise_summary(runs: pd.DataFrame) -> pd.DataFrame:
     """Per sigma: episodes, success with its 95 % Wilson interval, failures by kind, mean replans and the
     median of the episodes' closest true approach to another vessel (m)."""
-    from rivernav.experiments import success_rates
+    from rivernav.study.compare import success_rates
 
     table = success_rates(runs, ["sigma"])
     extra = runs.groupby("sigma", sort=False).agg(replans=("replans", "mean"),

@@ -41,7 +41,7 @@ def test_html_report_embeds_every_image(executed_dir, tmp_path):
     """The report's HTML pages (reproduce.export_html) carry the executed notebooks' images inline."""
     import shutil
 
-    from rivernav.reproduce import export_html
+    from rivernav.study.reproduce import export_html
 
     name = "00_quickstart.ipynb"
     (tmp_path / "notebooks").mkdir()
