@@ -4,10 +4,11 @@ Each fingerprint is the SHA-256 of one family of results, computed with counted 
 run on the same machine gives the same digests whatever the load:
 
 - `planner/<key>/<map>`: every registered planner's two routes (down- and upstream) on a map, seed 0, with
-  the quick profile's work budget, as the planner comparison plans them (`experiments.planner_job`);
+  the quick profile's work budget, as the planner comparison plans them
+  (`rivernav.study.planner_runs.planner_job`);
 - `episode/<navigator>/<regime>`: every registered navigator's episode summaries on two seeds, as a sweep
-  task sails them (`sweeps.episodes.episode_task`), in the paper's traffic, dense traffic, noisy sensing
-  with the tracker, fairway traffic and on the Nomoto and MMG dynamics;
+  task sails them (`rivernav.study.episode_sweeps.episode_task`), in the paper's traffic, dense traffic, noisy
+  sensing with the tracker, fairway traffic and on the Nomoto and MMG dynamics;
 - `colregs/<navigator>`: the COLREG evaluation's episode rows and the independent checker's verdicts on
   four tuning encounters;
 - `dqn/<learner>`: the weights after a short training run of each learner.

@@ -1,8 +1,9 @@
 """parallel_capacity: the 1-vs-2-thread ratio of a perfectly parallel loop.
 
-The ratio of the real loop is two wall-clock times on a machine shared with other jobs, so a bound on it can
-only be a sanity bound (see the first test). What the function computes is checked with jobs whose
-parallelism is known whatever the load (they wait rather than compute) and with a scripted clock.
+The ratio of the real loop is two wall-clock times on a machine shared with other jobs, so no bound on it
+tells a right ratio from a wrong one; the first test checks instead what the function makes of the real
+loop's clock reads. What it computes is checked with jobs whose parallelism is known whatever the load
+(they wait rather than compute) and with a scripted clock.
 """
 
 import threading
@@ -16,11 +17,21 @@ from rivernav.scheduler import parallel_capacity
 WAIT_S = 0.1  # our choice: long beside a thread's start-up and wake-up delays (~1 ms), short for a test
 
 
-def test_the_real_loop_gives_a_ratio_the_machine_can_give():
-    # ~2 when two cores are free and ~1 when one is; below 1 when other jobs take the cores between the serial
-    # and the threaded leg, above 2 when they leave: only a sanity bound holds on a shared machine.
-    ratio = parallel_capacity(reps=1)
-    assert 0.3 < ratio < 2.6
+def test_the_real_loop_is_timed_serial_over_threaded_from_its_own_clock_reads():
+    # The real loop's ratio depends on the load, so no band on it can fail only when the code is wrong. What
+    # the code does with it can: the default job runs once per leg timing, and the ratio is exactly the serial
+    # leg over the threaded one, read from the clock it is given (here the real clock, recorded).
+    reads = []
+
+    def clock():
+        reads.append(time.perf_counter())
+        return reads[-1]
+
+    ratio = parallel_capacity(reps=1, clock=clock)
+    assert len(reads) == 4  # serial start, serial end, threaded start, threaded end
+    serial, threaded = reads[1] - reads[0], reads[3] - reads[2]
+    assert serial > 0 and threaded > 0
+    assert ratio == serial / threaded
 
 
 def test_the_ratio_is_the_median_of_serial_over_threaded_time():
