@@ -1,11 +1,13 @@
 """Claim 1 over many routes: MEO-BIT*'s energy against BIT*'s shortest route, per start-goal pair, on the engine.
 
 A cell is one map and one mean current; its seeds are start-goal pairs, drawn as the environment draws
-an episode's start and goal (`rivernav.study.navigation_runs.episode_routes`, the DQN's evaluation seeds: a few km
-apart on one water body), the same pairs at every current of a map. Per pair, MEO-BIT* minimises
+an episode's start and goal (`rivernav.study.navigation_runs.episode_routes`, the DQN's evaluation seeds: a
+few km apart on one water body), the same pairs at every current of a map. Per pair, MEO-BIT* minimises
 `EnergyCost` and BIT* (the same algorithm) minimises length, both seeded by the pair and given the same
 counted work (`batches`); both routes are scored with the same `EnergyCost`. The saving is
-1 - E(MEO-BIT*) / E(BIT*), in %: paired, so the route's own length and the current cancel out.
+1 - E(MEO-BIT*) / E(BIT*), in %: paired, so the route's own length and the current cancel out. The named
+energy sweeps are `rivernav.study.named_sweeps.ENERGY_SWEEPS`; `saving_summary` reads a table by the sign
+test (`rivernav.stats.sign_test`) for claim 1's rule (`rivernav.study.claims.energy_verdict`).
 """
 
 from __future__ import annotations

@@ -19,6 +19,9 @@ planner with and without the hybrid's shield, in the paper's regime and `dense f
 on each rung of the dynamics ladder (kinematic, Nomoto, MMG), 20 episodes per cell (600 episodes, ~40 CPU
 minutes here): it resolves only large differences (about 27 points near 90 % success, 40 near 70 %; rule and
 reading in data/sweeps/comparison.rule.md).
+
+`ENERGY_SWEEPS`: claim 1's start-goal pairs (`rivernav.study.energy_sweeps`): "energy" (2 maps x 3 currents x
+20 pairs) and "energy-quick" (2 pairs each, fewer batches), the CI size of the same notebook cells.
 """
 
 from __future__ import annotations
