@@ -4,10 +4,11 @@ Each fingerprint is the SHA-256 of one family of results, computed with counted 
 run on the same machine gives the same digests whatever the load:
 
 - `planner/<key>/<map>`: every registered planner's two routes (down- and upstream) on a map, seed 0, with
-  the quick profile's work budget, as the planner comparison plans them (`experiments.planner_job`);
+  the quick profile's work budget, as the planner comparison plans them
+  (`rivernav.study.planner_runs.planner_job`);
 - `episode/<navigator>/<regime>`: every registered navigator's episode summaries on two seeds, as a sweep
-  task sails them (`sweeps.episodes.episode_task`), in the paper's traffic, dense traffic, noisy sensing
-  with the tracker, fairway traffic and on the Nomoto and MMG dynamics;
+  task sails them (`rivernav.study.episode_sweeps.episode_task`), in the paper's traffic, dense traffic, noisy
+  sensing with the tracker, fairway traffic and on the Nomoto and MMG dynamics;
 - `colregs/<navigator>`: the COLREG evaluation's episode rows and the independent checker's verdicts on
   four tuning encounters;
 - `dqn/<learner>`: the weights after a short training run of each learner.
@@ -54,8 +55,8 @@ def digest(value) -> str:
 
 
 def planner_prints() -> dict[str, str]:
-    from rivernav.experiments import planner_job, planner_jobs
     from rivernav.planning.registry import PLANNERS
+    from rivernav.study.planner_runs import planner_job, planner_jobs
 
     out = {}
     for job in planner_jobs("quick"):
@@ -69,7 +70,7 @@ def planner_prints() -> dict[str, str]:
 
 def episode_prints(agent: str) -> dict[str, str]:
     from rivernav.navigation import NAVIGATORS
-    from rivernav.sweeps.episodes import episode_task
+    from rivernav.study.episode_sweeps import episode_task
 
     out = {}
     for key in NAVIGATORS:
@@ -83,7 +84,7 @@ def colregs_prints() -> dict[str, str]:
     from rivernav.colregs_runs.evaluation import evaluation_navigators, run_episode
     from rivernav.dqn.agent import DQNAgent
     from rivernav.encounters.sets import load_set
-    from rivernav.profiles import shipped_agent_path
+    from rivernav.study.profiles import shipped_agent_path
 
     agent = DQNAgent.load(shipped_agent_path())
     specs = load_set("tuning")[::50][:ENCOUNTERS]
@@ -113,7 +114,7 @@ def dqn_prints() -> dict[str, str]:
 
 
 def compute(only: str = "") -> dict[str, str]:
-    from rivernav.profiles import shipped_agent_path
+    from rivernav.study.profiles import shipped_agent_path
 
     families = {"planner": planner_prints, "episode": lambda: episode_prints(str(shipped_agent_path())),
                 "colregs": colregs_prints, "dqn": dqn_prints}

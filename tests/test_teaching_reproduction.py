@@ -3,7 +3,7 @@
 import pandas as pd
 import pytest
 
-from rivernav.sweeps.compare import episodes_per_arm, paired_episodes
+from rivernav.stats import episodes_per_arm, paired_episodes
 from rivernav.teaching import reproduction as rep
 
 # hybrid and planner-only on 40 shared seeds per regime: in "open" the hybrid alone succeeds on 10 seeds and

@@ -1,6 +1,6 @@
 """Notebook 09's reading of claim 3's sweeps: which table judges, the paired look, and the pieces of its prose.
 
-The verdicts themselves are `rivernav.sweeps.claims`'; this module only picks the tables the notebook shows
+The verdicts themselves are `rivernav.study.claims`'; this module only picks the tables the notebook shows
 (this run's, or the shipped one), lays the paired look beside the two-proportion figures, and writes the
 lists its sentences name (`rivernav.teaching.prose.say` renders the sentences).
 """
@@ -12,8 +12,9 @@ import math
 import pandas as pd
 
 from rivernav.errors import RivernavError
-from rivernav.sweeps.claims import compare_against, load_shipped, paired_against
-from rivernav.sweeps.compare import episodes_per_arm, paired_episodes
+from rivernav.study.compare import compare_against, paired_against
+from rivernav.study.shipped import load_shipped
+from rivernav.stats import episodes_per_arm, paired_episodes
 from rivernav.teaching.prose import spread
 
 FULL_SWEEP = "claims"  # the sweep claim 3 is judged on at every profile (the larger ones decide where they hold)
