@@ -25,7 +25,7 @@ def navigators(env, hybrid: bool, only=None) -> dict:
     from rivernav.hybrid import HybridNavigator
 
     navs = {"VO": velocity_obstacle_navigator(None, env=env), "SB-MPC": sbmpc_navigator(None, env=env),
-            "planner-only": HybridNavigator(WaypointFollower(env.config.heading_step), env=env)}
+            "planner-only": HybridNavigator(WaypointFollower(env.config.world.heading_step_rad), env=env)}
     if hybrid:
         from rivernav.dqn import DQNAgent
         from rivernav.profiles import shipped_agent_path

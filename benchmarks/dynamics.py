@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from rivernav.env import EnvConfig, RiverEnv, manoeuvres, mmg
+from rivernav.env import EnvConfig, RiverEnv, WorldConfig, manoeuvres, mmg
 from rivernav.env.dynamics import DYNAMICS, MMGShip, make_dynamics
 from rivernav.env.policies import WaypointFollower
 
@@ -60,8 +60,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
-    envs = {name: RiverEnv(EnvConfig(map_name=args.map, dynamics=name)) for name in DYNAMICS}
-    policy = WaypointFollower(envs["kinematic"].config.heading_step)
+    envs = {name: RiverEnv(EnvConfig(world=WorldConfig(map_name=args.map, dynamics=name))) for name in DYNAMICS}
+    policy = WaypointFollower(envs["kinematic"].config.world.heading_step_rad)
     seeds = range(args.seeds)
     for seed in seeds:  # plan every route once (shared memo) and warm every rung up
         for env in envs.values():

@@ -15,7 +15,7 @@ import time
 import numpy as np
 import torch
 
-from rivernav.env import EnvConfig, RiverEnv
+from rivernav.env import EnvConfig, RiverEnv, WorldConfig
 from rivernav.env.policies import WaypointFollower
 
 
@@ -47,8 +47,8 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=400, help="env steps (and gradient steps) per round")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    env = RiverEnv(EnvConfig(map_name=args.map))
-    policy = WaypointFollower(env.config.heading_step)
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name=args.map)))
+    policy = WaypointFollower(env.config.world.heading_step_rad)
     grad = gradient_step_timer()
     obs, _ = env.reset(seed=0)
     seed = 1

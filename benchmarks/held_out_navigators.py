@@ -42,7 +42,7 @@ def _world(cache: Path, episodes: int):
     if plans_file.is_file():
         plans = pickle.loads(plans_file.read_bytes())
     else:
-        planner = HybridNavigator(WaypointFollower(env.config.heading_step), env=env)
+        planner = HybridNavigator(WaypointFollower(env.config.world.heading_step_rad), env=env)
         plans = {seed: planner.plan(grid, start, goal, seed=seed) for seed, start, goal in routes}
         plans_file.write_bytes(pickle.dumps(plans))
     return env, grid, routes, plans

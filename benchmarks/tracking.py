@@ -7,8 +7,7 @@
 
 Every Imazu case (`rivernav.colregs_runs.imazu.run_imazu`, the 22 of `rivernav.scenarios`) is sailed by the
 shipped agent (`data/checkpoints/dqn_achao.pt`) inside the plain hybrid (`HybridNavigator.from_agent`) or the
-rule-aware one, with the paper's traffic model sensed through noise (`TrafficModel(kind="paper",
-observation_noise=sigma)`), once with the raw samples (tracking off, today's behaviour) and once through the
+rule-aware one, with the paper's traffic model sensed through noise (`SensingConfig(observation_noise=sigma)`), once with the raw samples (tracking off, today's behaviour) and once through the
 target tracker (`tracking=True`, `rivernav.env.tracking`). The episode seed fixes the noise draws (the
 sensing stream is jumped from it), so tracking off and on see the same noise, case by case and seed by seed;
 seeds 0 .. --seeds - 1 give several noise draws per case. sigma 0 runs once per mode as a check (the tracker
@@ -42,12 +41,11 @@ def navigator(kind: str, sigma: float, tracking: bool):
     from rivernav.colregs_runs.imazu import imazu_env
     from rivernav.colregs_runs.navigation import rule_aware_navigator
     from rivernav.dqn.agent import DQNAgent
-    from rivernav.env import EnvConfig
-    from rivernav.env.traffic import TrafficModel
+    from rivernav.env import EnvConfig, SensingConfig
     from rivernav.hybrid import HybridNavigator
     from rivernav.profiles import shipped_agent_path
 
-    env = imazu_env(EnvConfig(traffic=TrafficModel(kind="paper", observation_noise=sigma, tracking=tracking)))
+    env = imazu_env(EnvConfig(sensing=SensingConfig(observation_noise=sigma, tracking=tracking)))
     agent = DQNAgent.load(shipped_agent_path(), env=env)
     if kind == "rule-aware":
         return rule_aware_navigator(agent, env=env)
@@ -114,13 +112,12 @@ ACHAO_SEEDS = range(2000, 2030)  # the seeds of benchmarks/results/sensing_noise
 def achao(out: Path) -> pd.DataFrame:
     """`noise_runs` on Achao at every sigma, tracking off and on (cached in `out`, a CSV)."""
     from rivernav.dqn.agent import DQNAgent
-    from rivernav.env.traffic import TrafficModel
     from rivernav.profiles import shipped_agent_path
     from rivernav.teaching.traffic_figures import noise_runs
 
     if not out.is_file():
         agent = DQNAgent.load(shipped_agent_path())
-        runs = [noise_runs(agent, "achao", ACHAO_SEEDS, sigmas, traffic=TrafficModel(kind="paper", tracking=t))
+        runs = [noise_runs(agent, "achao", ACHAO_SEEDS, sigmas, tracking=t)
                 .assign(tracking=t) for t, sigmas in ((False, SIGMAS), (True, SIGMAS[1:]))]  # on = off at sigma 0
         out.parent.mkdir(parents=True, exist_ok=True)
         pd.concat(runs, ignore_index=True).to_csv(out, index=False)

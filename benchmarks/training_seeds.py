@@ -75,7 +75,7 @@ def second_opinion(full: Path, episodes: int, env_overrides: dict) -> dict:
     picks = {"periodic_best": int(evaluations.loc[evaluations["success_rate"].idxmax(), "step"]),
              "finalist": int(loop["best_step"])}
     weights = {c["step"]: c["weights"] for c in loop["candidates"]}
-    env = RiverEnv(EnvConfig(**env_overrides))
+    env = RiverEnv(EnvConfig.from_settings(env_overrides))
     agent = DQNAgent.load(full, env=env)
     seeds = [SECOND_OPINION_BASE + i for i in range(episodes)]
     result = {"seeds": f"{seeds[0]}..{seeds[-1]}"}
@@ -122,7 +122,7 @@ def main() -> None:
             if args.extend_to and full is not None:
                 config = config.replace(total_steps=args.extend_to)
                 full = Path(shutil.copy(full, args.checkpoints / f"seed_{seed}.{args.extend_to}.full.pt"))
-            summary = train_seed_run(lambda: RiverEnv(EnvConfig(**run.env)), config, seed, args.out,
+            summary = train_seed_run(lambda: RiverEnv(EnvConfig.from_settings(run.env)), config, seed, args.out,
                                      run.test_episodes, checkpoint_path=full, resume=bool(args.extend_to), **about)
         print(f"seed {seed}: held-out success {summary['held_out']['success_rate']:.2f} (best step "
               f"{summary['best_step']}), {summary['train_cpu_minutes']} CPU min of training", flush=True)

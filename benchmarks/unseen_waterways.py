@@ -96,7 +96,7 @@ def fix_task(condition: dict, seeds: tuple[int, ...], agent: str) -> list[dict]:
     from rivernav.sweeps.episodes import SingleThreadNavigator, split_settings
 
     _, env_config, nav_config = split_settings(condition)
-    env, grid = RiverEnv(env_config), load_map(env_config.map_name)
+    env, grid = RiverEnv(env_config), load_map(env_config.world.map_name)
     dqn = DQNAgent.load(ROOT / agent)
     after = SingleThreadNavigator.from_agent(dqn, env=env, config=nav_config)
     before = SingleThreadNavigator.from_agent(dqn, env=env, config=replace(nav_config, route_when_clear=False))

@@ -105,9 +105,9 @@ def dqn_dynamics_episodes(agent, episodes: int = 100) -> pd.DataFrame:
     (`RiverEnv()` defaults but for the dynamics) on each rung: one row per episode (`dynamics`, `seed`,
     `success`, `outcome`, `steps`)."""
     from rivernav.dqn import evaluate, evaluation_seeds
-    from rivernav.env import EnvConfig, RiverEnv
+    from rivernav.env import EnvConfig, RiverEnv, WorldConfig
 
-    parts = [evaluate(RiverEnv(EnvConfig(dynamics=rung)), agent, evaluation_seeds(episodes)).assign(dynamics=rung)
+    parts = [evaluate(RiverEnv(EnvConfig(world=WorldConfig(dynamics=rung))), agent, evaluation_seeds(episodes)).assign(dynamics=rung)
              for rung in RUNGS]
     return pd.concat(parts, ignore_index=True)[["dynamics", "seed", "success", "outcome", "steps"]]
 

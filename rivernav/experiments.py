@@ -186,7 +186,7 @@ def run_navigation_comparison(agent, profile_name="quick", scenarios=None, map_n
     routes = episode_routes(grid, evaluation_seeds(max(prof.episodes, prof.encounter_episodes)), env)
     navs = navigators(agent, planner_factory, env, names)
     count = {sc: prof.episodes if sc == "dense" else prof.encounter_episodes for sc in SCENARIOS}
-    other_speed = env.config.obstacle_speed_ratio * env.speed
+    other_speed = env.config.traffic.obstacle_speed_ratio * env.speed
     planner = next(iter(navs.values()))
     plans = {seed: planner.plan(grid, start, goal, seed=seed)  # work budget and seed: the same plans under any load
              for seed, start, goal in tqdm(routes, desc="global plans", disable=not progress)}

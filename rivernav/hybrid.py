@@ -191,7 +191,7 @@ class HybridNavigator:
             return cls(agent, env=env, config=cfg, **kw)  # the agent is a Policy: its greedy action
         vessel = VesselShield.for_env(env, cfg.vessel_stop, cfg.vessel_horizon) if cfg.vessel_stop > 0 else None
         watch = VesselShield.for_env(env, cfg.clear_cpa, cfg.vessel_horizon) if cfg.route_when_clear else None
-        fusion = RouteFusion(agent.q_values, env.config.heading_step, env.config.sensor_range, cfg.q_margin,
+        fusion = RouteFusion(agent.q_values, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m, cfg.q_margin,
                              cfg.land_stop, vessel, clear_watch=watch)
         return cls(fusion, env=env, config=cfg, **kw)
 
@@ -200,7 +200,7 @@ class HybridNavigator:
         """The planning objective on `grid`, with that map's current (the env may still hold another map)."""
         if not self.config.energy_cost:
             return LengthCost()
-        return shared_energy_cost(flow_for(grid, self.env.config.mean_current))
+        return shared_energy_cost(flow_for(grid, self.env.config.world.mean_current_m_s))
 
     def planner(self, seed: int = 0):
         """A fresh planner: `planner_factory()` if one was given (it picks its own seed), else MEO-BIT* with
@@ -223,7 +223,7 @@ class HybridNavigator:
         planner = self.planner(plan_seed(seed, attempt))
         budget = self.config.planner_budget if budget is None else budget
         batches = self.config.plan_batches if batches is None else batches
-        clearance = self.env.config.clearance
+        clearance = self.env.config.episode.clearance_m
         plan_grid = grid
         if extra_land is not None and extra_land.any():
             plan_grid = grid.with_extra_land(extra_land, name=f"{grid.name}+traffic")
@@ -249,13 +249,13 @@ class HybridNavigator:
         plan_seed(seed)  # a bad seed is refused before any work
         grid = load_map(grid)
         if route is None:
-            clearance = env.config.clearance  # the planner's: a clear message here rather than "no route"
+            clearance = env.config.episode.clearance_m  # the planner's: a clear message here rather than "no route"
             start = grid.validate_point(start, "start", clearance)
             goal = grid.validate_point(goal, "goal", clearance)
             route = self.plan(grid, start, goal, seed=seed)
         if route is None:
             raise RivernavError(f"no route from {tuple(start)} to {tuple(goal)} on {grid.name!r} at clearance "
-                                f"{env.config.clearance:g} m within the planning budget; raise "
+                                f"{env.config.episode.clearance_m:g} m within the planning budget; raise "
                                 f"NavigatorConfig.plan_batches or check that both points are on one water body")
         if callable(traffic):
             traffic = traffic(route)
@@ -306,13 +306,13 @@ class HybridNavigator:
         if not len(pred):
             return False
         ahead = env.route_ahead(self.config.lookahead, env.grid.resolution)
-        radius = self.config.block_margin * env.config.safe_radius
+        radius = self.config.block_margin * env.config.world.safe_radius_m
         d = np.hypot(*(pred[:, None, :] - ahead[None, :, :]).transpose(2, 0, 1))
         return bool((d < radius).any())
 
     def _traffic_discs(self, grid: GridMap) -> np.ndarray:
         """Cells within the block radius of any predicted obstacle position (land for one replan)."""
-        radius = self.config.block_margin * self.env.config.safe_radius
+        radius = self.config.block_margin * self.env.config.world.safe_radius_m
         mask = np.zeros(grid.shape, dtype=bool)
         cells = grid.world_to_cell(self._predicted_traffic())
         r = int(np.ceil(radius / grid.resolution))
@@ -480,8 +480,8 @@ class VesselShield:
     def for_env(cls, env: RiverEnv, stop_radii: float, horizon: float) -> VesselShield:
         """The shield for `env`'s vessel and sensors, unsafe under `stop_radii` x its safe radius."""
         cfg = env.config
-        return cls(env.speed, cfg.heading_step, cfg.sensor_range, env.velocity_scale,
-                   stop_radii * cfg.safe_radius, horizon)
+        return cls(env.speed, cfg.world.heading_step_rad, cfg.sensing.sensor_range_m, env.velocity_scale,
+                   stop_radii * cfg.world.safe_radius_m, horizon)
 
     def cpa(self, obs: np.ndarray) -> np.ndarray:
         """Metres: per action, the closest approach to any observed vessel within the horizon (inf: none seen)."""

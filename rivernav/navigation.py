@@ -96,7 +96,7 @@ def planner_only(agent, env, **settings) -> Navigator:
     from rivernav.env import WaypointFollower
     from rivernav.hybrid import HybridNavigator
 
-    return HybridNavigator(WaypointFollower(env.config.heading_step), env=env, **settings)
+    return HybridNavigator(WaypointFollower(env.config.world.heading_step_rad), env=env, **settings)
 
 
 def dqn_only(agent, env, **settings) -> Navigator:
@@ -154,7 +154,7 @@ def shielded_follower(env: RiverEnv, config: NavigatorConfig) -> RouteFusion:
     from rivernav.hybrid import RouteFusion, VesselShield
 
     vessel = VesselShield.for_env(env, config.vessel_stop, config.vessel_horizon) if config.vessel_stop > 0 else None
-    return RouteFusion(flat_q_values, env.config.heading_step, env.config.sensor_range, margin=0.0, land_stop=0.0,
+    return RouteFusion(flat_q_values, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m, margin=0.0, land_stop=0.0,
                        vessel=vessel)
 
 

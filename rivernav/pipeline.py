@@ -49,7 +49,7 @@ def training_outputs(name: str, out: str | None = None) -> dict[str, Path]:
 def make_env_factory(env_overrides: dict):
     from rivernav.env import EnvConfig, RiverEnv
 
-    return lambda: RiverEnv(EnvConfig(**env_overrides))
+    return lambda: RiverEnv(EnvConfig.from_settings(env_overrides))
 
 
 def check_outputs(files: dict[str, Path], resume: bool, overwrite: bool) -> None:
@@ -103,7 +103,7 @@ def evaluation_report(agent: DQNAgent, env, n_episodes: int, csv_path: Path | No
     from rivernav.env import RandomPolicy, WaypointFollower
 
     policies = {"dqn": agent, "random": RandomPolicy(env.action_space.n, seed=0),
-                "waypoint_follower": WaypointFollower(env.config.heading_step)}
+                "waypoint_follower": WaypointFollower(env.config.world.heading_step_rad)}
     seeds = evaluation_seeds(n_episodes)
     tables = {name: evaluate(env, policy, seeds).assign(policy=name) for name, policy in policies.items()}
     if csv_path is not None:

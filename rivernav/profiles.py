@@ -32,7 +32,7 @@ class TrainingRun:
 
     config: DQNConfig
     out: str  # the agent file: under data/ (shipped, rivernav.resources.kit_root) or build/ (output_root)
-    env: dict = field(default_factory=dict)  # EnvConfig overrides (none: the Achao map, 10 obstacles)
+    env: dict = field(default_factory=dict)  # flat env settings (EnvConfig.from_settings; none: Achao, 10 obstacles)
     seed: int = 0  # our choice: a fixed seed, so every `make train` here gives the same agent
     test_episodes: int = 100  # issue 5: success over 100 seeded evaluation episodes
 
@@ -86,7 +86,7 @@ PROFILES = {
     ),
 }
 # Beyond the paper (issue 12): the paper profile's run with one change, the COLREG compliance term on
-# (EnvConfig.colregs_reward, rivernav.colregs.reward): -1.0 per step that does not turn to starboard while a
+# (RewardConfig.colregs_breach, rivernav.colregs.reward): -1.0 per step that does not turn to starboard while a
 # head-on or crossing give-way vessel is on a collision risk, about the progress reward of one step (1.5), so
 # holding course into such a risk earns nothing. Traffic: the paper's own obstacles, so the reward term is the
 # only difference from dqn_achao.pt (same Table 1 config, steps, seed and world) and the COLREG evaluations

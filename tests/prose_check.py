@@ -26,14 +26,14 @@ RANGE = re.compile(r"(\d+(?:\.\d+)?)\s?[-–]\s?$")  # "90-" before "100 %": a r
 DECLARED = {
     "09_reproduction": {
         "1.5x": "claim 2's verdict threshold, fixed before the data (the rule in the markdown and the cell)",
-        "0.3x": "the paper's traffic speed, EnvConfig.obstacle_speed_ratio (the paper's obstacle model)",
+        "0.3x": "the paper's traffic speed, TrafficConfig.obstacle_speed_ratio (the paper's obstacle model)",
         "80 %": "the power of the resolvable-difference calculation, and claim 4's threshold (rules)",
         "95 %": "the confidence level of every interval (a convention)",
         "100 %": "the Wilson interval's teaching example (10 of 10 successes), not a result",
         "90 %": "a discussion question's hypothetical threshold",
     },
     "10_colregs": {
-        "1.2x": "the fairway traffic's top speed, TrafficModel.speed_range (0.3, 1.2) x own speed: a model constant",
+        "1.2x": "the fairway traffic's top speed, FairwayTraffic.speed_ratio_range (0.3, 1.2) x own speed: a model constant",
     },
 }
 

@@ -1,6 +1,5 @@
 """The classical avoiders' decisions on hand-made encounters (own ship heading north at 3 m/s on open water)."""
 
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,7 +13,7 @@ from rivernav.avoiders import (
 )
 from rivernav.avoiders.common import ActionSet, own_ship
 from rivernav.avoiders.velocity_obstacle import closest_approach_within
-from rivernav.env import EnvConfig, RiverEnv
+from rivernav.env import EnvConfig, RiverEnv, TrafficConfig
 from rivernav.errors import RivernavError
 from rivernav.hybrid import HybridNavigator
 from rivernav.scenarios import open_water
@@ -26,7 +25,7 @@ STRAIGHT, STARBOARD_30, PORT_30 = 2, 0, 4  # action indices: turns -30, -15, 0, 
 def encounter(positions=(), velocities=(), goal=(4000.0, 5000.0)):
     """(env, obs): own ship at OWN heading north along a straight route, the targets at `positions`
     (relative to own ship, m) with `velocities` (m/s), holding them."""
-    env = RiverEnv(replace(EnvConfig(), obstacle_noise=0.0))
+    env = RiverEnv(EnvConfig(traffic=TrafficConfig(obstacle_noise_m=0.0)))
     positions = np.asarray(positions, float).reshape(-1, 2) + OWN
     traffic = {"positions": positions, "velocities": np.asarray(velocities, float).reshape(-1, 2), "redraw": False}
     obs, _ = env.reset(seed=0, options={"map": open_water(), "path": [OWN, np.asarray(goal)], "traffic": traffic,

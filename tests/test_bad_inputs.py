@@ -94,7 +94,7 @@ def _agent(*args):
 def _env_config(**kw):
     from rivernav.env import EnvConfig
 
-    return EnvConfig(**kw)
+    return EnvConfig.from_settings(**kw)
 
 
 def _random_policy(**kw):

@@ -30,9 +30,9 @@ def canonical(number: int):
 
 def test_the_env_tracks_senses_with_noise_and_offers_speed_levels():
     env = evaluation_env(0.1)
-    assert env.config.speed_levels == EVALUATION_SPEED_LEVELS and env.action_space.n == 15
-    assert env.config.obstacle_noise == 0.0  # the encounter's traffic moves exactly as scripted
-    assert env.config.traffic.tracking and env.config.traffic.observation_noise == 0.1
+    assert env.config.world.speed_levels == EVALUATION_SPEED_LEVELS and env.action_space.n == 15
+    assert env.config.traffic.obstacle_noise_m == 0.0  # the encounter's traffic moves exactly as scripted
+    assert env.config.sensing.tracking and env.config.sensing.observation_noise == 0.1
 
 
 def test_a_head_on_is_sailed_and_graded_by_both_checkers(navigators):

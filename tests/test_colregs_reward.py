@@ -1,4 +1,4 @@
-"""The COLREG compliance reward term (rivernav.colregs.reward, EnvConfig.colregs_reward): a port turn or
+"""The COLREG compliance reward term (rivernav.colregs.reward, RewardConfig.colregs_breach): a port turn or
 holding course in a head-on or crossing give-way is penalised, a starboard turn is not, and the term is
 absent (the paper's reward unchanged) when it is off."""
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from rivernav.colregs.reward import breaches_duty, starboard_duty
-from rivernav.env import ACTION_TURNS, EnvConfig, RiverEnv
+from rivernav.env import ACTION_TURNS, EnvConfig, RewardConfig, RiverEnv, TrafficConfig, WorldConfig
 from rivernav.errors import RivernavError
 from rivernav.scenarios import open_water
 
@@ -42,7 +42,7 @@ def test_no_targets_no_duty():
 
 
 def head_on_env(colregs_reward: float) -> RiverEnv:
-    env = RiverEnv(EnvConfig(map_name=open_water(3000.0, 25.0), colregs_reward=colregs_reward, n_obstacles=0))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name=open_water(3000.0, 25.0)), traffic=TrafficConfig(n_obstacles=0), reward=RewardConfig(colregs_breach=colregs_reward)))
     env.reset(seed=0, options={"start": (500.0, 1500.0), "goal": (2500.0, 1500.0), "heading": 0.0,
                                "traffic": {"positions": [(900.0, 1500.0)], "velocities": [(-1.5, 0.0)],
                                            "redraw": False}})
@@ -68,4 +68,4 @@ def test_term_is_absent_when_off_and_rewards_are_otherwise_equal():
 @pytest.mark.parametrize("value", [0.5, float("nan")])
 def test_a_positive_or_nan_term_is_refused(value):
     with pytest.raises(RivernavError, match="colregs_reward"):
-        EnvConfig(colregs_reward=value)
+        EnvConfig(reward=RewardConfig(colregs_breach=value))

@@ -2,18 +2,11 @@ import numpy as np
 import pytest
 
 from rivernav.colregs import fairway_offsets
-from rivernav.env import EnvConfig, RiverEnv
+from rivernav.env import EnvConfig, RiverEnv, SensingConfig, TrafficConfig
+from rivernav.env.fairway import fairway_centreline
 from rivernav.env.sensing import Sensing
-from rivernav.env.traffic import (
-    FAIRWAY,
-    FERRY,
-    Traffic,
-    TrafficModel,
-    VesselTraffic,
-    fairway_centreline,
-    make_traffic,
-    observation_noise,
-)
+from rivernav.env.traffic import PaperTraffic, Traffic, traffic_model_from
+from rivernav.env.vessel_traffic import FAIRWAY, FERRY, FairwayTraffic, VesselTraffic
 from rivernav.errors import RivernavError
 from rivernav.maps import load_map
 from rivernav.scenarios import open_water
@@ -47,10 +40,10 @@ def test_centreline_runs_from_the_default_start_to_the_goal_on_water(achao):
 
 
 def test_fairway_vessels_keep_their_starboard_lane_at_their_own_speeds(achao):
-    model = TrafficModel(non_yielding_share=0.0)
+    model = FairwayTraffic(non_yielding_share=0.0)
     traffic, rng = spawned(achao, model)
     assert set(traffic.direction) == {-1.0, 1.0}  # both ways
-    lo, hi = model.speed_range
+    lo, hi = model.speed_ratio_range
     assert ((traffic.speed >= lo * 3.0) & (traffic.speed <= hi * 3.0)).all()
     track = [traffic.positions.copy()]
     for _ in range(120):
@@ -65,7 +58,7 @@ def test_fairway_vessels_keep_their_starboard_lane_at_their_own_speeds(achao):
 
 
 def test_ferries_cross_the_channel(achao):
-    traffic, rng = spawned(achao, TrafficModel(ferries=2))
+    traffic, rng = spawned(achao, FairwayTraffic(ferries=2))
     assert (traffic.mode[:2] == FERRY).all()
     ends = traffic.ferry_ends[0]
     width = np.hypot(*(ends[1] - ends[0]))
@@ -96,7 +89,7 @@ def test_a_give_way_vessel_alters_to_starboard_and_a_non_yielding_one_holds_on()
     own = (OPEN + [0.0, -900.0], np.array([0.0, 3.0]))
     rng = np.random.default_rng(0)
     for share, expected_turn in ((0.0, -30.0), (1.0, 0.0)):
-        model = TrafficModel(non_yielding_share=share)
+        model = FairwayTraffic(non_yielding_share=share)
         traffic = placed(model, OPEN + [-900.0, 0.0], [3.0, 0.0])
         traffic.yields[:] = share == 0.0
         own_now = (own[0] + own[1] * 200.0, own[1])  # 100 s before both reach OPEN: 424 m apart
@@ -107,7 +100,7 @@ def test_a_give_way_vessel_alters_to_starboard_and_a_non_yielding_one_holds_on()
 
 def test_a_stand_on_vessel_holds_its_course():
     # From our starboard side heading west: it sees us to port, so it stands on.
-    traffic = placed(TrafficModel(non_yielding_share=0.0), OPEN + [300.0, 0.0], [-3.0, 0.0])
+    traffic = placed(FairwayTraffic(non_yielding_share=0.0), OPEN + [300.0, 0.0], [-3.0, 0.0])
     traffic.step(5.0, np.random.default_rng(0), own=(OPEN + [0.0, -300.0], np.array([0.0, 3.0])))
     assert heading_deg(traffic.velocities[0]) == pytest.approx(180.0)
 
@@ -124,7 +117,8 @@ def test_observation_noise_is_sigma_of_the_observation_scale():
 
 
 def test_env_sails_among_fairway_traffic_with_noisy_sensing():
-    env = RiverEnv(EnvConfig(traffic=TrafficModel(ferries=2, observation_noise=0.3)))
+    env = RiverEnv(EnvConfig(traffic=TrafficConfig(model=FairwayTraffic(ferries=2)),
+                             sensing=SensingConfig(observation_noise=0.3)))
     assert isinstance(env.traffic, VesselTraffic)
     obs, _ = env.reset(seed=3)
     truth = env.traffic.positions.copy()
@@ -138,17 +132,18 @@ def test_env_sails_among_fairway_traffic_with_noisy_sensing():
     assert np.isfinite(obs).all()
 
 
-def test_make_traffic_paper_kind_reads_only_the_noise():
-    cfg = EnvConfig(traffic=TrafficModel(kind="paper", observation_noise=0.1))
-    traffic = make_traffic(load_map("achao"), cfg, 3.0)
-    assert type(traffic) is Traffic and observation_noise(cfg) == 0.1
+def test_flat_paper_traffic_with_noise_sets_the_model_and_the_sensing():
+    cfg = EnvConfig.from_settings(traffic={"kind": "paper", "observation_noise": 0.1})
+    traffic = cfg.traffic.model.build(load_map("achao"), cfg.traffic, 3.0, cfg.episode.clearance_m)
+    assert type(traffic) is Traffic and cfg.sensing.observation_noise == 0.1 and cfg == EnvConfig(
+        sensing=SensingConfig(observation_noise=0.1))
 
 
 def test_bad_model_is_one_clear_error():
-    with pytest.raises(RivernavError, match="kind"):
-        TrafficModel(kind="random")
-    with pytest.raises(RivernavError, match="speed_range"):
-        TrafficModel(speed_range=(1.2, 0.3))
+    with pytest.raises(RivernavError, match="unknown traffic kind 'random'; the traffic models are paper, fairway"):
+        traffic_model_from({"kind": "random"})
+    with pytest.raises(RivernavError, match="speed_ratio_range"):
+        FairwayTraffic(speed_ratio_range=(1.2, 0.3))
 
 
 def test_fairway_routes_run_along_the_centreline(achao):
@@ -182,8 +177,10 @@ def test_compliance_summary_pools_encounters_per_navigator():
 def test_a_traffic_model_read_back_as_a_dict_still_works():
     from dataclasses import asdict
 
-    cfg = EnvConfig(traffic=asdict(TrafficModel(ferries=1, observation_noise=0.1)))
-    traffic = make_traffic(load_map("achao"), cfg, 3.0)
-    assert isinstance(traffic, VesselTraffic) and traffic.model.ferries == 1 and observation_noise(cfg) == 0.1
-    with pytest.raises(RivernavError, match="TrafficModel"):
-        make_traffic(load_map("achao"), EnvConfig(traffic="fairway"), 3.0)
+    model = traffic_model_from({"kind": "fairway", **asdict(FairwayTraffic(ferries=1))})
+    cfg = EnvConfig(traffic=TrafficConfig(model=model))
+    traffic = cfg.traffic.model.build(load_map("achao"), cfg.traffic, 3.0, cfg.episode.clearance_m)
+    assert isinstance(traffic, VesselTraffic) and traffic.model == FairwayTraffic(ferries=1)
+    assert traffic_model_from(None) == PaperTraffic()
+    with pytest.raises(RivernavError, match="TrafficConfig.model must be a traffic model"):
+        TrafficConfig(model="fairway")

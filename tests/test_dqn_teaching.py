@@ -147,9 +147,9 @@ def test_widget_builds_headless(monkeypatch):
 
 
 def test_action_tracks_turn_as_the_actions_say_and_leave_the_env_alone():
-    from rivernav.env import EnvConfig, RiverEnv
+    from rivernav.env import EnvConfig, RiverEnv, TrafficConfig, WorldConfig
 
-    env = RiverEnv(EnvConfig(map_name="river_bend", n_obstacles=0))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend"), traffic=TrafficConfig(n_obstacles=0)))
     env.reset(seed=9)
     position, heading = env.position.copy(), env.heading
     tracks = dqn_figures.action_tracks(env, steps=3)

@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-from rivernav.env import EnvConfig, RiverEnv, dynamics, manoeuvres, mmg
+from rivernav.env import EnvConfig, RiverEnv, WorldConfig, dynamics, manoeuvres, mmg
 from rivernav.errors import RivernavError
 
 FINE_S = 0.05  # s, manoeuvre sub-step at 45.5 m (converged: advance within 0.05 % of a 0.02 s run)
@@ -154,7 +154,7 @@ def test_env_on_each_rung_turns_slower_than_kinematic_and_stop_coasts():
     leg = {"path": np.array([(1200.0, 500.0), (1200.0, 700.0)])}
     turned = {}
     for name in dynamics.DYNAMICS:
-        env = RiverEnv(EnvConfig(**still, dynamics=name))
+        env = RiverEnv(EnvConfig.from_settings(**still, dynamics=name))
         env.reset(options=leg)
         start_heading = env.heading
         env.step(env.action_for(2))
@@ -175,9 +175,9 @@ def test_env_on_each_rung_turns_slower_than_kinematic_and_stop_coasts():
 
 
 def test_env_episode_runs_on_each_rung_and_kinematic_is_built_without_a_model():
-    assert RiverEnv(EnvConfig(map_name="river_bend")).dynamics is None
+    assert RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend"))).dynamics is None
     for name in ("nomoto", "mmg"):
-        env = RiverEnv(EnvConfig(map_name="river_bend", dynamics=name))
+        env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", dynamics=name)))
         obs, _ = env.reset(seed=3)
         for _ in range(20):
             obs, reward, term, trunc, info = env.step(2)
@@ -189,5 +189,5 @@ def test_env_episode_runs_on_each_rung_and_kinematic_is_built_without_a_model():
 
 @pytest.mark.parametrize("bad", ["MMG", "fossen", "", None, 1])
 def test_bad_dynamics_refused(bad):
-    with pytest.raises(RivernavError, match="EnvConfig.dynamics"):
-        EnvConfig(dynamics=bad)
+    with pytest.raises(RivernavError, match="WorldConfig.dynamics"):
+        EnvConfig(world=WorldConfig(dynamics=bad))

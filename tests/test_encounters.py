@@ -10,7 +10,7 @@ from rivernav.colregs_runs.imazu import designed_encounters
 from rivernav.encounters import REAL_DCPA_M, EncounterSpec, TargetSpec, build, load_set, sets
 from rivernav.encounters import imazu_variants as iv
 from rivernav.encounters.maps import CHANNEL, MapSpec
-from rivernav.env import EnvConfig, RiverEnv
+from rivernav.env import EnvConfig, RiverEnv, WorldConfig
 from rivernav.env.scripted_traffic import Behaviour, ScriptedTraffic
 from rivernav.env.traffic import Traffic
 from rivernav.errors import RivernavError
@@ -19,7 +19,7 @@ from rivernav.scenarios import IMAZU_CASES, imazu_case, open_water
 
 def _env():
     """An env that starts on open water (no river current to solve for the default map)."""
-    return RiverEnv(EnvConfig(map_name=open_water()))
+    return RiverEnv(EnvConfig(world=WorldConfig(map_name=open_water())))
 
 
 @pytest.fixture(scope="module")

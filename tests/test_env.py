@@ -31,10 +31,13 @@ from rivernav.env import (
     TIMEOUT,
     VESSEL,
     EnvConfig,
+    EpisodeConfig,
     RandomPolicy,
     RewardConfig,
     RiverEnv,
+    TrafficConfig,
     WaypointFollower,
+    WorldConfig,
     run_episode,
 )
 from rivernav.env.collision import tracks_clear
@@ -45,8 +48,8 @@ from rivernav.errors import RivernavError
 from rivernav.flow import flow_for
 from rivernav.maps import GridMap, load_map
 
-SMALL = EnvConfig(map_name="river_bend")
-STILL = EnvConfig(map_name="river_bend", mean_current=0.0, n_obstacles=0)
+SMALL = EnvConfig(world=WorldConfig(map_name="river_bend"))
+STILL = EnvConfig(world=WorldConfig(map_name="river_bend", mean_current_m_s=0.0), traffic=TrafficConfig(n_obstacles=0))
 # A 200 m leg due north in mid-channel (radius 1300-1390 m); land lies 214 m east of its start.
 LEG = np.array([(1200.0, 500.0), (1200.0, 700.0)])
 
@@ -74,7 +77,7 @@ def test_check_env_passes():
 
 def test_registered_with_time_limit():
     env = gym.make(ENV_ID, config=SMALL)
-    assert env.spec.max_episode_steps == EnvConfig.max_episode_steps
+    assert env.spec.max_episode_steps == EpisodeConfig.max_episode_steps
     obs, info = env.reset(seed=3)
     assert obs.shape == (OBS_DIM,) and obs.dtype == np.float32
     assert set(info) >= {"is_success", "collision", "energy_used", "distance_to_goal", "path_deviation"}
@@ -116,11 +119,11 @@ def test_drawn_route_is_on_connected_water_and_traffic_keeps_away_from_start():
     for seed in range(5):
         env.reset(seed=seed)
         cfg = env.config
-        assert env.grid.connected(env.start[None], env.goal[None], cfg.clearance)[0]
-        assert np.hypot(*(env.goal - env.start)) >= min(cfg.route_distance[0], 0.3 * math.hypot(2000, 2000))
+        assert env.grid.connected(env.start[None], env.goal[None], cfg.episode.clearance_m)[0]
+        assert np.hypot(*(env.goal - env.start)) >= min(cfg.episode.route_distance_m[0], 0.3 * math.hypot(2000, 2000))
         assert env.grid.segments_free(env.guide.points[:-1], env.guide.points[1:], 0.0).all()
-        assert len(env.traffic.positions) == cfg.n_obstacles
-        assert (np.hypot(*(env.traffic.positions - env.start).T) >= cfg.traffic_min_distance).all()
+        assert len(env.traffic.positions) == cfg.traffic.n_obstacles
+        assert (np.hypot(*(env.traffic.positions - env.start).T) >= cfg.traffic.spawn_min_distance_m).all()
 
 
 def test_land_collision_terminates_with_penalty():
@@ -137,7 +140,7 @@ def test_land_collision_terminates_with_penalty():
 
 
 def test_vessel_collision_terminates_with_penalty():
-    env = RiverEnv(EnvConfig(map_name="river_bend", mean_current=0.0, n_obstacles=1, obstacle_noise=0.0))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", mean_current_m_s=0.0), traffic=TrafficConfig(n_obstacles=1, obstacle_noise_m=0.0)))
     env.reset(seed=0, options={"path": LEG})
     env.traffic.positions = np.array([[1200.0, 600.0]])
     env.traffic.velocities = np.zeros((1, 2))
@@ -164,7 +167,7 @@ def test_goal_gives_success_and_goal_reward():
         if term or trunc:
             break
     assert term and info["is_success"] and info["collision"] is None
-    assert info["distance_to_goal"] <= env.config.goal_radius
+    assert info["distance_to_goal"] <= env.config.episode.goal_radius_m
     rw = RewardConfig()
     # Straight along the path: progress * metres gained + steps * step cost + the goal reward.
     expected = rw.progress * env.progress + env.steps * rw.step_cost + rw.goal
@@ -176,17 +179,17 @@ def test_energy_is_power_times_time():
     env.reset(seed=0, options={"path": LEG})
     for _ in range(5):
         _, _, _, _, info = env.step(2)
-    assert info["energy_used"] == pytest.approx(5 * env.config.dt * float(env.vessel.power(env.speed)))
+    assert info["energy_used"] == pytest.approx(5 * env.config.world.step_s * float(env.vessel.power(env.speed)))
 
 
 def test_current_drifts_the_vessel():
-    env = RiverEnv(EnvConfig(map_name="river_bend", n_obstacles=0))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend"), traffic=TrafficConfig(n_obstacles=0)))
     env.reset(seed=0, options={"path": LEG})
     before = env.position.copy()
     env.step(2)
-    expected = before + env.config.dt * (env.speed * np.array([0.0, 1.0]) + env.flow.velocity(before[None])[0])
+    expected = before + env.config.world.step_s * (env.speed * np.array([0.0, 1.0]) + env.flow.velocity(before[None])[0])
     np.testing.assert_allclose(env.position, expected, atol=1e-9)
-    assert np.hypot(*(env.position - before - env.config.dt * env.speed * np.array([0.0, 1.0]))) > 1.0
+    assert np.hypot(*(env.position - before - env.config.world.step_s * env.speed * np.array([0.0, 1.0]))) > 1.0
 
 
 def test_actions_turn_by_the_heading_step():
@@ -196,7 +199,7 @@ def test_actions_turn_by_the_heading_step():
         before = env.heading
         env.step(action)
         turn = (env.heading - before + math.pi) % (2 * math.pi) - math.pi
-        assert turn == pytest.approx((action - 2) * env.config.heading_step)
+        assert turn == pytest.approx((action - 2) * env.config.world.heading_step_rad)
 
 
 def test_tentacles_match_marched_rays_in_the_documented_order():
@@ -204,7 +207,7 @@ def test_tentacles_match_marched_rays_in_the_documented_order():
     heading = 0.3
     obs, _ = env.reset(seed=0, options={"path": LEG, "heading": heading})
     rays = obs[SLICES["tentacles"]]
-    r = env.config.sensor_range
+    r = env.config.sensing.sensor_range_m
     # Front, front-45 (front-right), right, ..., front+45: counter-clockwise offsets from the bow.
     np.testing.assert_allclose(np.rad2deg(TENTACLE_OFFSETS), [0, -45, -90, -135, 180, 135, 90, 45])
     for k, offset in enumerate(TENTACLE_OFFSETS):
@@ -235,7 +238,7 @@ def test_waypoints_are_in_the_body_frame_and_padded_with_zeros():
 
 
 def test_obstacles_observed_nearest_first_relative_to_the_bow():
-    env = RiverEnv(EnvConfig(map_name="river_bend", mean_current=0.0, n_obstacles=4))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", mean_current_m_s=0.0), traffic=TrafficConfig(n_obstacles=4)))
     env.reset(seed=0, options={"path": LEG, "heading": math.pi / 2})
     env.traffic.positions = np.array([[1200.0, 900.0], [1300.0, 500.0], [1200.0, 1200.0], [1100.0, 500.0]])
     env.traffic.velocities = np.array([[0.0, -1.0], [0.0, 0.0], [0.0, 0.0], [1.0, 0.0]])
@@ -249,7 +252,7 @@ def test_obstacles_observed_nearest_first_relative_to_the_bow():
 
 
 def test_unseen_obstacles_are_zeros():
-    env = RiverEnv(EnvConfig(map_name="river_bend", mean_current=0.0, n_obstacles=2))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", mean_current_m_s=0.0), traffic=TrafficConfig(n_obstacles=2)))
     env.reset(seed=0, options={"path": LEG})
     env.traffic.positions = np.array([[50.0, 1200.0], [600.0, 1200.0]])  # both > 500 m away
     obs, _ = env._observe()
@@ -289,7 +292,7 @@ def test_traffic_redraws_directions_on_schedule():
 def test_safe_navigation_bonus_decays_by_gamma_after_an_encounter():
     env = RiverEnv(STILL)
     env.reset(seed=0, options={"path": LEG})
-    rw, caution = env.rewards, env.config.caution_radius
+    rw, caution = env.rewards, env.config.reward.caution_radius_m
     gaps = [1000, caution - 1, caution - 1, 1000, 1000, 1000, caution - 1, 1000]
     got = [env._safe_term(g) for g in gaps]
     b, g = rw.safe_bonus, rw.gamma
@@ -325,8 +328,8 @@ def test_tracks_clear_equals_exact_segment_test():
 
 
 def test_waypoint_follower_beats_random_without_traffic():
-    env = RiverEnv(EnvConfig(map_name="river_bend", n_obstacles=0))
-    follower = WaypointFollower(env.config.heading_step)
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend"), traffic=TrafficConfig(n_obstacles=0)))
+    follower = WaypointFollower(env.config.world.heading_step_rad)
     outcomes = [run_episode(env, follower, seed)["outcome"] for seed in range(4)]
     assert outcomes.count("success") >= 3
 
@@ -345,7 +348,7 @@ def test_bad_input_raises_clear_errors():
     with pytest.raises(RivernavError, match="render_mode"):
         RiverEnv(STILL, render_mode="human")
     with pytest.raises(RivernavError, match="safe_radius"):
-        EnvConfig(caution_radius=10.0)
+        EnvConfig(reward=RewardConfig(caution_radius_m=10.0))
 
 
 def test_render_draws_an_image():
@@ -359,7 +362,7 @@ def test_render_draws_an_image():
 def test_episode_truncates_after_the_time_limit():
     env = RiverEnv(STILL)
     env.reset(seed=0, options={"path": LEG})
-    limit = math.ceil(env.config.time_limit_factor * 200.0 / (env.speed * env.config.dt)) + 20
+    limit = math.ceil(env.config.episode.time_limit_factor * 200.0 / (env.speed * env.config.world.step_s)) + 20
     assert env.step_limit == limit
     truncated_at = None
     for step in range(1, limit + 1):  # +30 deg a step: a ~60 m circle that never reaches the goal
@@ -380,7 +383,7 @@ def test_reset_option_map_switches_the_world():
     assert env.grid.name == "lake" and env.flow.max_speed == 0.0  # no upstream/downstream: still water
     assert info["distance_to_goal"] == pytest.approx(500.0)
     assert env.grid.is_free(env.traffic.positions).all()
-    follower = WaypointFollower(env.config.heading_step)
+    follower = WaypointFollower(env.config.world.heading_step_rad)
     env.traffic.positions[:] = (100.0, 100.0)  # out of the way
     env.traffic.velocities[:] = 0.0
     for _ in range(60):
@@ -544,7 +547,7 @@ def test_the_route_planner_answers_a_known_route_from_memory():
 
 
 def test_a_replayed_episode_seed_gives_the_same_episode():
-    env = RiverEnv(EnvConfig(map_name="river_bend"))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend")))
     actions = [2, 3, 1, 2, 2, 4, 0, 2] * 5
     first, again = rollout(env, 11, actions), rollout(env, 11, actions)  # the second one's route from memory
     assert len(first) == len(again)

@@ -2,20 +2,19 @@
 
 import subprocess
 import sys
-from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from rivernav import RivernavError, load_map
-from rivernav.env import ACTION_TURNS, EnvConfig, RiverEnv, WaypointFollower
+from rivernav.env import ACTION_TURNS, EnvConfig, EpisodeConfig, RiverEnv, TrafficConfig, WaypointFollower, WorldConfig
 from rivernav.env.observation import observe
 from rivernav.experiments import navigators
 from rivernav.hybrid import HybridNavigator, NavigatorConfig, RouteFusion, VesselShield, plan_seed, track_loops
 from rivernav.planning import AStar, Budget, MEOBITStar
 from rivernav.scenarios import encounter_traffic
 
-CONFIG = EnvConfig(map_name="river_bend", route_distance=(900.0, 1400.0), n_obstacles=0, clearance=20.0)
+CONFIG = EnvConfig(world=WorldConfig(map_name="river_bend"), traffic=TrafficConfig(n_obstacles=0), episode=EpisodeConfig(route_distance_m=(900.0, 1400.0), clearance_m=20.0))
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +28,7 @@ def env():
 
 
 def follower(env):
-    return WaypointFollower(env.config.heading_step)
+    return WaypointFollower(env.config.world.heading_step_rad)
 
 
 def navigator(env, policy=None, **kw):
@@ -92,7 +91,7 @@ def test_navigating_without_traffic_reaches_the_goal_on_water(grid, env):
     assert record.success and record.outcome == "success" and record.collisions == {"land": 0, "vessel": 0}
     track = record.trajectory
     assert grid.segments_free(track[:-1], track[1:]).all()
-    assert record.path_length >= np.hypot(*np.subtract(grid.default_goal, grid.default_start)) - env.config.goal_radius
+    assert record.path_length >= np.hypot(*np.subtract(grid.default_goal, grid.default_start)) - env.config.episode.goal_radius_m
     assert record.energy == pytest.approx(record.steps * env.energy_per_step)
     assert record.min_clearance_land > 0 and record.decision_latency > 0 and record.replans == 0
 
@@ -118,7 +117,7 @@ def test_the_replanner_knows_only_the_vessels_its_sensors_see(grid, env):
                "traffic": {"positions": [route[-1]], "velocities": [[0.0, 0.0]]}}
     env.reset(seed=0, options=options)
     ahead = env.route_ahead(nav.config.lookahead, 10.0)
-    beyond = ahead[np.hypot(*(ahead - env.position).T) > env.config.sensor_range + 20.0]
+    beyond = ahead[np.hypot(*(ahead - env.position).T) > env.config.sensing.sensor_range_m + 20.0]
     assert len(beyond)  # the lookahead reaches past the sensors on this route
     env.traffic.place(beyond[:1], [[0.0, 0.0]])  # moored on the route, out of sight
     assert not nav._route_blocked() and not nav._traffic_discs(grid).any()
@@ -128,7 +127,7 @@ def test_the_replanner_knows_only_the_vessels_its_sensors_see(grid, env):
 
 def test_navigator_plans_are_counted_in_batches_not_seconds(grid):
     """Same seed, same episode: on a loaded machine and with another wall cap (the cap only guards a stall)."""
-    traffic_env = RiverEnv(replace(CONFIG, n_obstacles=6))
+    traffic_env = RiverEnv(CONFIG.with_settings(n_obstacles=6))
 
     def sail(**caps):
         config = NavigatorConfig(energy_cost=False, plan_batches=4, replan_batches=2, **caps)
@@ -275,7 +274,7 @@ def test_the_navigator_hands_the_clear_water_rule_to_its_fusion(env):
 
     assert NavigatorConfig().route_when_clear is True
     watch = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(clear_cpa=2.0)).policy.clear_watch
-    assert watch.stop == 2.0 * env.config.safe_radius and watch.horizon == NavigatorConfig().vessel_horizon
+    assert watch.stop == 2.0 * env.config.world.safe_radius_m and watch.horizon == NavigatorConfig().vessel_horizon
     off = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(route_when_clear=False))
     assert off.policy.route_when_clear is False
 
@@ -404,8 +403,8 @@ def test_from_agent_shields_with_the_env_s_own_numbers(env):
     off = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(vessel_stop=0.0))
     on = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(vessel_stop=2.0, vessel_horizon=45.0))
     assert off.policy.vessel is None
-    assert on.policy.vessel.stop == 2.0 * env.config.safe_radius and on.policy.vessel.horizon == 45.0
-    assert (on.policy.vessel.sensor_range, on.policy.vessel.velocity_scale) == (env.config.sensor_range,
+    assert on.policy.vessel.stop == 2.0 * env.config.world.safe_radius_m and on.policy.vessel.horizon == 45.0
+    assert (on.policy.vessel.sensor_range, on.policy.vessel.velocity_scale) == (env.config.sensing.sensor_range_m,
                                                                                  env.velocity_scale)
     with pytest.raises(RivernavError, match="vessel shield"):
         VesselShield(SPEED, STEP, RANGE, VSCALE, -1.0, 60.0)
@@ -417,7 +416,7 @@ def test_a_start_on_land_is_reported_as_on_land_not_as_no_route(grid, env):
         navigator(env).navigate(grid, (10.0, 10.0), grid.default_goal)
     with pytest.raises(RivernavError, match="goal .* within clearance"):
         on_water_near_bank = next(p for p in grid.sample_free(400, np.random.default_rng(0))
-                                  if grid.clearance(p[None])[0] < env.config.clearance)
+                                  if grid.clearance(p[None])[0] < env.config.episode.clearance_m)
         navigator(env).navigate(grid, grid.default_start, on_water_near_bank)
 
 
@@ -438,7 +437,7 @@ def test_traffic_without_velocities_is_a_clear_error(grid, env):
 def test_the_navigator_reads_the_observation_through_its_named_views(env):
     obs, _ = env.reset(seed=1, options={"traffic": {"positions": [env.grid.default_goal], "velocities": [[0.9, 0.0]]}})
     view = env.decode(obs)
-    fusion = RouteFusion(lambda o: np.zeros(5), env.config.heading_step, env.config.sensor_range, 0.5, 60.0)
+    fusion = RouteFusion(lambda o: np.zeros(5), env.config.world.heading_step_rad, env.config.sensing.sensor_range_m, 0.5, 60.0)
     straight = fusion.land_range(obs)[2]  # action 2 keeps the heading: the front ray alone
     assert straight == pytest.approx(view.rays[0]) and view.rays[0] == pytest.approx(env.last_parts["rays"][0], abs=0.1)
 

@@ -284,8 +284,8 @@ def test_the_ablations_are_the_halves_with_what_the_hybrid_adds():
     assert route_fed.use_path and not isinstance(route_fed.policy, RouteFusion)  # greedy DQN on the real route
     assert not _navigator("DQN-only", agent, env, cfg).use_path
     shielded = _navigator("planner-shielded", agent, env, cfg).policy
-    assert shielded.vessel is not None and shielded.vessel.stop == cfg.vessel_stop * env.config.safe_radius
-    follower, rng = WaypointFollower(env.config.heading_step), np.random.default_rng(0)
+    assert shielded.vessel is not None and shielded.vessel.stop == cfg.vessel_stop * env.config.world.safe_radius_m
+    follower, rng = WaypointFollower(env.config.world.heading_step_rad), np.random.default_rng(0)
     plain = _navigator("planner-shielded", agent, env, NavigatorConfig(vessel_stop=0.0)).policy
     obs, _ = env.reset(seed=3)
     for _ in range(60):  # without its shield it is the waypoint follower, step by step
@@ -314,7 +314,7 @@ def test_fairway_traffic_episodes_sail_the_fairway():
     from rivernav.sweeps.episodes import sweep_routes
 
     grid = load_map("achao")
-    fairway = sweep_routes(grid, [4, 5], RiverEnv(EnvConfig(traffic={"kind": "fairway"})))
+    fairway = sweep_routes(grid, [4, 5], RiverEnv(EnvConfig.from_settings(traffic={"kind": "fairway"})))
     assert [(s, tuple(a), tuple(b)) for s, a, b in fairway] == [
         (s, tuple(a), tuple(b)) for s, a, b in fairway_routes(grid, [4, 5])]  # where its vessels sail
     paper = sweep_routes(grid, [4], RiverEnv())

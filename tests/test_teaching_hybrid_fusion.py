@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from rivernav import RivernavError, load_map
-from rivernav.env import EnvConfig, RiverEnv
+from rivernav.env import EnvConfig, EpisodeConfig, RiverEnv, TrafficConfig, WorldConfig
 from rivernav.hybrid import HybridNavigator, NavigatorConfig, RouteFusion, VesselShield
 from rivernav.planning import AStar
 from rivernav.scenarios import encounter_traffic
@@ -106,7 +106,7 @@ class IndifferentAgent:
 
 @pytest.fixture(scope="module")
 def small():
-    config = EnvConfig(map_name="river_bend", route_distance=(900.0, 1400.0), n_obstacles=0, clearance=20.0)
+    config = EnvConfig(world=WorldConfig(map_name="river_bend"), traffic=TrafficConfig(n_obstacles=0), episode=EpisodeConfig(route_distance_m=(900.0, 1400.0), clearance_m=20.0))
     env, grid = RiverEnv(config), load_map("river_bend")
     nav_config = NavigatorConfig(energy_cost=False)
     nav = RecordingNavigator.from_agent(IndifferentAgent(), planner_factory=AStar, env=env, config=nav_config)

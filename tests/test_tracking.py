@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from rivernav.env import EnvConfig, RiverEnv
+from rivernav.env import EnvConfig, RiverEnv, SensingConfig, TrafficConfig, WorldConfig
 from rivernav.env.sensing import Sensing, Sensor
 from rivernav.env.tracking import (
     LOST_AFTER_STEPS,
@@ -14,7 +14,6 @@ from rivernav.env.tracking import (
     measurement_noise,
     motion_model,
 )
-from rivernav.env.traffic import TrafficModel
 from rivernav.errors import RivernavError
 from rivernav.scenarios import open_water
 
@@ -130,7 +129,7 @@ def test_a_nan_measurement_is_one_clear_error_not_a_nan_track():
     with pytest.raises(RivernavError, match="follows 2 vessels"):
         t.update([[0.0, 0.0]], [[0.0, 0.0]], [True])
     with pytest.raises(RivernavError, match="tracking must be True or False"):
-        TrafficModel(kind="paper", tracking="yes")
+        SensingConfig(tracking="yes")
 
 
 # ----- in the env ----------------------------------------------------------------------------------------------
@@ -141,8 +140,9 @@ AHEAD = {"start": (500.0, 1500.0), "goal": (2800.0, 1500.0), "heading": 0.0,
 
 
 def open_env(sigma, tracking):
-    model = TrafficModel(kind="paper", observation_noise=sigma, tracking=tracking)
-    return RiverEnv(EnvConfig(map_name=open_water(3000.0, 25.0), n_obstacles=2, obstacle_noise=0.0, traffic=model))
+    return RiverEnv(EnvConfig(world=WorldConfig(map_name=open_water(3000.0, 25.0)),
+                              traffic=TrafficConfig(n_obstacles=2, obstacle_noise_m=0.0),
+                              sensing=SensingConfig(observation_noise=sigma, tracking=tracking)))
 
 
 def run(env, actions, seed=0, options=None):
@@ -171,7 +171,8 @@ def test_at_sigma_0_tracking_passes_the_truth_through_bit_identically(kind):
     if kind == "paper":
         envs = [open_env(0.0, tracking) for tracking in (False, True)]
     else:
-        envs = [RiverEnv(EnvConfig(map_name="river_bend", traffic=TrafficModel(tracking=t))) for t in (False, True)]
+        envs = [RiverEnv(EnvConfig.from_settings(map_name="river_bend", traffic={"kind": "fairway"}, tracking=t))
+                for t in (False, True)]
     off, on = (run(env, actions, seed=3, options=options) for env in envs)
     assert len(off) == len(on) > 10
     for a, b in zip(off, on, strict=True):
@@ -181,7 +182,7 @@ def test_at_sigma_0_tracking_passes_the_truth_through_bit_identically(kind):
 
 
 def test_the_default_env_has_no_tracker_and_reads_each_sensed_vessel_as_its_own_track():
-    env = RiverEnv(EnvConfig(map_name=open_water(3000.0, 25.0), n_obstacles=2))  # the default traffic model
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name=open_water(3000.0, 25.0)), traffic=TrafficConfig(n_obstacles=2)))
     assert type(env.sensor) is Sensor
     env.reset(seed=0, options=AHEAD)
     tracks = env.tracks()

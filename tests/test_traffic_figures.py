@@ -9,8 +9,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from rivernav.env import EnvConfig, RiverEnv
-from rivernav.env.traffic import DOWNBOUND, TrafficModel
+from rivernav.env import EnvConfig, RiverEnv, WorldConfig
+from rivernav.env.vessel_traffic import DOWNBOUND, FairwayTraffic
 from rivernav.errors import RivernavError
 from rivernav.teaching import traffic_figures as tf
 
@@ -22,7 +22,7 @@ def close_figures():
 
 
 def test_paper_traffic_run_moves_every_obstacle_at_the_papers_speed():
-    run = tf.sail_traffic(EnvConfig(map_name="river_bend"), seed=9, steps=24)
+    run = tf.sail_traffic(EnvConfig(world=WorldConfig(map_name="river_bend")), seed=9, steps=24)
     assert run.positions.shape == (25, 10, 2) and run.arcs is None
     assert set(run.roles) == {"obstacle"} and np.allclose(run.speed_ratio, 0.3)
     assert run.env.grid.is_free(run.positions.reshape(-1, 2)).all()
@@ -34,7 +34,8 @@ def test_paper_traffic_run_moves_every_obstacle_at_the_papers_speed():
 
 
 def test_fairway_run_sails_both_ways_and_counts_overtakes():
-    run = tf.sail_traffic(EnvConfig(map_name="river_bend", traffic=TrafficModel(ferries=2)), seed=9, steps=60)
+    run = tf.sail_traffic(EnvConfig.from_settings(map_name="river_bend", traffic=FairwayTraffic(ferries=2)), seed=9,
+                          steps=60)
     assert {"downbound", "upbound", "ferry"} <= set(run.roles) and run.roles[:2] == ["ferry", "ferry"]
     assert (run.speed_ratio[2:] >= 0.3).all() and (run.speed_ratio[2:] <= 1.2).all()
     assert (run.speed_ratio > 1.0).any()  # some vessels are faster than us: they can overtake us
@@ -48,7 +49,7 @@ def test_fairway_run_sails_both_ways_and_counts_overtakes():
 
 
 def test_overtakes_counts_a_swap_of_order_between_same_way_vessels_only():
-    run = tf.sail_traffic(EnvConfig(map_name="river_bend", traffic=TrafficModel()), seed=9, steps=2)
+    run = tf.sail_traffic(EnvConfig.from_settings(map_name="river_bend", traffic=FairwayTraffic()), seed=9, steps=2)
     run.roles = ["downbound", "downbound", "upbound"]
     run.arcs = np.array([[0.0, 50.0, 100.0], [60.0, 55.0, 40.0], [120.0, 60.0, -10.0]])  # 0 passes 1; 2 passes both
     run.directions = np.array([[1.0, 1.0, -1.0]] * 3)
@@ -73,7 +74,7 @@ def test_give_way_encounter_a_yielding_vessel_keeps_clear_the_other_does_not():
 
 
 def test_sensing_snapshots_share_the_truth_and_blur_it_by_sigma():
-    snaps = tf.sensing_snapshots(EnvConfig(map_name="river_bend"), seed=9)
+    snaps = tf.sensing_snapshots(EnvConfig(world=WorldConfig(map_name="river_bend")), seed=9)
     assert [s["sigma"] for s in snaps] == [0.0, 0.1, 0.3]
     for s in snaps[1:]:  # the same moment at every sigma: the truth is not moved by the noise
         np.testing.assert_array_equal(s["true_positions"], snaps[0]["true_positions"])
@@ -88,9 +89,9 @@ def test_sensing_snapshots_share_the_truth_and_blur_it_by_sigma():
 
 def test_bad_arguments_are_one_clear_error():
     with pytest.raises(RivernavError, match="seed"):
-        tf.sail_traffic(EnvConfig(map_name="river_bend"), seed=-1)
+        tf.sail_traffic(EnvConfig(world=WorldConfig(map_name="river_bend")), seed=-1)
     with pytest.raises(RivernavError, match="steps"):
-        tf.sail_traffic(EnvConfig(map_name="river_bend"), seed=0, steps=0)
+        tf.sail_traffic(EnvConfig(world=WorldConfig(map_name="river_bend")), seed=0, steps=0)
 
 
 class SteadyAgent:
@@ -112,7 +113,7 @@ def test_noise_runs_sail_the_same_episodes_at_every_sigma():
     runs = tf.noise_runs(SteadyAgent(), "river_bend", [1000], sigmas=(0.0, 0.3))
     assert list(runs.sigma) == [0.0, 0.3] and list(runs.seed) == [1000, 1000]
     # sigma 0 is the paper's env exactly: the same episode as a navigator on EnvConfig's default traffic
-    env = RiverEnv(EnvConfig(map_name="river_bend"))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend")))
     nav = navigators(SteadyAgent(), env=env)["hybrid"]
     (seed, start, goal), = episode_routes(load_map("river_bend"), [1000], env)
     plain = nav.navigate("river_bend", start, goal, seed=seed).summary()

@@ -1,11 +1,12 @@
-"""The inland addition to the fairway traffic (TrafficModel.narrows_width): in a narrow reach the upbound
+"""The inland addition to the fairway traffic (FairwayTraffic.narrows_width_m): in a narrow reach the upbound
 vessel waits for the downbound one. Off by default."""
 
 import numpy as np
 import pytest
 
 from rivernav.env import EnvConfig, RiverEnv
-from rivernav.env.traffic import DOWNBOUND, UPBOUND, TrafficModel, VesselTraffic, narrow_reaches
+from rivernav.env.fairway import narrow_reaches
+from rivernav.env.vessel_traffic import DOWNBOUND, UPBOUND, FairwayTraffic, VesselTraffic
 from rivernav.errors import RivernavError
 from rivernav.maps import GridMap
 
@@ -30,16 +31,16 @@ def test_narrow_reaches_are_the_runs_below_the_width():
 
 
 def test_the_pinch_is_found_and_the_default_finds_none(pinched):
-    on = VesselTraffic(pinched, 2, 3.0, TrafficModel(narrows_width=250.0))
+    on = VesselTraffic(pinched, 2, 3.0, FairwayTraffic(narrows_width_m=250.0))
     (top, bottom), = on.narrows
     assert abs(top - 1350.0) < 30.0 and abs(bottom - 1550.0) < 30.0  # x = 1400-1600 m; the centre line starts at x = 50
-    assert VesselTraffic(pinched, 2, 3.0, TrafficModel()).narrows.shape == (0, 2)
+    assert VesselTraffic(pinched, 2, 3.0, FairwayTraffic()).narrows.shape == (0, 2)
 
 
 def sail(grid, model, steps=80):
     """An upbound vessel 300 m below the narrows meets a downbound one entering them; arcs per step."""
     traffic = VesselTraffic(grid, 2, 3.0, model)
-    top, bottom = VesselTraffic(grid, 2, 3.0, TrafficModel(narrows_width=250.0)).narrows[0]
+    top, bottom = VesselTraffic(grid, 2, 3.0, FairwayTraffic(narrows_width_m=250.0)).narrows[0]
     traffic.place_on_fairway([bottom + 300.0, top - 50.0], [UPBOUND, DOWNBOUND], [3.0, 1.5])
     arcs, waiting = [traffic.arc.copy()], [traffic.waiting.copy()]
     for _ in range(steps):
@@ -50,7 +51,7 @@ def sail(grid, model, steps=80):
 
 
 def test_an_upbound_vessel_waits_below_the_narrows_until_the_downbound_one_is_through(pinched):
-    arcs, waiting, (top, bottom) = sail(pinched, TrafficModel(narrows_width=250.0))
+    arcs, waiting, (top, bottom) = sail(pinched, FairwayTraffic(narrows_width_m=250.0))
     up, down = arcs[:, 0], arcs[:, 1]
     inside = lambda s: (s >= top) & (s <= bottom)  # noqa: E731
     assert waiting[:, 0].any() and not waiting[:, 1].any()  # the upbound one waits, the downbound never
@@ -62,7 +63,7 @@ def test_an_upbound_vessel_waits_below_the_narrows_until_the_downbound_one_is_th
 
 
 def test_without_the_option_both_meet_in_the_narrows(pinched):
-    arcs, waiting, (top, bottom) = sail(pinched, TrafficModel())
+    arcs, waiting, (top, bottom) = sail(pinched, FairwayTraffic())
     inside = lambda s: (s >= top) & (s <= bottom)  # noqa: E731
     assert not waiting.any()
     assert (inside(arcs[:, 0]) & inside(arcs[:, 1])).any()
@@ -70,10 +71,10 @@ def test_without_the_option_both_meet_in_the_narrows(pinched):
 
 def test_bad_narrows_settings_are_one_clear_error(pinched):
     with pytest.raises(RivernavError, match="narrows_width"):
-        TrafficModel(narrows_width=-1.0)
+        FairwayTraffic(narrows_width_m=-1.0)
     with pytest.raises(RivernavError, match="narrows_wait"):
-        TrafficModel(narrows_wait=0.0)
-    traffic = VesselTraffic(pinched, 1, 3.0, TrafficModel())
+        FairwayTraffic(narrows_wait_m=0.0)
+    traffic = VesselTraffic(pinched, 1, 3.0, FairwayTraffic())
     with pytest.raises(RivernavError, match="directions"):
         traffic.place_on_fairway([100.0], [0.5], [3.0])
     with pytest.raises(RivernavError, match="arcs within"):
@@ -82,7 +83,7 @@ def test_bad_narrows_settings_are_one_clear_error(pinched):
 
 @pytest.mark.parametrize("map_name", ["river_bend", "achao"])
 def test_downbound_is_downstream_on_the_shipped_maps(map_name):
-    env = RiverEnv(EnvConfig(map_name=map_name, traffic=TrafficModel()))
+    env = RiverEnv(EnvConfig.from_settings(map_name=map_name, traffic=FairwayTraffic()))
     fairway = env.traffic.fairway
     points, tangents, _ = fairway.frame(fairway.arc[:-1] + 1.0)
     along = np.array([np.dot(env.current_at(x, y), t) for (x, y), t in zip(points, tangents, strict=True)])

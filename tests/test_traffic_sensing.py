@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from rivernav.env import EnvConfig, RiverEnv, WaypointFollower
+from rivernav.env import EnvConfig, RiverEnv, SensingConfig, TrafficConfig, WaypointFollower
 from rivernav.env.observation import nearest_obstacles
 from rivernav.env.sensing import STUDY_SIGMAS, Sensing, Sensor, checked_sigma
-from rivernav.env.traffic import TrafficModel, observation_noise
+from rivernav.env.vessel_traffic import FairwayTraffic
 from rivernav.errors import RivernavError
 
 # Seeded episodes recorded at commit c3d9095, before sensing had a module of its own: (config, seed) ->
@@ -21,13 +21,13 @@ RECORDED = {
     ("fairway", 0): (80, "running", 16984.13801, 2006.146291, 301292.558059, 409.692254, 0.0),
     ("fairway", 1): (80, "running", 17818.712725, 9260.941672, 263413.165279, 862.418141, 5162617.711609),
 }
-CONFIGS = {"paper": EnvConfig(), "fairway": EnvConfig(traffic=TrafficModel(ferries=2))}
+CONFIGS = {"paper": EnvConfig(), "fairway": EnvConfig(traffic=TrafficConfig(model=FairwayTraffic(ferries=2)))}
 
 
 def fingerprint(cfg, seed, steps=80):
     env = RiverEnv(cfg)
     obs, _ = env.reset(seed=seed)
-    follow = WaypointFollower(cfg.heading_step)
+    follow = WaypointFollower(cfg.world.heading_step_rad)
     obs_sum, sensed_sum = float(obs.astype(float).sum()), 0.0
     for _ in range(steps):
         obs, _, terminated, truncated, info = env.step(follow(obs))
@@ -47,7 +47,7 @@ def test_sigma_zero_episodes_are_as_recorded_before_the_sensing_module(key):
 
 
 def test_sigma_zero_senses_the_true_arrays_themselves():
-    env = RiverEnv(EnvConfig(traffic=TrafficModel(observation_noise=0.0)))
+    env = RiverEnv(EnvConfig(traffic=TrafficConfig(model=FairwayTraffic()), sensing=SensingConfig(observation_noise=0.0)))
     env.reset(seed=2)
     positions, velocities = env.sensor.sense(env.traffic.positions, env.traffic.velocities)
     assert positions is env.traffic.positions and velocities is env.traffic.velocities  # nothing drawn or copied
@@ -55,7 +55,7 @@ def test_sigma_zero_senses_the_true_arrays_themselves():
 
 
 def noisy_env(sigma, **model):
-    env = RiverEnv(EnvConfig(map_name="river_bend", traffic=TrafficModel(observation_noise=sigma, **model)))
+    env = RiverEnv(EnvConfig.from_settings(map_name="river_bend", traffic={"observation_noise": sigma, **model}))
     env.reset(seed=4)
     return env
 
@@ -68,7 +68,7 @@ def test_the_observation_and_sensed_traffic_read_one_sample_per_step():
         again_p, again_v = env.sensed_traffic()
         np.testing.assert_array_equal(sensed_p, again_p)  # the same step: the same look
         np.testing.assert_array_equal(sensed_v, again_v)
-        nearest = nearest_obstacles(env.position, sensed_p, 3, env.config.sensor_range)
+        nearest = nearest_obstacles(env.position, sensed_p, 3, env.config.sensing.sensor_range_m)
         view = env.decode(obs)
         c, s = math.cos(env.heading), math.sin(env.heading)
         to_body = np.array([[c, -s], [s, c]])
@@ -93,7 +93,7 @@ def test_set_path_keeps_this_steps_sample():
 def test_same_seed_same_noise_and_the_true_traffic_is_the_same_at_every_sigma():
     runs = {}
     for sigma in (0.0, 0.3, 0.3):
-        env = RiverEnv(EnvConfig(map_name="river_bend", traffic=TrafficModel(kind="paper", observation_noise=sigma)))
+        env = RiverEnv(EnvConfig.from_settings(map_name="river_bend", observation_noise=sigma))
         env.reset(seed=11)
         truth, sensed = [], []
         for action in [2, 1, 3, 2, 2, 0, 4, 2] * 3:  # fixed actions: only the sensing differs
@@ -122,15 +122,15 @@ def test_noise_is_sigma_of_the_values_scale():
 
 def test_the_env_scales_noise_by_its_sensor_range_and_velocity_scale():
     env = noisy_env(0.1)
-    assert env.sensor.sensing.position_scale == env.config.sensor_range
+    assert env.sensor.sensing.position_scale == env.config.sensing.sensor_range_m
     assert env.sensor.sensing.velocity_scale == env.velocity_scale == pytest.approx(2 * env.speed)
-    assert observation_noise(env.config) == 0.1
+    assert env.config.sensing.observation_noise == 0.1
 
 
 @pytest.mark.parametrize("sigma", [-0.1, math.nan, math.inf, "0.1", True, None])
 def test_bad_sigma_is_one_clear_error(sigma):
     with pytest.raises(RivernavError, match="observation_noise must be a finite number >= 0"):
-        TrafficModel(observation_noise=sigma)
+        SensingConfig(observation_noise=sigma)
     with pytest.raises(RivernavError, match="sigma must be a finite number >= 0"):
         checked_sigma(sigma)
 

@@ -113,7 +113,7 @@ class ActionSet:
     @classmethod
     def for_env(cls, env) -> ActionSet:
         levels = getattr(env.config, "speed_levels", (1.0,)) or (1.0,)
-        return cls(env.config.heading_step, levels, int(env.action_space.n))
+        return cls(env.config.world.heading_step_rad, levels, int(env.action_space.n))
 
     def __len__(self) -> int:
         return len(self.turn)

@@ -165,11 +165,11 @@ class SBMPCAvoider:
         self.env, self.params, self.decision_steps = env, params or SBMPCParams(), decision_steps
         cfg = env.config
         self.actions = ActionSet.for_env(env)
-        self.shield = LandShield(self.actions, cfg.heading_step, cfg.sensor_range, land_stop)
+        self.shield = LandShield(self.actions, cfg.world.heading_step_rad, cfg.sensing.sensor_range_m, land_stop)
         chi = np.deg2rad(np.asarray(offsets_deg, float))
         self.offsets = np.tile(chi, len(self.actions.levels))
         self.factors = np.repeat(self.actions.levels, len(chi))
-        self.dt, self.max_turn = float(cfg.dt), float(np.abs(self.actions.turns).max())
+        self.dt, self.max_turn = float(cfg.world.step_s), float(np.abs(self.actions.turns).max())
         self.reset()
 
     def reset(self) -> None:
@@ -179,15 +179,15 @@ class SBMPCAvoider:
 
     def scenario_costs(self, obs, own, positions, velocities, nominal: float) -> ScenarioCosts:
         """Each scenario's cost terms for own ship `own` against the targets (world frame)."""
-        pr, safe = self.params, self.env.config.safe_radius
+        pr, safe = self.params, self.env.config.world.safe_radius_m
         offsets, factors = self.offsets, self.factors
         f = pr.k_p * (1.0 - factors) + pr.k_chi * offsets**2
         d_chi = offsets - self.offset
         g = pr.k_dp * np.abs(factors - self.factor) + np.where(d_chi < 0, pr.k_dchi_starboard,
                                                                  pr.k_dchi_port) * d_chi**2
         courses = nominal + offsets
-        land_free = land_range_along(obs, self.env.config.sensor_range, wrap_angle(courses - own.heading)) >= \
-            min(pr.land_clearance, self.env.config.sensor_range)
+        land_free = land_range_along(obs, self.env.config.sensing.sensor_range_m, wrap_angle(courses - own.heading)) >= \
+            min(pr.land_clearance, self.env.config.sensing.sensor_range_m)
         land = np.where(land_free, 0.0, pr.k_land)
         zeros = np.zeros(len(offsets))
         if not len(positions):

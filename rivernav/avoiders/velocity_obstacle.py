@@ -103,11 +103,11 @@ class VelocityObstacleAvoider:
                 raise RivernavError(f"VelocityObstacleAvoider {name} must be a finite number >= 0, got {value!r}")
         self.env, self.horizon, self.colregs = env, float(horizon), bool(colregs)
         cfg = env.config
-        self.radius = cfg.safe_radius * (1.0 + float(margin_radii))
-        self.risk_distance = COLREG_RISK_RADII * cfg.safe_radius
-        self.colreg_fallback = float(fallback_share) * cfg.safe_radius * float(margin_radii)  # m
+        self.radius = cfg.world.safe_radius_m * (1.0 + float(margin_radii))
+        self.risk_distance = COLREG_RISK_RADII * cfg.world.safe_radius_m
+        self.colreg_fallback = float(fallback_share) * cfg.world.safe_radius_m * float(margin_radii)  # m
         self.actions = ActionSet.for_env(env)
-        self.shield = LandShield(self.actions, cfg.heading_step, cfg.sensor_range, land_stop)
+        self.shield = LandShield(self.actions, cfg.world.heading_step_rad, cfg.sensing.sensor_range_m, land_stop)
         self.last: VOAssessment | None = None
 
     def reset(self) -> None:

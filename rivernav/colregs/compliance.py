@@ -44,7 +44,7 @@ from rivernav.colregs.encounters import (
 from rivernav.errors import RivernavError
 
 #: deg. A course change this large counts as an action. Our choice: the env turns in 15 deg steps
-#: (EnvConfig.heading_step), so one action shows; drift of the course over ground stays well below it.
+#: (WorldConfig.heading_step_rad), so one action shows; drift of the course over ground stays well below it.
 ACTION_MIN_DEG = 10.0
 #: deg. Rule 8(b): an alteration "large enough to be readily apparent to another vessel observing
 #: visually or by radar"; "a succession of small alterations ... should be avoided". The rule gives no

@@ -11,7 +11,7 @@ out: Rule 13 lets the overtaking vessel pass on either side.
 `breaches_duty` is the step's verdict: under such a duty, any step that does not turn to starboard (a
 port turn, or holding course while the risk lasts) breaches it. Holding course is counted too because
 the risk only ends when the alteration is large enough to open the CPA ("substantial", Rule 8(b)), so a
-learner is pushed to keep turning until it is. `RiverEnv` pays `EnvConfig.colregs_reward` per breaching
+learner is pushed to keep turning until it is. `RiverEnv` pays `RewardConfig.colregs_breach` per breaching
 step (off by default).
 """
 

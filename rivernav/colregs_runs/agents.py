@@ -48,7 +48,7 @@ def duty_breaches(policy, env, seeds, options=None) -> pd.DataFrame:
     """`policy` (obs -> action) alone on `env`, one row per seeded episode: outcome, steps, the steps on which it
     was under a duty to turn to starboard (`RiverEnv.colregs_duty`: head-on or crossing give-way on a collision
     risk) and the breaches, those of them it did not turn to starboard on: the colregs profile's reward term
-    counted, whatever `env.config.colregs_reward` is."""
+    counted, whatever `env.config.reward.colregs_breach` is."""
     from rivernav.colregs.reward import breaches_duty
     from rivernav.env import ACTION_TURNS
 
@@ -94,21 +94,21 @@ def summary_table(imazu: pd.DataFrame | None = None, fairway: pd.DataFrame | Non
 def compare_agents(agents: dict, imazu_cases, fairway_episodes: int, traffic_model=None, kinds=KINDS,
                    progress: bool = False) -> tuple[pd.DataFrame, dict]:
     """Every agent in every kind of navigator on the Imazu `imazu_cases` and `fairway_episodes` fairway-traffic
-    episodes (held-out evaluation seeds; `traffic_model` default TrafficModel(ferries=2, non_yielding_share=0.2)).
+    episodes (held-out evaluation seeds; `traffic_model` default FairwayTraffic(ferries=2, non_yielding_share=0.2)).
 
     Returns (`summary_table` of the runs; the raw tables by name: "imazu", "imazu_encounters", "fairway",
     "fairway_encounters"). Either test is skipped when its size is 0.
     """
     from rivernav.colregs_runs.imazu import imazu_env, run_imazu
     from rivernav.colregs_runs.traffic_runs import fairway_env, run_fairway_traffic
-    from rivernav.env.traffic import TrafficModel
+    from rivernav.env.vessel_traffic import FairwayTraffic
 
     tables = {}
     if imazu_cases:
         navs = agent_navigators(agents, imazu_env(), kinds)
         tables["imazu"], tables["imazu_encounters"], _ = run_imazu(navs, list(imazu_cases), progress=progress)
     if fairway_episodes:
-        model = traffic_model or TrafficModel(ferries=2, non_yielding_share=0.2)
+        model = traffic_model or FairwayTraffic(ferries=2, non_yielding_share=0.2)
         navs = agent_navigators(agents, fairway_env(model), kinds)
         tables["fairway"], tables["fairway_encounters"] = run_fairway_traffic(navs, fairway_episodes,
                                                                               progress=progress)

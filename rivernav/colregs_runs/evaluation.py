@@ -18,12 +18,10 @@ reported. One episode row per (navigator, sigma, encounter); one encounter row p
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pandas as pd
 
-#: Shares of the service speed a navigator may choose in the evaluation (EnvConfig.speed_levels): full,
+#: Shares of the service speed a navigator may choose in the evaluation (WorldConfig.speed_levels): full,
 #: half, and stopped. Our choice: the three speed commands of a ship's telegraph a pilot uses most.
 EVALUATION_SPEED_LEVELS = (1.0, 0.5, 0.0)
 #: The sensing noise levels reported (the Sci. Rep. 2025 study's, rivernav.env.sensing.STUDY_SIGMAS).
@@ -34,11 +32,10 @@ def evaluation_env(sigma: float = 0.0, config=None):
     """The env an encounter is sailed in: `config` (default EnvConfig()) with exact traffic motion, sensing
     noise `sigma` through the target tracker, and `EVALUATION_SPEED_LEVELS`."""
     from rivernav.env import EnvConfig, RiverEnv
-    from rivernav.env.traffic import TrafficModel
 
-    traffic = TrafficModel(kind="paper", observation_noise=float(sigma), tracking=True)
+    traffic = {"kind": "paper", "observation_noise": float(sigma), "tracking": True}
     base = config or EnvConfig()
-    return RiverEnv(replace(base, obstacle_noise=0.0, traffic=traffic, speed_levels=EVALUATION_SPEED_LEVELS))
+    return RiverEnv(base.with_settings(obstacle_noise=0.0, traffic=traffic, speed_levels=EVALUATION_SPEED_LEVELS))
 
 
 def sail(navigator, spec, seed: int = 0):
@@ -56,8 +53,8 @@ def grade(record, spec, env) -> tuple[pd.DataFrame, pd.DataFrame]:
 
     cfg = env.config
     targets = np.stack(record.traffic)
-    independent = rule_table(grade_episode(record.trajectory, targets, cfg.dt, cfg.safe_radius))
-    kit = assessment_table(assess_track(record.trajectory, targets, cfg.dt, cfg.safe_radius, cfg.sensor_range,
+    independent = rule_table(grade_episode(record.trajectory, targets, cfg.world.step_s, cfg.world.safe_radius_m))
+    kit = assessment_table(assess_track(record.trajectory, targets, cfg.world.step_s, cfg.world.safe_radius_m, cfg.sensing.sensor_range_m,
                                         initial_heading=spec.heading))
     return independent, kit
 

@@ -12,7 +12,7 @@ navigator however it was sailing when the target came into range.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -26,7 +26,7 @@ def imazu_env(config=None):
     """A `RiverEnv` for the Imazu set: `config` (default EnvConfig()) with the traffic's position noise off."""
     from rivernav.env import EnvConfig, RiverEnv
 
-    return RiverEnv(replace(config or EnvConfig(), obstacle_noise=0.0))
+    return RiverEnv((config or EnvConfig()).with_settings(obstacle_noise=0.0))
 
 
 def designed_encounters(case: ImazuCase) -> dict[int, str]:
@@ -73,7 +73,7 @@ def run_case(navigator, case: ImazuCase, seed: int = 0, geometry: ImazuGeometry 
     targets = np.stack(record.traffic)  # (T+1, K, 2)
     cfg = env.config
     shown = route if route is not None else [case.start, case.goal]
-    encounters = assess_track(record.trajectory, targets, cfg.dt, cfg.safe_radius, cfg.sensor_range,
+    encounters = assess_track(record.trajectory, targets, cfg.world.step_s, cfg.world.safe_radius_m, cfg.sensing.sensor_range_m,
                               kinds=designed_encounters(case), initial_heading=first_leg_heading(shown))
     return ImazuRun(case.number, record, encounters, case.goal)
 

@@ -148,7 +148,7 @@ class RuleAwareFusion:
 
     `targets(obs) -> Targets` gives the sensed vessels with their identities (`rivernav.colregs_runs.duties`):
     the env's tracks for a navigator on an env, the observation's three slots by default. `speed_levels`
-    are the env's (`EnvConfig.speed_levels`); with more than one, the give-way and stand-on vessel may also
+    are the env's (`WorldConfig.speed_levels`); with more than one, the give-way and stand-on vessel may also
     slacken speed (Rule 8(e)), and actions carry the speed index as the env encodes them.
     """
 
@@ -461,7 +461,7 @@ def rule_aware_navigator(agent, env=None, **kw):
     """The hybrid (HybridNavigator.from_agent) with `RuleAwareFusion` as its policy, reading the env's tracks."""
     nav = RuleAwareNavigator.from_agent(agent, env=env, **kw)
     env = nav.env
-    nav.policy = RuleAwareFusion(nav.policy, env.speed, env.config.heading_step, env.config.sensor_range,
-                                 env.velocity_scale, dt=env.config.dt, targets=lambda obs: env_targets(env),
+    nav.policy = RuleAwareFusion(nav.policy, env.speed, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m,
+                                 env.velocity_scale, dt=env.config.world.step_s, targets=lambda obs: env_targets(env),
                                  speed_levels=getattr(env.config, "speed_levels", (1.0,)))
     return nav

@@ -3,14 +3,12 @@
 Own ship sails the fairway too: each episode (seeded by the DQN's evaluation seeds,
 `rivernav.dqn.evaluation_seeds`, disjoint from its training and validation seeds) starts on the fairway's
 centreline at a random place and ends `route_length` m further along it, up- or downbound at random;
-the traffic is `TrafficModel` traffic (fairway vessels both ways, a share that never gives way, ferries)
+the traffic is `FairwayTraffic` traffic (fairway vessels both ways, a share that never gives way, ferries)
 spawned near that route, instead of the paper's random obstacles. Every navigator sails the same
 episodes from the same first plan.
 """
 
 from __future__ import annotations
-
-from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -19,10 +17,10 @@ from rivernav.colregs.compliance import FAIRWAY_STARBOARD_SHARE, assess_track, a
 
 
 def fairway_env(model, config=None):
-    """A `RiverEnv` whose traffic is `model` (a TrafficModel)."""
+    """A `RiverEnv` whose traffic is `model` (a TrafficModel, e.g. FairwayTraffic())."""
     from rivernav.env import EnvConfig, RiverEnv
 
-    return RiverEnv(replace(config or EnvConfig(), traffic=model))
+    return RiverEnv((config or EnvConfig()).with_settings(traffic=model))
 
 
 def fairway_routes(grid, seeds, route_length: float = 3000.0, clearance: float = 50.0):
@@ -60,18 +58,18 @@ def run_fairway_traffic(navigators: dict, episodes: int, map_name: str = "achao"
     navs = list(navigators.values())
     env, grid = navs[0].env, load_map(map_name)
     seeds = evaluation_seeds(first_seed + episodes)[first_seed:] if seeds is None else [int(s) for s in seeds]
-    routes = fairway_routes(grid, seeds, route_length, env.config.clearance)
+    routes = fairway_routes(grid, seeds, route_length, env.config.episode.clearance_m)
     from rivernav.env.traffic import fairway_centreline
 
-    centreline = fairway_centreline(grid, env.config.clearance)
+    centreline = fairway_centreline(grid, env.config.episode.clearance_m)
     plans = {seed: navs[0].plan(grid, start, goal, seed=seed) for seed, start, goal in routes}
     rows, encounter_rows = [], []
     jobs = [(name, r) for name in navigators for r in routes if plans[r[0]] is not None]
     cfg = env.config
     for name, (seed, start, goal) in tqdm(jobs, desc="fairway traffic", disable=not progress):
         record = navigators[name].navigate(grid, start, goal, seed=seed, route=plans[seed])
-        encounters = assess_track(record.trajectory, np.stack(record.traffic), cfg.dt, cfg.safe_radius,
-                                  cfg.sensor_range)
+        encounters = assess_track(record.trajectory, np.stack(record.traffic), cfg.world.step_s, cfg.world.safe_radius_m,
+                                  cfg.sensing.sensor_range_m)
         compliant = sum(a.compliant for a in encounters)
         share = starboard_share(record.trajectory, centreline)
         rows.append({"navigator": name, "seed": seed, "success": record.success, "outcome": record.outcome,

@@ -42,7 +42,7 @@ SHIFT_RANGE_M = (150.0, 300.0)
 ROTATION_FIRST_DEG, ROTATION_SECTOR_DEG, ROTATION_WIDTH_DEG = 15.0, 30.0, 25.0
 ROTATION_SECTORS = 11  # 15-40, 45-70, ..., 315-340 deg
 #: m. A shifted variant keeps every target at least this far from own ship's start (else the shift is drawn
-#: again). Our choice: 3 safe radii (EnvConfig.safe_radius 50 m), just under the canonical set's own closest
+#: again). Our choice: 3 safe radii (WorldConfig.safe_radius_m 50 m), just under the canonical set's own closest
 #: start (157 m, cases 6, 12-14 and 17, where a target converges at 10 deg at own speed).
 MIN_OWN_START_DISTANCE_M = 150.0
 #: Redraws of a shift before giving up (a shift that leaves no target on a risk of collision is redrawn).

@@ -6,7 +6,7 @@ JSON exactly (`to_dict` / `from_dict`); `grid()` and `reset_options()` are all a
 
     env.reset(seed=seed, options=spec.reset_options())   # or navigator.navigate(spec.grid(), ...)
 
-Own ship's speed is the env's (`EnvConfig.speed`): `check_speed` refuses an env sailing at another one.
+Own ship's speed is the env's (`WorldConfig.speed_m_s`): `check_speed` refuses an env sailing at another one.
 """
 
 from __future__ import annotations
@@ -23,11 +23,11 @@ SETS = ("tuning", "evaluation")
 FAMILIES = ("imazu", "imazu-mirrored", "imazu-rotated", "imazu-speed", "imazu-shifted", "imazu-combined",
             "generated-open", "generated-channel")
 #: m. A real encounter: some target would pass own ship closer than this if everyone held course
-#: (3 safe radii, rivernav.colregs RISK_DCPA_RADII x EnvConfig.safe_radius).
+#: (3 safe radii, rivernav.colregs RISK_DCPA_RADII x WorldConfig.safe_radius_m).
 REAL_DCPA_M = 150.0
-#: m. Own ship's sensor range (EnvConfig.sensor_range): a real encounter's target comes inside it before its CPA.
+#: m. Own ship's sensor range (SensingConfig.sensor_range_m): a real encounter's target comes inside it before its CPA.
 SENSOR_RANGE_M = 500.0
-#: s. The env's step (EnvConfig.dt), to count an encounter's length in steps.
+#: s. The env's step (WorldConfig.step_s), to count an encounter's length in steps.
 STEP_S = 5.0
 #: s. Time step of `straight_cpa`'s sampled tracks (our choice: 1 s, 3 m of own ship's track).
 CPA_SAMPLE_S = 1.0
@@ -124,7 +124,7 @@ class EncounterSpec:
         """Refuse an env whose own-ship speed is not this encounter's (its geometry is timed for that speed)."""
         if not np.isclose(env_speed, self.speed_mps, rtol=0, atol=1e-6):
             raise RivernavError(f"encounter {self.id} is timed for own ship at {self.speed_mps:g} m/s, the env sails "
-                                f"at {env_speed:g} m/s; use EnvConfig(speed={self.speed_mps:g})")
+                                f"at {env_speed:g} m/s; use EnvConfig(world=WorldConfig(speed_m_s={self.speed_mps:g}))")
 
     @property
     def param(self) -> dict:

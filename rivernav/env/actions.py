@@ -1,6 +1,6 @@
 """The env's action encoding: five heading changes (the paper's Eq. 5), optionally times speed levels.
 
-Action `a` = heading index (a % 5) + 5 x speed index. With the default `EnvConfig.speed_levels = (1.0,)`
+Action `a` = heading index (a % 5) + 5 x speed index. With the default `WorldConfig.speed_levels = (1.0,)`
 there is one speed level, so the action space is the paper's `Discrete(5)`; with, say, (1.0, 0.5, 0.0) it
 is `Discrete(15)`: actions 0-4 are the paper's heading changes at full speed, 5-9 the same at half
 speed, 10-14 at a stop (heading still changes: the kinematic vessel turns on the spot). So every
@@ -28,22 +28,22 @@ FULL_SPEED = 1.0  # the first speed level: the service speed, so actions 0-4 are
 
 
 def check_speed_levels(levels) -> tuple[float, ...]:
-    """`EnvConfig.speed_levels` as a tuple of floats, or a RivernavError: a non-empty tuple (or list) of distinct
+    """`WorldConfig.speed_levels` as a tuple of floats, or a RivernavError: a non-empty tuple (or list) of distinct
     shares of the service speed in [0, 1], the first 1.0."""
     example = "e.g. speed_levels=(1.0, 0.5, 0.0)"
     if not isinstance(levels, tuple | list) or not levels:
-        raise RivernavError(f"EnvConfig.speed_levels must be a non-empty tuple of shares of the service speed "
+        raise RivernavError(f"WorldConfig.speed_levels must be a non-empty tuple of shares of the service speed "
                             f"({example}), got {levels!r}")
     for level in levels:
         real = isinstance(level, int | float | np.integer | np.floating) and not isinstance(level, bool)
         if not (real and math.isfinite(level) and 0.0 <= level <= 1.0):
-            raise RivernavError(f"EnvConfig.speed_levels holds {level!r}: each level must be a share of the service "
+            raise RivernavError(f"WorldConfig.speed_levels holds {level!r}: each level must be a share of the service "
                                 f"speed in [0, 1] ({example})")
     if levels[0] != FULL_SPEED:
-        raise RivernavError(f"EnvConfig.speed_levels must start with 1.0 (full speed, so actions 0-4 stay the "
+        raise RivernavError(f"WorldConfig.speed_levels must start with 1.0 (full speed, so actions 0-4 stay the "
                             f"paper's), got {levels!r} ({example})")
     if len(set(levels)) != len(levels):
-        raise RivernavError(f"EnvConfig.speed_levels repeats a level: {levels!r}; give each share once ({example})")
+        raise RivernavError(f"WorldConfig.speed_levels repeats a level: {levels!r}; give each share once ({example})")
     return tuple(float(level) for level in levels)
 
 

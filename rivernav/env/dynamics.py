@@ -1,4 +1,4 @@
-"""The ship-dynamics ladder of `RiverEnv` (`EnvConfig.dynamics`): kinematic, Nomoto, MMG.
+"""The ship-dynamics ladder of `RiverEnv` (`WorldConfig.dynamics`): kinematic, Nomoto, MMG.
 
 - "kinematic" (the paper's, the default): the heading steps at once and the vessel sails at the
   commanded speed; `RiverEnv` moves it itself and builds no model from here.
@@ -69,12 +69,12 @@ NOMOTO_SURGE_T = 9.1
 
 def check_dynamics(name) -> str:
     if name not in DYNAMICS:
-        raise RivernavError(f"EnvConfig.dynamics must be one of {', '.join(DYNAMICS)}, got {name!r}")
+        raise RivernavError(f"WorldConfig.dynamics must be one of {', '.join(DYNAMICS)}, got {name!r}")
     return name
 
 
 def make_dynamics(name: str, speed: float):
-    """The model for `EnvConfig.dynamics` at service speed `speed` m/s, or None for the kinematic vessel."""
+    """The model for `WorldConfig.dynamics` at service speed `speed` m/s, or None for the kinematic vessel."""
     check_dynamics(name)
     if name == "kinematic":
         return None

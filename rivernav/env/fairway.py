@@ -30,7 +30,7 @@ def fairway_centreline(grid: GridMap, clearance: float) -> np.ndarray:
 
     if grid.default_start is None or grid.default_goal is None:
         raise RivernavError(f"map {grid.name!r} has no default start and goal, so no fairway; use "
-                            "TrafficModel(kind='paper') there, or a map with a main channel")
+                            "PaperTraffic() there, or a map with a main channel")
     from scipy import ndimage
 
     water = np.pad(~grid.occupancy, 1, constant_values=False)  # the map's edge counts as a bank

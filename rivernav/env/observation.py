@@ -33,6 +33,8 @@ from numba import njit
 from rivernav.maps import GridMap
 
 OBS_DIM = 36
+N_WAYPOINTS = 5  # paper: the next five waypoints (10 of the 36 numbers)
+N_OBSERVED_OBSTACLES = 3  # paper: the three nearest moving obstacles (12 of the 36 numbers)
 SLICES = {
     "ego": slice(0, 3),
     "goal": slice(3, 6),

@@ -38,7 +38,7 @@ class WaypointFollower:
         real = isinstance(heading_step, int | float | np.integer | np.floating) and not isinstance(heading_step, bool)
         if not (real and np.isfinite(heading_step) and heading_step > 0):
             raise RivernavError(f"heading_step must be a positive angle in radians, the env's d (e.g. "
-                                f"WaypointFollower(env.config.heading_step)), got {heading_step!r}")
+                                f"WaypointFollower(env.config.world.heading_step_rad)), got {heading_step!r}")
         self.heading_step = float(heading_step)
 
     def __call__(self, obs: np.ndarray) -> int:

@@ -1,7 +1,7 @@
 """`RiverEnv`: a vessel following a global path down a river through moving traffic (Gymnasium API).
 
 One step: the agent picks one of five heading changes (the paper's Eq. 5 read as -2d, -d, 0, +d, +2d
-with d = `EnvConfig.heading_step`), and, where `EnvConfig.speed_levels` offers more than full speed, a
+with d = `EnvConfig.world.heading_step_rad`), and, where `EnvConfig.world.speed_levels` offers more than full speed, a
 speed level (`rivernav.env.actions`: action = heading index + 5 x speed index, so actions 0-4 are the
 paper's at full speed); the vessel turns, sails `dt` seconds at its speed through water
 and drifts with the river current; the traffic moves; then the env checks, over the whole step's
@@ -39,16 +39,23 @@ import numpy as np
 # ACTION_TURNS and N_ACTIONS are read from here too (rivernav.env, policies, dqn_figures, commands).
 from rivernav.env.actions import ACTION_TURNS, N_ACTIONS, action_index, decode_action  # noqa: F401
 from rivernav.env.collision import closest_approach
-from rivernav.env.config import EnvConfig, RewardConfig
+from rivernav.env.config import EnvConfig
 from rivernav.env.dynamics import make_dynamics
 from rivernav.env.episode import LAND, RUNNING, SUCCESS, TIMEOUT, VESSEL
 from rivernav.env.guidance import PathGuide
-from rivernav.env.observation import OBS_DIM, ObservationView, decode, nearest_obstacles, observe, wrap_angle
+from rivernav.env.observation import (
+    N_WAYPOINTS,
+    OBS_DIM,
+    ObservationView,
+    decode,
+    nearest_obstacles,
+    observe,
+    wrap_angle,
+)
 from rivernav.env.physics import PointCurrent, default_vessel, route_planner
 from rivernav.env.scripted_traffic import scripted_traffic
 from rivernav.env.sensing import Sensing
 from rivernav.env.tracking import env_sensor
-from rivernav.env.traffic import make_traffic, observation_noise, target_tracking
 from rivernav.errors import RivernavError, is_count
 from rivernav.flow import flow_for
 from rivernav.maps import as_points, load_map
@@ -112,10 +119,10 @@ def _segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> floa
 class RiverEnv(gym.Env):
     """Gymnasium env `rivernav/RiverNav-v0`: 36-dim float32 state in [-1, 1], `Discrete(5)` heading changes.
 
-    With `EnvConfig.speed_levels` of n levels the actions are `Discrete(5 n)` (heading x speed level,
+    With `EnvConfig.world.speed_levels` of n levels the actions are `Discrete(5 n)` (heading x speed level,
     `rivernav.env.actions`); `action_for(turn, speed_level)` names one, `speed_through_water` (m/s) and
     `speed_level` (the commanded share) say how fast the vessel sails now. The default, one level, is the
-    paper's five actions. `EnvConfig.dynamics` picks how the vessel follows an action (`rivernav.env.dynamics`).
+    paper's five actions. `EnvConfig.world.dynamics` picks how the vessel follows an action (`rivernav.env.dynamics`).
 
     `reset(seed=..., options={"map": name or GridMap, "start": (x, y), "goal": (x, y), "path": (N, 2),
     "traffic": {"positions": (K, 2), "velocities": (K, 2), "redraw": bool, "behaviours": [...]}})`
@@ -132,28 +139,28 @@ class RiverEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, config: EnvConfig | None = None, rewards: RewardConfig | None = None, render_mode=None):
+    def __init__(self, config: EnvConfig | None = None, render_mode=None):
         self.config = config or EnvConfig()
-        self.rewards = rewards or RewardConfig()
+        self.rewards = self.config.reward
         if render_mode not in (None, "rgb_array"):
             raise RivernavError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
         self.observation_space = gym.spaces.Box(-1.0, 1.0, shape=(OBS_DIM,), dtype=np.float32)
-        self.action_space = gym.spaces.Discrete(N_ACTIONS * len(self.config.speed_levels))
+        self.action_space = gym.spaces.Discrete(N_ACTIONS * len(self.config.world.speed_levels))
         self.vessel = default_vessel()
-        self.speed = float(self.config.speed or self.vessel.service_speed)  # m/s, full speed (speed level 1.0)
+        self.speed = float(self.config.world.speed_m_s or self.vessel.service_speed)  # m/s, full speed (speed level 1.0)
         # m/s and J per step at each speed level; the vessel sails at the level its last action chose.
-        self.level_speeds = [level * self.speed for level in self.config.speed_levels]
-        self.level_energies = [float(self.vessel.power(v)) * self.config.dt for v in self.level_speeds]
+        self.level_speeds = [level * self.speed for level in self.config.world.speed_levels]
+        self.level_energies = [float(self.vessel.power(v)) * self.config.world.step_s for v in self.level_speeds]
         self.speed_through_water, self.energy_per_step, self.speed_level = self.speed, self.level_energies[0], 1.0
-        self.dynamics = make_dynamics(self.config.dynamics, self.speed)  # None: the kinematic vessel
-        self.velocity_scale = self.config.velocity_scale or 2.0 * self.speed
+        self.dynamics = make_dynamics(self.config.world.dynamics, self.speed)  # None: the kinematic vessel
+        self.velocity_scale = self.config.sensing.velocity_scale_m_s or 2.0 * self.speed
         # What our vessel senses of the traffic (rivernav.env.sensing): exact unless the traffic model sets noise;
         # through a target tracker (rivernav.env.tracking) if it asks for one.
-        sensing = Sensing(observation_noise(self.config), self.config.sensor_range, self.velocity_scale,
-                          tracking=target_tracking(self.config))
-        self.sensor = env_sensor(sensing, self.config.dt, self.config.sensor_range)
-        self._set_map(self.config.map_name)
+        seen = self.config.sensing
+        sensing = Sensing(seen.observation_noise, seen.sensor_range_m, self.velocity_scale, tracking=seen.tracking)
+        self.sensor = env_sensor(sensing, self.config.world.step_s, self.config.sensing.sensor_range_m)
+        self._set_map(self.config.world.map_name)
         self.guide: PathGuide | None = None
 
     # ----- world -----------------------------------------------------------------------------
@@ -162,13 +169,13 @@ class RiverEnv(gym.Env):
         if getattr(self, "grid", None) is grid:
             return
         self.grid = grid
-        self.flow = flow_for(grid, float(self.config.mean_current))
+        self.flow = flow_for(grid, float(self.config.world.mean_current_m_s))
         self.max_current = self.flow.max_speed  # a property computed over the whole grid: read it once
         self.current_at = PointCurrent(self.flow)
         # Land is surely out of reach of a step that starts this far from it (see collision.tracks_clear).
-        self.land_margin = self.config.land_clearance + math.sqrt(2.0) * grid.resolution
-        cfg = self.config
-        self.traffic = self._map_traffic = make_traffic(grid, cfg, self.speed)  # the paper's, unless cfg.traffic
+        self.land_margin = self.config.world.land_clearance_m + math.sqrt(2.0) * grid.resolution
+        cfg = self.config  # the traffic model's traffic (rivernav.env.traffic), re-spawned at every reset
+        self.traffic = self._map_traffic = cfg.traffic.model.build(grid, cfg.traffic, self.speed, cfg.episode.clearance_m)
         self._background = None  # render cache
 
     def _route(self, options: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -179,35 +186,35 @@ class RiverEnv(gym.Env):
             path = as_points(path, "options['path']")
             if not np.isfinite(path).all():
                 raise RivernavError("options['path'] holds NaN or infinite coordinates; give finite (x, y) metres")
-            start = self.grid.validate_point(options.get("start", path[0]), "start", cfg.land_clearance)
-            goal = self.grid.validate_point(options.get("goal", path[-1]), "goal", cfg.land_clearance)
+            start = self.grid.validate_point(options.get("start", path[0]), "start", cfg.world.land_clearance_m)
+            goal = self.grid.validate_point(options.get("goal", path[-1]), "goal", cfg.world.land_clearance_m)
             # Used as given (its legs are not re-checked); a start or goal off its ends is joined straight on.
             return start, goal, np.vstack((start[None], path, goal[None]))
         if "start" in options or "goal" in options:
             if "start" not in options or "goal" not in options:
                 raise RivernavError("options need both 'start' and 'goal' (or a 'path'), not just one")
-            start = self.grid.validate_point(options["start"], "start", cfg.clearance)
-            goal = self.grid.validate_point(options["goal"], "goal", cfg.clearance)
+            start = self.grid.validate_point(options["start"], "start", cfg.episode.clearance_m)
+            goal = self.grid.validate_point(options["goal"], "goal", cfg.episode.clearance_m)
             apart = math.hypot(*(goal - start))
-            if apart <= cfg.goal_radius:
+            if apart <= cfg.episode.goal_radius_m:
                 raise RivernavError(f"start {tuple(start)} and goal {tuple(goal)} are {apart:.0f} m apart, within "
-                                    f"the goal radius ({cfg.goal_radius:g} m): the episode would end at once; "
-                                    f"pick a goal further than {cfg.goal_radius:g} m from the start")
+                                    f"the goal radius ({cfg.episode.goal_radius_m:g} m): the episode would end at once; "
+                                    f"pick a goal further than {cfg.episode.goal_radius_m:g} m from the start")
             path = self._plan(start, goal)
             if path is None:
                 raise RivernavError(f"no water route from start {tuple(start)} to goal {tuple(goal)} "
-                                    f"at clearance {cfg.clearance} m on map {self.grid.name!r}")
+                                    f"at clearance {cfg.episode.clearance_m} m on map {self.grid.name!r}")
             return start, goal, path
         return self._draw_route()
 
     def _plan(self, start, goal) -> np.ndarray | None:
-        problem = PlanningProblem(self.grid, tuple(start), tuple(goal), clearance=self.config.clearance)
+        problem = PlanningProblem(self.grid, tuple(start), tuple(goal), clearance=self.config.episode.clearance_m)
         result = route_planner().plan(problem, budget=PLAN_BUDGET)
         return result.path if result.solved and len(result.path) >= 2 else None
 
     def _route_distance_range(self) -> tuple[float, float]:
         """`route_distance`, shrunk to fit maps smaller than it (at most 0.3 and 1 x the map diagonal)."""
-        lo, hi = self.config.route_distance
+        lo, hi = self.config.episode.route_distance_m
         diag = math.hypot(self.grid.width, self.grid.height)
         lo = min(lo, 0.3 * diag)
         return lo, max(min(hi, diag), lo)
@@ -216,20 +223,20 @@ class RiverEnv(gym.Env):
         cfg, rng = self.config, self.np_random
         lo, hi = self._route_distance_range()
         for _ in range(ROUTE_ATTEMPTS):
-            start = self.grid.sample_free(1, rng, cfg.clearance)
-            goals = self.grid.sample_free(ROUTE_CANDIDATES, rng, cfg.clearance)
+            start = self.grid.sample_free(1, rng, cfg.episode.clearance_m)
+            goals = self.grid.sample_free(ROUTE_CANDIDATES, rng, cfg.episode.clearance_m)
             dist = np.hypot(*(goals - start).T)
             ok = (dist >= lo) & (dist <= hi) & self.grid.connected(np.repeat(start, len(goals), 0), goals,
-                                                                  cfg.clearance)
+                                                                  cfg.episode.clearance_m)
             if not ok.any():
                 continue
             goal = goals[np.flatnonzero(ok)[0]]
             path = self._plan(start[0], goal)
-            if path is not None and PathGuide(path, cfg.waypoint_spacing, 1.0).length <= cfg.max_route_length:
+            if path is not None and PathGuide(path, cfg.sensing.waypoint_spacing_m, 1.0).length <= cfg.episode.max_route_length_m:
                 return start[0], goal, path
         raise RivernavError(
             f"could not draw a start and goal {lo:.0f}-{hi:.0f} m apart on connected water of map "
-            f"{self.grid.name!r} in {ROUTE_ATTEMPTS} tries; lower EnvConfig.route_distance or pass options"
+            f"{self.grid.name!r} in {ROUTE_ATTEMPTS} tries; lower EnvConfig.episode.route_distance_m or pass options"
         )
 
     # ----- Gymnasium API ---------------------------------------------------------------------
@@ -252,9 +259,9 @@ class RiverEnv(gym.Env):
             self._set_map(options["map"])
         cfg = self.config
         self.start, self.goal, path = self._route(options)
-        step_length = self.speed * cfg.dt
+        step_length = self.speed * cfg.world.step_s
         # Window of the path projection: the most arc length one step can gain, twice over (corners).
-        self.guide = PathGuide(path, cfg.waypoint_spacing, 2.0 * (self.speed + self.max_current) * cfg.dt)
+        self.guide = PathGuide(path, cfg.sensing.waypoint_spacing_m, 2.0 * (self.speed + self.max_current) * cfg.world.step_s)
         self.position = self.start.astype(float).copy()
         lead = self.guide.points[1] - self.guide.points[0]  # the guide has dropped repeated points
         self.heading = options.get("heading", math.atan2(lead[1], lead[0]))
@@ -269,13 +276,13 @@ class RiverEnv(gym.Env):
             placed = options["traffic"]
             self.traffic.place(placed["positions"], placed["velocities"], placed.get("redraw", True))
         else:
-            self.traffic.spawn(self.np_random, self.guide.distance_to, cfg.traffic_corridor, self.position,
-                               cfg.traffic_min_distance)
+            self.traffic.spawn(self.np_random, self.guide.distance_to, cfg.traffic.spawn_corridor_m, self.position,
+                               cfg.traffic.spawn_min_distance_m)
         self.steps, self.energy_used = 0, 0.0
         self.steps_since_clear: int | None = None  # None until the first traffic encounter ends
         self.in_encounter = False
         sailing_steps = self.guide.length / step_length
-        self.step_limit = min(cfg.max_episode_steps, math.ceil(cfg.time_limit_factor * sailing_steps) + 20)
+        self.step_limit = min(cfg.episode.max_episode_steps, math.ceil(cfg.episode.time_limit_factor * sailing_steps) + 20)
         self.outcome = RUNNING
         obs, self.last_parts = self._observe()
         return obs, self._info(None, {})
@@ -290,32 +297,32 @@ class RiverEnv(gym.Env):
         if self.guide is None:
             raise RivernavError("call reset() before step()")
         turn, level = decode_action(action, len(self.level_speeds))
-        self.speed_level, self.energy_per_step = self.config.speed_levels[level], self.level_energies[level]
+        self.speed_level, self.energy_per_step = self.config.world.speed_levels[level], self.level_energies[level]
         if self.dynamics is None:
             self.speed_through_water = self.level_speeds[level]
         cfg, rw = self.config, self.rewards
         breach = False  # the COLREG term, judged on the state the agent saw (before this step's turn)
-        if cfg.colregs_reward:
+        if cfg.reward.colregs_breach:
             from rivernav.colregs.reward import breaches_duty
 
             breach = breaches_duty(self.colregs_duty(), turn)
         if self.dynamics is None:
-            self.heading = wrap_angle(self.heading + turn * cfg.heading_step)
+            self.heading = wrap_angle(self.heading + turn * cfg.world.heading_step_rad)
             self.ground_velocity = self._ground_velocity()
-            motion = self.ground_velocity * cfg.dt
+            motion = self.ground_velocity * cfg.world.step_s
         else:
-            motion = self._sail(self.heading + turn * cfg.heading_step, self.level_speeds[level])
+            motion = self._sail(self.heading + turn * cfg.world.heading_step_rad, self.level_speeds[level])
         old_pos, old_traffic = self.position, self.traffic.positions
         self.position = old_pos + motion
-        self.traffic.step(cfg.dt, self.np_random, own=(self.position, self.ground_velocity))
+        self.traffic.step(cfg.world.step_s, self.np_random, own=(self.position, self.ground_velocity))
         self.steps += 1
         self.energy_used += self.energy_per_step
 
         hit_land = self._hits_land(old_pos, self.position)
         gaps = closest_approach(old_traffic - old_pos, self.traffic.positions - self.position)
         nearest_gap = float(gaps.min()) if len(gaps) else math.inf
-        hit_vessel = nearest_gap <= cfg.safe_radius
-        at_goal = _segment_point_distance(old_pos, self.position, self.goal) <= cfg.goal_radius
+        hit_vessel = nearest_gap <= cfg.world.safe_radius_m
+        at_goal = _segment_point_distance(old_pos, self.position, self.goal) <= cfg.episode.goal_radius_m
         collision = LAND if hit_land else VESSEL if hit_vessel else None
 
         progress, self.deviation = self.guide.project(self.position, self.progress)
@@ -326,8 +333,8 @@ class RiverEnv(gym.Env):
             "safe": self._safe_term(nearest_gap),
             "terminal": 0.0,
         }
-        if cfg.colregs_reward:  # the term exists only when switched on: the paper's episodes stay as they were
-            terms["colregs"] = cfg.colregs_reward if breach else 0.0
+        if cfg.reward.colregs_breach:  # the term exists only when switched on: the paper's episodes stay as they were
+            terms["colregs"] = cfg.reward.colregs_breach if breach else 0.0
         self.progress = progress
         if collision == LAND:
             terms["terminal"] = rw.land_collision
@@ -349,14 +356,14 @@ class RiverEnv(gym.Env):
         if self.guide is None:
             raise RivernavError("call reset() before set_path()")
         path = np.vstack((self.position[None], as_points(path, "path")))
-        self.guide = PathGuide(path, self.config.waypoint_spacing, self.guide.window)
+        self.guide = PathGuide(path, self.config.sensing.waypoint_spacing_m, self.guide.window)
         self.progress, self.deviation = self.guide.project(self.position, 0.0)
         obs, self.last_parts = self._observe(fresh=False)  # the same step: the same sensed traffic
         return obs
 
     def _safe_term(self, nearest_gap: float) -> float:
         """The paper's safe-navigation reward, safe_bonus * gamma**n, n = steps since getting clear of traffic."""
-        if nearest_gap <= self.config.caution_radius:
+        if nearest_gap <= self.config.reward.caution_radius_m:
             self.in_encounter, self.steps_since_clear = True, None
             return 0.0
         if self.in_encounter:
@@ -372,7 +379,7 @@ class RiverEnv(gym.Env):
         for `speed` m/s; the current at the step's start carries the vessel, as in the kinematic step. Energy,
         as there: the VesselModel's power at the commanded speed (the engine's setting). Returns the step's
         displacement."""
-        dt = self.config.dt
+        dt = self.config.world.step_s
         cu, cv = self.current_at(self.position[0], self.position[1])
         heading, through_water, velocity, _ = self.dynamics.advance(heading, speed, dt)
         self.heading = wrap_angle(heading)
@@ -393,7 +400,7 @@ class RiverEnv(gym.Env):
         if inside and 0 <= row < self.grid.shape[0] and 0 <= col < self.grid.shape[1]:
             if self.grid.distance_field.item(row, col) - self.land_margin > step:
                 return False
-        return not self.grid.segments_free(a[None], b[None], self.config.land_clearance)[0]
+        return not self.grid.segments_free(a[None], b[None], self.config.world.land_clearance_m)[0]
 
     def _cell(self, p: np.ndarray) -> tuple[int, int]:
         res = self.grid.resolution
@@ -403,9 +410,9 @@ class RiverEnv(gym.Env):
         if fresh:  # one sensing sample per step, shared by the observation and sensed_traffic()
             self.sensor.sample(len(self.traffic.positions))
             self.sensor.track(self.position, self.traffic.positions, self.traffic.velocities)
-        waypoints = self.guide.next_waypoints(self.progress, self.config.n_waypoints)
+        waypoints = self.guide.next_waypoints(self.progress, N_WAYPOINTS)
         return observe(self.grid, self.position, self.heading, self.ground_velocity, self.goal, waypoints,
-                       *self.sensor.sense(self.traffic.positions, self.traffic.velocities), self.config.sensor_range,
+                       *self.sensor.sense(self.traffic.positions, self.traffic.velocities), self.config.sensing.sensor_range_m,
                        self.velocity_scale)
 
     def _info(self, collision, terms) -> dict:
@@ -425,7 +432,7 @@ class RiverEnv(gym.Env):
     # ----- what a navigator may read --------------------------------------------------------
     def decode(self, obs: np.ndarray) -> ObservationView:
         """`obs` by name, in metres, with this env's sensor range and velocity scale."""
-        return decode(obs, self.config.sensor_range, self.velocity_scale)
+        return decode(obs, self.config.sensing.sensor_range_m, self.velocity_scale)
 
     @property
     def traffic_positions(self) -> np.ndarray:
@@ -438,7 +445,7 @@ class RiverEnv(gym.Env):
         As sensed this step (`rivernav.env.sensing`): with observation noise, the same noisy sample as the
         observation's, and "within range" judged on the sensed positions; without, the true values."""
         positions, velocities = self.sensor.sense(self.traffic.positions, self.traffic.velocities)
-        seen = np.flatnonzero(np.hypot(*(positions - self.position).T) <= self.config.sensor_range)
+        seen = np.flatnonzero(np.hypot(*(positions - self.position).T) <= self.config.sensing.sensor_range_m)
         return positions[seen], velocities[seen]
 
     def tracks(self):
@@ -450,26 +457,26 @@ class RiverEnv(gym.Env):
         from rivernav.env.tracking import Tracks
 
         positions, velocities = self.sensor.sense(self.traffic.positions, self.traffic.velocities)
-        seen = np.flatnonzero(np.hypot(*(positions - self.position).T) <= self.config.sensor_range)
+        seen = np.flatnonzero(np.hypot(*(positions - self.position).T) <= self.config.sensing.sensor_range_m)
         return Tracks(seen, seen.copy(), positions[seen], velocities[seen], np.full(len(seen), self.steps + 1))
 
     def colregs_duty(self) -> np.ndarray:
         """(m,) bool, for the vessels in the current observation (nearest first): whether each puts our vessel
         under a duty to turn to starboard now (`rivernav.colregs.reward.starboard_duty`: head-on or crossing
         give-way with a risk of collision, DCPA < RISK_DCPA_RADII safe radii), read from their true state.
-        `EnvConfig.colregs_reward` is paid on a step that does not turn to starboard under such a duty."""
+        `EnvConfig.reward.colregs_breach` is paid on a step that does not turn to starboard under such a duty."""
         from rivernav.colregs import RISK_DCPA_RADII
         from rivernav.colregs.reward import starboard_duty
 
         seen = self.last_parts["seen"]
         return starboard_duty(self.position, self.heading, self.ground_velocity, self.traffic.positions[seen],
-                              self.traffic.velocities[seen], RISK_DCPA_RADII * self.config.safe_radius)
+                              self.traffic.velocities[seen], RISK_DCPA_RADII * self.config.world.safe_radius_m)
 
     def action_for(self, turn: int, speed_level: float = 1.0) -> int:
-        """The action that turns `turn` heading steps (-2..2) at `speed_level`, one of `EnvConfig.speed_levels`."""
-        levels = self.config.speed_levels
+        """The action that turns `turn` heading steps (-2..2) at `speed_level`, one of `EnvConfig.world.speed_levels`."""
+        levels = self.config.world.speed_levels
         if speed_level not in levels:
-            raise RivernavError(f"speed_level {speed_level!r} is not one of this env's EnvConfig.speed_levels "
+            raise RivernavError(f"speed_level {speed_level!r} is not one of this env's EnvConfig.world.speed_levels "
                                 f"{levels}; pick one of them (or add it to speed_levels)")
         return action_index(turn, levels.index(speed_level))
 
@@ -481,7 +488,7 @@ class RiverEnv(gym.Env):
     def nearest_obstacles(self) -> np.ndarray:
         """Indices of the (up to three) obstacles in the current observation, nearest first (as sensed)."""
         positions, _ = self.sensor.sense(self.traffic.positions, self.traffic.velocities)
-        return nearest_obstacles(self.position, positions, 3, self.config.sensor_range)
+        return nearest_obstacles(self.position, positions, 3, self.config.sensing.sensor_range_m)
 
     def render(self):
         if self.render_mode != "rgb_array":

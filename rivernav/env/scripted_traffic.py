@@ -42,7 +42,7 @@ TURN_RATE_DEG_S = 3.0
 #: deg. A give-way target's alteration: "substantial" is taken as at least 30 deg by the independent
 #: checker of issue 22 and in Woerner et al. 2019; 35 deg is the middle of the 30-40 deg range asked for.
 ALTERATION_DEG = 35.0
-#: m. Our choice: the target looks as far as own ship's sensor (EnvConfig.sensor_range, 500 m).
+#: m. Our choice: the target looks as far as own ship's sensor (SensingConfig.sensor_range_m, 500 m).
 ACT_RANGE_M = 500.0
 #: m. A risk of collision: closest approach under 3 safe radii of 50 m (rivernav.colregs RISK_DCPA_RADII).
 RISK_DISTANCE_M = 150.0
@@ -114,8 +114,10 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
 
 
 class ScriptedTraffic:
-    """Placed targets with one `Behaviour` each; the interface of `Traffic` (place, step, positions,
-    velocities, state). Headings are env radians (counter-clockwise from east), so starboard is clockwise."""
+    """Placed targets with one `Behaviour` each; a `rivernav.env.traffic.MovingTraffic` (place, step, positions,
+    velocities, roles, state). Headings are env radians (counter-clockwise from east), so starboard is clockwise."""
+
+    fairway = None  # scripted targets keep to no lane
 
     def __init__(self, grid: GridMap, behaviours):
         if isinstance(behaviours, dict | str | Behaviour):
@@ -205,6 +207,10 @@ class ScriptedTraffic:
             self.yield_heading[act] = _wrap(self.course[act] - alteration)
         giving = ~np.isnan(self.yield_heading)
         return np.where(giving, self.yield_heading, self.course)
+
+    def roles(self) -> list[str]:
+        """Each target's behaviour."""
+        return [b.kind for b in self.behaviours]
 
     def state(self) -> dict:
         return {"positions": self.positions.copy(), "velocities": self.velocities.copy(), "clock": self.clock,

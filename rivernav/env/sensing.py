@@ -6,7 +6,7 @@ every other vessel j with true position p_j and velocity v_j over ground,
     sensed p_j = p_j + sigma * R * e_j,    sensed v_j = v_j + sigma * U * n_j,    e_j, n_j ~ N(0, I_2),
 
 independent per vessel, per axis and per step. The scales are those the observation divides the values
-by (the values' own scale): R = `EnvConfig.sensor_range` (m) for positions and U = the env's velocity
+by (the values' own scale): R = `SensingConfig.sensor_range_m` for positions and U = the env's velocity
 scale (m/s; 2 x own speed by default, the head-on closing speed) for velocities. So sigma = 0.1 on a
 500 m sensor puts 50 m of noise on a position, and 0.6 m/s on the velocity of a 3 m/s vessel.
 
@@ -15,7 +15,7 @@ senses that step: the DQN's observation, `RiverEnv.sensed_traffic()` (what the h
 route-blocked check read) and `RiverEnv.nearest_obstacles()`. Which vessels are "within sensor range" is
 judged on the sensed positions. Own position, heading and velocity, and the land tentacles, are exact;
 so are the traffic itself and the env's collision check. With `Sensing.tracking` (set by
-`TrafficModel(tracking=True)`) the samples pass through a target tracker first (`rivernav.env.tracking`)
+`SensingConfig(tracking=True)`) the samples pass through a target tracker first (`rivernav.env.tracking`)
 and everything above reads its estimates.
 
 The noise comes from the sensing stream: a generator jumped (PCG64.jumped) from the episode's generator
@@ -52,7 +52,7 @@ class Sensing:
     """Noise std = `sigma` x `position_scale` m on positions and `sigma` x `velocity_scale` m/s on velocities."""
 
     sigma: float = 0.0
-    position_scale: float = 500.0  # m: EnvConfig.sensor_range
+    position_scale: float = 500.0  # m: SensingConfig.sensor_range_m
     velocity_scale: float = 6.0  # m/s: the env's velocity scale (2 x own speed)
     tracking: bool = False  # True: navigators read tracked estimates (rivernav.env.tracking), not raw samples
 
@@ -113,7 +113,7 @@ class Sensor:
         """Nothing to do: a plain sensor keeps no tracks (`rivernav.env.tracking.TrackingSensor` does)."""
 
     def tracks(self, own_position: np.ndarray):
-        raise RivernavError("target tracking is off; switch it on with EnvConfig(traffic=TrafficModel(..., "
+        raise RivernavError("target tracking is off; switch it on with EnvConfig(sensing=SensingConfig("
                             "tracking=True)) to read tracks (rivernav.env.tracking)")
 
     def sense(self, positions: np.ndarray, velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -1,7 +1,7 @@
 """A target tracker between sensing and the navigators: one constant-velocity Kalman filter per vessel.
 
 Without it every navigator reads one noisy sample per step (`rivernav.env.sensing`): at sigma 0.1 a 3 m/s
-target's course is off by about +-11 degrees, fresh every step. With `TrafficModel(tracking=True)` the env
+target's course is off by about +-11 degrees, fresh every step. With `SensingConfig(tracking=True)` the env
 passes each step's sample through a `TargetTracker` and the observation, `RiverEnv.sensed_traffic()`,
 `RiverEnv.nearest_obstacles()` and `RiverEnv.tracks()` all read the tracked estimates.
 

@@ -1,23 +1,26 @@
-"""Moving traffic: the paper's linear obstacle model (the default), and vessel-like traffic beside it.
+"""Moving traffic: the traffic-model protocol, its registry, and the paper's linear obstacle model.
 
-The paper's model (`Traffic`): each obstacle moves as x <- x + v dt + w, with v a fixed-speed velocity
-in a uniformly random direction and w Gaussian noise (the paper's "water flow disturbances and
-uncertainties"). Every `redraw_s` seconds all directions are re-drawn. Obstacles stay on water: a move
-whose track would touch land is refused, and that obstacle stays put and draws a new direction (it
-"turns away").
+A traffic model is two small things (`TrafficModel`, `MovingTraffic`):
+- its **settings**, a frozen dataclass in `TrafficConfig.model` with a `kind` (its name in flat settings,
+  `{"traffic": {"kind": ...}}`), `keeps_to_fairway` (whether episodes among it start on the fairway) and
+  `build(grid, traffic, own_speed, clearance_m)`, which makes
+- the **traffic** that sails: `spawn` (at reset, near the route), `place` (scripted vessels), `step` (one env
+  step), and the state own ship's sensing reads: `positions` (K, 2) m and `velocities` (K, 2) m/s, the true
+  ones (`rivernav.env.sensing` adds the noise), with `n`, `fairway` (the lane line it sails, or None),
+  `roles()` (a label per vessel) and `state()`.
+`traffic_models()` lists every model by kind; docs/developers.md shows how to add one.
 
-Vessel-like traffic (`VesselTraffic`, chosen with `EnvConfig.traffic = TrafficModel(kind="fairway")`):
-vessels sail the fairway both ways on their starboard lane (Rule 9), at speeds drawn from a range of
-own ship's speed (so they can overtake us), give way to own ship as the rules say when they are the
-give-way vessel (a substantial alteration to starboard, held until the encounter has passed), except a
-set share that never does; some of them are ferries shuttling across the channel. With either model
-own ship may sense the traffic through noise (`TrafficModel.observation_noise`, sigma): the noise model
-lives in `rivernav.env.sensing`; the traffic here is always the true one.
+The paper's model (`PaperTraffic` settings, `Traffic` sailing): each obstacle moves as x <- x + v dt + w, with
+v a fixed-speed velocity in a uniformly random direction and w Gaussian noise (the paper's "water flow
+disturbances and uncertainties"). Every `redraw_s` seconds all directions are re-drawn. Obstacles stay on
+water: a move whose track would touch land is refused, and that obstacle stays put and draws a new direction
+(it "turns away"). Vessel-like traffic is `rivernav.env.vessel_traffic`'s `FairwayTraffic`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar, Protocol
 
 import numpy as np
 
@@ -31,7 +34,6 @@ from rivernav.env.fairway import (  # noqa: F401
     fairway_centreline,
     narrow_reaches,
 )
-from rivernav.env.sensing import checked_sigma
 from rivernav.errors import RivernavError
 from rivernav.maps import GridMap
 
@@ -109,324 +111,75 @@ class Traffic:
         if blocked.any():
             self.velocities[blocked] = self._random_velocities(rng, int(blocked.sum()))
 
+    fairway = None  # the paper's obstacles keep to no lane
+
+    def roles(self) -> list[str]:
+        return ["obstacle"] * self.n
+
     def state(self) -> dict:
         return {"positions": self.positions.copy(), "velocities": self.velocities.copy(), "clock": self.clock}
 
 
-# ----- vessel-like traffic -------------------------------------------------------------------------
-TRAFFIC_KINDS = ("paper", "fairway")
-
-
 @dataclass(frozen=True)
-class TrafficModel:
-    """Which traffic `RiverEnv` sails among (`EnvConfig.traffic`; None there is the paper's model).
+class PaperTraffic:
+    """The paper's random obstacles (`Traffic`), a `TrafficModel`: TrafficConfig's obstacle settings set them."""
 
-    kind "paper": the paper's random obstacles (EnvConfig's obstacle settings), only `observation_noise`
-    and `tracking` (the sensing) are read. kind "fairway": `VesselTraffic` with the settings below; every
-    value is our choice.
-    """
+    kind: ClassVar[str] = "paper"
+    keeps_to_fairway: ClassVar[bool] = False
 
-    kind: str = "fairway"
-    speed_range: tuple[float, float] = (0.3, 1.2)  # x own speed through water: slower and faster than us
-    non_yielding_share: float = 0.2  # share of vessels that never give way (the hard case)
-    ferries: int = 0  # of EnvConfig.n_obstacles, shuttling across the channel; the rest sail the fairway
-    ferry_speed: float = 0.6  # x own speed
-    lane_share: float = 0.4  # lane offset from the centreline, as a share of the distance to the bank
-    max_lane_offset: float = 150.0  # m; wider offsets fold back on themselves inside the channel's bends
-    lookahead: float = 200.0  # m along the lane a vessel steers for
-    alteration_deg: float = 30.0  # a give-way vessel's alteration to starboard: "substantial" (colregs)
-    risk_distance: float = 150.0  # m, DCPA under which a vessel sees a risk of collision with own ship
-    risk_horizon: float = 180.0  # s, TCPA within which it acts
-    detection_range: float = 500.0  # m, how far it looks for own ship
-    observation_noise: float = 0.0  # sigma, a share of the values' scale (rivernav.env.sensing); 0 = exact
-    tracking: bool = False  # navigators read a target tracker's estimates (rivernav.env.tracking); False = raw
-    # Inland rule (CEVNI; the Yangtze and Pearl River rules): in a narrow reach the upbound vessel gives way to
-    # the downbound one. Where the channel is narrower than `narrows_width` m (0 = off, the default), an upbound
-    # vessel within `narrows_wait` m below the narrows waits there while a downbound vessel is in it or within
-    # `narrows_wait` m above it.
-    narrows_width: float = 0.0
-    narrows_wait: float = 200.0
-
-    def __post_init__(self):
-        if self.kind not in TRAFFIC_KINDS:
-            raise RivernavError(f"TrafficModel.kind must be one of {', '.join(TRAFFIC_KINDS)}, got {self.kind!r}")
-        lo, hi = self.speed_range
-        if not 0 < lo <= hi:
-            raise RivernavError(f"TrafficModel.speed_range must be (lo, hi) with 0 < lo <= hi, got {self.speed_range}")
-        if not 0 <= self.non_yielding_share <= 1:
-            raise RivernavError(f"TrafficModel.non_yielding_share must be in [0, 1], got {self.non_yielding_share}")
-        if self.ferries < 0 or self.ferry_speed <= 0 or not 0 <= self.lane_share < 1:
-            raise RivernavError("TrafficModel needs ferries >= 0, ferry_speed > 0 and 0 <= lane_share < 1")
-        checked_sigma(self.observation_noise, "TrafficModel.observation_noise")
-        if not isinstance(self.tracking, bool | np.bool_):
-            raise RivernavError(f"TrafficModel.tracking must be True or False, got {self.tracking!r}")
-        if not (np.isfinite(self.narrows_width) and self.narrows_width >= 0 and np.isfinite(self.narrows_wait)
-                and self.narrows_wait > 0):
-            raise RivernavError(f"TrafficModel needs narrows_width >= 0 m (0 = off) and narrows_wait > 0 m, got "
-                                f"{self.narrows_width}, {self.narrows_wait}")
+    def build(self, grid: GridMap, traffic, own_speed: float, clearance_m: float) -> Traffic:
+        """`traffic.n_obstacles` obstacles at `traffic.obstacle_speed_ratio` x `own_speed` (`traffic`: a TrafficConfig)."""
+        return Traffic(grid, traffic.n_obstacles, traffic.obstacle_speed_ratio * own_speed, traffic.obstacle_noise_m,
+                       traffic.redraw_s)
 
 
-def traffic_model(config) -> TrafficModel | None:
-    """`config.traffic` (an EnvConfig's) as a TrafficModel, or None for the paper's traffic."""
-    model = getattr(config, "traffic", None)
-    if isinstance(model, dict):  # a config read back from JSON or dataclasses.asdict
-        model = TrafficModel(**{**model, "speed_range": tuple(model.get("speed_range", (0.3, 1.2)))})
-    if model is not None and not isinstance(model, TrafficModel):
-        raise RivernavError(f"EnvConfig.traffic must be None (the paper's traffic) or a TrafficModel, got {model!r}")
-    return model
+class MovingTraffic(Protocol):
+    """The traffic a model builds: what `RiverEnv` spawns, steps and senses."""
+
+    n: int
+    positions: np.ndarray  # (n, 2) m, true
+    velocities: np.ndarray  # (n, 2) m/s, true
+    fairway: Polyline | None  # the lane line the traffic sails (drawn by the figures), or None
+
+    def spawn(self, rng: np.random.Generator, near, corridor: float, avoid: np.ndarray, min_distance: float): ...
+    def place(self, positions, velocities, redraw: bool = True) -> None: ...
+    def step(self, dt: float, rng: np.random.Generator, own=None) -> None: ...
+    def roles(self) -> list[str]: ...
+    def state(self) -> dict: ...
 
 
-def observation_noise(config) -> float:
-    """The sensing noise sigma of `config` (an EnvConfig): its traffic model's, 0 for the paper's traffic."""
-    model = traffic_model(config)
-    return 0.0 if model is None else model.observation_noise
+class TrafficModel(Protocol):
+    """A traffic model's settings (a frozen dataclass: it is part of a hashable EnvConfig)."""
+
+    kind: ClassVar[str]  # its name in flat settings and in traffic_models()
+    keeps_to_fairway: ClassVar[bool]  # True: its vessels keep to the fairway, so sweeps start own ship on it
+
+    def build(self, grid: GridMap, traffic, own_speed: float, clearance_m: float) -> MovingTraffic: ...
 
 
-def target_tracking(config) -> bool:
-    """Whether `config` (an EnvConfig) has its navigators read tracked targets: its traffic model's choice."""
-    model = traffic_model(config)
-    return False if model is None else bool(model.tracking)
+def traffic_models() -> dict[str, type]:
+    """Every traffic model's settings class by kind: the one list flat settings choose from."""
+    from rivernav.env.vessel_traffic import FairwayTraffic
+
+    return {model.kind: model for model in (PaperTraffic, FairwayTraffic)}
 
 
-def make_traffic(grid: GridMap, config, speed: float):
-    """The traffic of `config` (an EnvConfig) on `grid` for own ship at `speed` m/s."""
-    model = traffic_model(config)
-    if model is None or model.kind == "paper":
-        return Traffic(grid, config.n_obstacles, config.obstacle_speed_ratio * speed, config.obstacle_noise,
-                       config.traffic_redraw_s)
-    return VesselTraffic(grid, config.n_obstacles, speed, model, config.clearance)
-
-
-FAIRWAY, FERRY, HOLD = 0, 1, 2  # how each vessel steers: along its lane, across the channel, straight on
-DOWNBOUND, UPBOUND = 1.0, -1.0  # direction along the fairway: its start -> goal runs downstream (with the current)
-LANE_RECOVERY = 0.05  # per step: a vessel pushed toward the centreline by land drifts back out to its lane
-
-
-class VesselTraffic:
-    """Vessels that sail a fairway both ways, cross it as ferries, and give way to own ship (mostly).
-
-    Same interface as `Traffic` (spawn, place, step, positions, velocities). Each step a vessel
-    steers for a point `lookahead` m ahead on its lane, the centreline offset toward its starboard bank
-    (`lane_share` of the way to land); at the fairway's end it turns back. A ferry steers for the far
-    bank of its crossing and turns back there. Placed (scripted) vessels hold their course. Any vessel
-    that may give way checks own ship each step (rivernav.colregs): when it is the give-way vessel
-    (head-on, crossing with us on its starboard side, or overtaking us) and its own course would pass us
-    closer than `risk_distance` within `risk_horizon`, it alters `alteration_deg` to starboard and holds
-    that heading until its own course would pass clear (or the CPA is behind, or we are out of range).
-    With `TrafficModel.narrows_width` set, an upbound vessel waits below a narrow reach while a downbound
-    vessel is in it or about to enter it (`waiting`); nobody else changes speed.
-    """
-
-    def __init__(self, grid: GridMap, n: int, own_speed: float, model: TrafficModel, clearance: float = 50.0):
-        self.grid, self.n, self.n_random = grid, int(n), int(n)
-        self.own_speed, self.model = float(own_speed), model
-        self.clearance = float(clearance)
-        self.fairway = Polyline(fairway_centreline(grid, self.clearance))
-        # Lane offsets at the centreline's points, to each side: `lane_share` of the water out to the bank
-        # (rays, so the map's edge counts as a bank too), keeping `clearance` from it.
-        _, _, normal = self.fairway.frame(self.fairway.arc)
-        left = np.arctan2(normal[:, 1], normal[:, 0])
-        reach = grid.ray_distances(self.fairway.points, np.column_stack((left, left + np.pi)), 5000.0)
-        self.bank = np.maximum(reach - self.clearance, 0.0)  # (N, 2): water to the left, to the right
-        self.narrows = self._narrows(model.narrows_width)
-        self._empty()
-
-    def _narrows(self, narrows_width: float) -> np.ndarray:
-        """`narrow_reaches` of the channel's width across the centre line, sampled every grid cell along it."""
-        if not narrows_width:
-            return np.empty((0, 2))
-        arc = np.arange(0.0, self.fairway.length, self.grid.resolution)
-        points, _, normal = self.fairway.frame(arc)
-        left = np.arctan2(normal[:, 1], normal[:, 0])
-        width = self.grid.ray_distances(points, np.column_stack((left, left + np.pi)), 5000.0).sum(axis=1)
-        return narrow_reaches(arc, width, narrows_width)
-
-    def _empty(self) -> None:
-        self.positions, self.velocities = np.zeros((self.n, 2)), np.zeros((self.n, 2))
-        self.mode = np.full(self.n, HOLD)
-        self.speed = np.zeros(self.n)
-        self.arc = np.zeros(self.n)  # fairway vessels: arc length along the centreline
-        self.direction = np.ones(self.n)  # DOWNBOUND (+1) down the centreline (default start -> goal), UPBOUND up
-        self.ferry_ends = np.zeros((self.n, 2, 2))  # ferries: the two banks' landing points
-        self.ferry_leg = np.zeros(self.n, dtype=int)  # which end a ferry is heading for
-        self.yields = np.ones(self.n, dtype=bool)
-        self.yield_heading = np.full(self.n, np.nan)  # set while giving way
-        self.hold_heading = np.zeros(self.n)  # placed vessels: the course they hold
-        self.lane_factor = np.ones(self.n)  # share of the lane offset steered for: halves when land blocks a move
-        self.waiting = np.zeros(self.n, dtype=bool)  # upbound vessels held below a narrows (TrafficModel.narrows_width)
-        self.clock = 0.0
-
-    # ----- placing -------------------------------------------------------------------------------
-    def spawn(self, rng: np.random.Generator, near, corridor: float, avoid: np.ndarray, min_distance: float):
-        """Fairway vessels and ferries near the path (`near(points)` gives distances to it), none within
-        `min_distance` of `avoid`; directions, speeds and who never gives way drawn from `rng`."""
-        self.n = self.n_random
-        self._empty()
-        m = self.model
-        n_ferries = min(m.ferries, self.n)
-        candidates = rng.uniform(0.0, self.fairway.length, 40 * max(self.n, 1))
-        centre, _, _ = self.fairway.frame(candidates)
-        ok = (near(centre) <= corridor) & (np.hypot(*(centre - avoid).T) >= min_distance)
-        chosen = np.concatenate((candidates[ok], candidates[~ok]))[: self.n]  # near the path first
-        self.direction = rng.choice([-1.0, 1.0], self.n)
-        self.arc = chosen
-        self.mode[:] = FAIRWAY
-        self.mode[:n_ferries] = FERRY
-        lo, hi = m.speed_range
-        self.speed = rng.uniform(lo, hi, self.n) * self.own_speed
-        self.speed[:n_ferries] = m.ferry_speed * self.own_speed
-        self.yields = rng.random(self.n) >= m.non_yielding_share
-        self.positions = self._lane_points(self.arc, self.direction)
-        if n_ferries:
-            self._set_ferries(np.arange(n_ferries), chosen[:n_ferries], rng)
-        self.velocities = self.speed[:, None] * self._unit(self._desired_headings())
-
-    def _set_ferries(self, index: np.ndarray, arc: np.ndarray, rng: np.random.Generator) -> None:
-        centre, _, normal = self.fairway.frame(arc)
-        left, right = (np.interp(arc, self.fairway.arc, self.bank[:, i]) for i in (0, 1))
-        ends = np.stack((centre + normal * left[:, None], centre - normal * right[:, None]), axis=1)
-        self.ferry_ends[index] = ends
-        start = rng.random(len(index))  # somewhere on the crossing, heading for either bank
-        self.ferry_leg[index] = rng.integers(0, 2, len(index))
-        self.positions[index] = ends[:, 0] + start[:, None] * (ends[:, 1] - ends[:, 0])
-
-    def place(self, positions, velocities, redraw: bool = True) -> None:
-        """Scripted vessels: each holds its course, and gives way to own ship when the rules say so."""
-        positions, velocities = checked_placement(self.grid, positions, velocities)
-        self.n = len(positions)
-        self._empty()
-        self.positions, self.velocities = positions, velocities
-        self.speed = np.hypot(*velocities.T)
-        self.hold_heading = np.arctan2(velocities[:, 1], velocities[:, 0])
-
-    def place_on_fairway(self, arcs, directions, speeds) -> None:
-        """Scripted fairway vessels: at arc lengths `arcs` (m along the centre line) on their lanes, sailing
-        `directions` (DOWNBOUND or UPBOUND) at `speeds` (m/s); each then follows the fairway as spawned ones do."""
-        arcs, directions, speeds = (np.array(a, dtype=float).reshape(-1) for a in (arcs, directions, speeds))
-        if not len(arcs) == len(directions) == len(speeds) or not np.isin(directions, (DOWNBOUND, UPBOUND)).all():
-            raise RivernavError("place_on_fairway needs arcs, directions (+1 downbound, -1 upbound) and speeds "
-                                f"of one length, got {len(arcs)}, {len(directions)}, {len(speeds)}")
-        if not ((arcs >= 0) & (arcs <= self.fairway.length)).all() or not (speeds > 0).all():
-            raise RivernavError(f"place_on_fairway needs arcs within 0..{self.fairway.length:.0f} m and speeds > 0")
-        self.n = len(arcs)
-        self._empty()
-        self.mode[:], self.arc, self.direction, self.speed = FAIRWAY, arcs, directions, speeds
-        self.positions = self._lane_points(arcs, directions)
-        self.velocities = speeds[:, None] * self._unit(self._desired_headings())
-
-    # ----- steering ------------------------------------------------------------------------------
-    @staticmethod
-    def _unit(heading: np.ndarray) -> np.ndarray:
-        return np.column_stack((np.cos(heading), np.sin(heading)))
-
-    def _lane_points(self, arc: np.ndarray, direction: np.ndarray, factor=1.0) -> np.ndarray:
-        """Points on each vessel's starboard lane at arc lengths `arc`, for its direction of travel
-        (starboard = right of it: the centreline's right going down it, its left going up); `factor`
-        scales the offset (0: the centreline)."""
-        centre, _, normal = self.fairway.frame(arc)
-        water = np.where(direction > 0, np.interp(arc, self.fairway.arc, self.bank[:, 1]),
-                         np.interp(arc, self.fairway.arc, self.bank[:, 0]))
-        offset = np.minimum(self.model.lane_share * water, self.model.max_lane_offset) * factor
-        return centre - (direction * offset)[:, None] * normal
-
-    def _desired_headings(self) -> np.ndarray:
-        heading = np.arctan2(self.velocities[:, 1], self.velocities[:, 0])
-        fair = self.mode == FAIRWAY
-        if fair.any():
-            target = self._lane_points(self.arc[fair] + self.direction[fair] * self.model.lookahead,
-                                       self.direction[fair], self.lane_factor[fair])
-            d = target - self.positions[fair]
-            heading[fair] = np.arctan2(d[:, 1], d[:, 0])
-        ferry = self.mode == FERRY
-        if ferry.any():
-            idx = np.flatnonzero(ferry)
-            d = self.ferry_ends[idx, self.ferry_leg[idx]] - self.positions[idx]
-            heading[idx] = np.arctan2(d[:, 1], d[:, 0])
-        hold = self.mode == HOLD
-        if hold.any():
-            heading[hold] = self.hold_heading[hold]
-        return heading
-
-    def _give_way(self, heading: np.ndarray, own) -> np.ndarray:
-        """Headings after the give-way rule: start, hold or end each vessel's alteration to starboard."""
-        from rivernav.colregs import ROLE, classify_pair, cpa_tcpa
-
-        if own is None:
-            return heading
-        m = self.model
-        own_position, own_velocity = (np.asarray(a, dtype=float) for a in own)
-        # Closest approach if each vessel sailed its own course (lane, ferry or held course) from here.
-        dcpa, tcpa = cpa_tcpa(self.positions, self.speed[:, None] * self._unit(heading), own_position, own_velocity)
-        distance = np.hypot(*(self.positions - own_position).T)
-        giving = ~np.isnan(self.yield_heading)
-        # Back to its course once that course is clear of us again (or we are out of sight).
-        done = giving & ((tcpa <= 0) | (dcpa >= m.risk_distance) | (distance > m.detection_range))
-        self.yield_heading[done] = np.nan
-        risk = self.yields & np.isnan(self.yield_heading) & (distance <= m.detection_range) & \
-            (dcpa < m.risk_distance) & (tcpa > 0) & (tcpa <= m.risk_horizon)
-        if risk.any():
-            idx = np.flatnonzero(risk)
-            own_heading = float(np.arctan2(own_velocity[1], own_velocity[0]))
-            kinds = classify_pair(self.positions[idx], heading[idx], own_position, own_heading)
-            give = np.array([ROLE[k] == "give-way" for k in np.atleast_1d(kinds)])
-            self.yield_heading[idx[give]] = heading[idx[give]] - np.deg2rad(m.alteration_deg)  # starboard: clockwise
-        giving = ~np.isnan(self.yield_heading)
-        return np.where(giving, self.yield_heading, heading)
-
-    def step(self, dt: float, rng: np.random.Generator, own=None) -> None:
-        """Advance every vessel by `dt` s; `own` = own ship's (position, velocity), for the give-way rule."""
-        if self.n == 0:
-            return
-        self.clock += dt
-        heading = self._give_way(self._desired_headings(), own)
-        velocities = self.speed[:, None] * self._unit(heading)
-        if len(self.narrows):
-            self.waiting = self._waits_for_narrows()
-            velocities[self.waiting] = 0.0
-        proposed = self.positions + velocities * dt
-        ok = tracks_clear(self.grid, self.positions, proposed)
-        self.positions = np.where(ok[:, None], proposed, self.positions)
-        self.velocities = np.where(ok[:, None], velocities, 0.0)
-        self.yield_heading[~ok] = np.nan  # land ahead: back to the lane, and closer to the centreline
-        self.lane_factor = np.where(ok, np.minimum(self.lane_factor + LANE_RECOVERY, 1.0), self.lane_factor / 2)
-        self._advance_routes(dt)
-
-    def _waits_for_narrows(self) -> np.ndarray:
-        """(n,) bool: upbound vessels within `narrows_wait` m below a narrows (upbound arcs decrease, so below
-        is the larger arc) that a downbound vessel is in, or within `narrows_wait` m above."""
-        fair, wait = self.mode == FAIRWAY, self.model.narrows_wait
-        up, down = fair & (self.direction == UPBOUND), fair & (self.direction == DOWNBOUND)
-        if not (up.any() and down.any()):
-            return np.zeros(self.n, dtype=bool)
-        top, bottom, s = self.narrows[:, 0], self.narrows[:, 1], self.arc[:, None]
-        below = up[:, None] & (s > bottom) & (s <= bottom + wait)
-        busy = (down[:, None] & (s >= top - wait) & (s <= bottom)).any(axis=0)
-        return (below & busy).any(axis=1)
-
-    def _advance_routes(self, dt: float) -> None:
-        fair = self.mode == FAIRWAY
-        if fair.any():
-            arc = self._project(self.positions[fair], self.arc[fair], self.speed[fair] * dt)
-            direction = self.direction[fair]
-            margin = self.model.lookahead  # within a look-ahead of the fairway's end: turn back
-            turn = ((direction < 0) & (arc <= margin)) | ((direction > 0) & (arc >= self.fairway.length - margin))
-            direction[turn] *= -1.0
-            self.arc[fair], self.direction[fair] = arc, direction
-        ferry = np.flatnonzero(self.mode == FERRY)
-        if len(ferry):
-            target = self.ferry_ends[ferry, self.ferry_leg[ferry]]
-            arrived = np.hypot(*(target - self.positions[ferry]).T) <= self.speed[ferry] * dt
-            self.ferry_leg[ferry[arrived]] ^= 1
-
-    def _project(self, positions: np.ndarray, arc: np.ndarray, reach: np.ndarray) -> np.ndarray:
-        """Arc lengths of the centreline points nearest `positions`, searched within 2 x `reach` + 100 m of
-        the previous `arc` (a local search: the channel may come back near itself further on)."""
-        window = (2 * reach + 100.0)[:, None] * np.linspace(-1.0, 1.0, 41)[None]
-        candidates = np.clip(arc[:, None] + window, 0.0, self.fairway.length)
-        points, _, _ = self.fairway.frame(candidates)
-        d = np.hypot(*(points - positions[:, None]).transpose(2, 0, 1))
-        return candidates[np.arange(len(arc)), np.argmin(d, axis=1)]
-
-    def state(self) -> dict:
-        return {"positions": self.positions.copy(), "velocities": self.velocities.copy(), "clock": self.clock,
-                "giving_way": ~np.isnan(self.yield_heading), "waiting": self.waiting.copy()}
+def traffic_model_from(value) -> TrafficModel:
+    """A traffic model from `value`: a model (returned as is), None (the paper's) or a dict naming one by "kind"
+    (default "fairway", as a config read back from JSON or dataclasses.asdict gives it) with its settings."""
+    if value is None:
+        return PaperTraffic()
+    if isinstance(value, dict):
+        settings = dict(value)
+        kind = settings.pop("kind", "fairway")
+        models = traffic_models()
+        if kind not in models:
+            raise RivernavError(f"unknown traffic kind {kind!r}; the traffic models are {', '.join(models)}")
+        try:
+            return models[kind](**settings)
+        except TypeError as exc:
+            raise RivernavError(f"traffic {value}: {exc}") from exc
+    if not (callable(getattr(value, "build", None)) and isinstance(getattr(value, "kind", None), str)):
+        raise RivernavError(f"TrafficConfig.model must be a traffic model (PaperTraffic(), FairwayTraffic(), ... with "
+                            f"`kind` and `build`), None or a dict with its 'kind', got {value!r}")
+    return value

@@ -2,8 +2,8 @@
 
 The student writes `proximity_penalty(gap, safe_radius, caution_radius)`: a per-step reward (<= 0) from
 the distance `gap` (m, array) to the nearest moving vessel. `RiverEnv` ends an episode with
-`RewardConfig.vessel_collision` (-50) inside `EnvConfig.safe_radius` (50 m) and its own safe-navigation
-bonus starts outside `EnvConfig.caution_radius` (150 m); the new term fills the gap in between. The
+`RewardConfig.vessel_collision` (-50) inside `WorldConfig.safe_radius_m` (50 m) and its own safe-navigation
+bonus starts outside `RewardConfig.caution_radius_m` (150 m); the new term fills the gap in between. The
 check tests the properties such a term needs (with the env's radii and with others, so nothing is
 hard-coded):
 
@@ -24,13 +24,13 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from rivernav.env import EnvConfig, RewardConfig
+from rivernav.env import EnvConfig, EpisodeConfig, RewardConfig, WorldConfig
 from rivernav.exercises.feedback import Feedback, call_student, run_check
 from rivernav.exercises.hints import Hint
 
 NAME = "Exercise 3 (design a reward term)"
 # (safe_radius, caution_radius): the env's defaults, and two others to catch hard-coded numbers.
-RADII = ((EnvConfig.safe_radius, EnvConfig.caution_radius), (30.0, 300.0), (100.0, 120.0))
+RADII = ((WorldConfig.safe_radius_m, RewardConfig.caution_radius_m), (30.0, 300.0), (100.0, 120.0))
 EARLY = 0.5  # the term must be negative this far (as a fraction) from the safe towards the caution radius
 
 
@@ -132,7 +132,7 @@ class ProximityShaping(gym.Wrapper):
         obs, reward, terminated, truncated, info = self.env.step(action)
         cfg = self.env.unwrapped.config
         gap = self.gap()
-        term = float(np.asarray(self.penalty(np.array([gap]), cfg.safe_radius, cfg.caution_radius)).ravel()[0])
+        term = float(np.asarray(self.penalty(np.array([gap]), cfg.world.safe_radius_m, cfg.reward.caution_radius_m)).ravel()[0])
         info = {**info, "traffic_gap": gap, "reward_terms": {**info.get("reward_terms", {}), "proximity": term}}
         return obs, reward + term, terminated, truncated, info
 
@@ -143,7 +143,7 @@ def demo_episode(penalty, seed: int = 0, map_name: str = "river_bend", max_steps
 
     from rivernav.env import RiverEnv
 
-    config = EnvConfig(map_name=map_name, route_distance=(1000.0, 1500.0))
+    config = EnvConfig(world=WorldConfig(map_name=map_name), episode=EpisodeConfig(route_distance_m=(1000.0, 1500.0)))
     env = ProximityShaping(RiverEnv(config), penalty)
     obs, info = env.reset(seed=seed)
     rows = []
@@ -161,5 +161,5 @@ def _follow_path(river) -> int:
     """The action whose new heading points closest at the next observed waypoint (a simple line follower)."""
     target = river.guide.next_waypoints(river.progress, 1)[0]
     want = np.arctan2(*(target - river.position)[::-1])
-    turns = river.heading + (np.arange(5) - 2) * river.config.heading_step
+    turns = river.heading + (np.arange(5) - 2) * river.config.world.heading_step_rad
     return int(np.argmin(np.abs(np.angle(np.exp(1j * (turns - want))))))

@@ -52,7 +52,7 @@ class EnergySweep:
 def energy_task(condition: dict, seeds: tuple[int, ...]) -> list[dict]:
     """One row per pair: both routes' energy and length, and MEO-BIT*'s saving in %."""
     from rivernav.energy import EnergyCost, LengthCost
-    from rivernav.env import EnvConfig, RiverEnv
+    from rivernav.env import EnvConfig, RiverEnv, WorldConfig
     from rivernav.experiments import episode_routes
     from rivernav.flow import flow_for
     from rivernav.maps import load_map
@@ -60,7 +60,7 @@ def energy_task(condition: dict, seeds: tuple[int, ...]) -> list[dict]:
     from rivernav.planning.registry import PLANNERS
 
     grid = load_map(condition["map_name"])
-    env = RiverEnv(EnvConfig(map_name=condition["map_name"]))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name=condition["map_name"])))
     energy = EnergyCost(flow_for(grid, condition["mean_current"]))
     budget = Budget(batches=condition["batches"], seconds=600.0)  # the seconds only cap a stall
     rows = []

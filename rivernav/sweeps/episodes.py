@@ -1,8 +1,8 @@
 """Navigation sweeps: a grid of conditions (navigator x traffic x map x ...), seeded episodes per cell.
 
 A setting is `navigator` (a name of `rivernav.navigation.NAVIGATORS`: the paper's three, the ablations
-that make the comparison fair, the rule-aware hybrid), any `EnvConfig` field (`n_obstacles`,
-`obstacle_speed_ratio`, `mean_current`, `map_name`, `traffic` as a dict, ...) or any `NavigatorConfig`
+that make the comparison fair, the rule-aware hybrid), any flat env setting (`rivernav.env.config.FLAT_SETTINGS`:
+`n_obstacles`, `obstacle_speed_ratio`, `mean_current`, `map_name`, `traffic` as a dict, ...) or any `NavigatorConfig`
 field (`vessel_stop`, `land_stop`, `plan_batches`, ...). Each episode is the navigator's `navigate` on
 the DQN's evaluation seeds (held out from training and tuning) from one global plan that every
 navigator of the cell's map and current shares, as `run_navigation_comparison` does; the plans are
@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rivernav.env.config import EnvConfig
+from rivernav.env.config import FLAT_SETTINGS, EnvConfig
 from rivernav.errors import RivernavError, is_count
 from rivernav.hybrid import HybridNavigator, NavigatorConfig
 from rivernav.navigation import (  # noqa: F401
@@ -40,7 +40,7 @@ from rivernav.planning.caps import CapWatch, watch_caps  # noqa: F401 (CapWatch:
 from rivernav.sweeps.engine import Cell, canonical, run_cells
 
 NAVIGATORS = COMPARED  # the navigators claim 3's sweeps compare; a sweep may name any of rivernav.navigation's
-ENV_SETTINGS = frozenset(f.name for f in fields(EnvConfig))
+ENV_SETTINGS = frozenset(FLAT_SETTINGS)  # the env's flat settings (rivernav.env.config maps each to its field)
 NAVIGATOR_SETTINGS = frozenset(f.name for f in fields(NavigatorConfig))
 SETTINGS = frozenset({"navigator"}) | ENV_SETTINGS | NAVIGATOR_SETTINGS
 assert not ENV_SETTINGS & NAVIGATOR_SETTINGS, "a setting name must say which config it sets"
@@ -74,7 +74,7 @@ class EpisodeSweep:
         for key in [*self.grid, *self.fixed, *(k for r in self.regimes.values() for k in r)]:
             if key not in SETTINGS:
                 raise RivernavError(f"sweep {self.name!r}: unknown setting {key!r}; a setting is 'navigator', an "
-                                    f"EnvConfig field or a NavigatorConfig field")
+                                    f"flat env setting (rivernav.env.config.FLAT_SETTINGS) or a NavigatorConfig field")
         for key, values in self.grid.items():
             if not isinstance(values, (list, tuple)) or not values:
                 raise RivernavError(f"sweep {self.name!r}: grid[{key!r}] must be a non-empty list, got {values!r}")
@@ -126,7 +126,7 @@ def split_settings(condition: dict) -> tuple[str, EnvConfig, NavigatorConfig]:
     navigator = settings.pop("navigator", "hybrid")
     navigator_entry(navigator)  # an unknown name: a RivernavError listing the known ones
     try:
-        env = EnvConfig(**{k: v for k, v in settings.items() if k in ENV_SETTINGS})
+        env = EnvConfig.from_settings({k: v for k, v in settings.items() if k in ENV_SETTINGS})
         nav = NavigatorConfig(**{k: v for k, v in settings.items() if k in NAVIGATOR_SETTINGS})
     except TypeError as exc:
         raise RivernavError(f"condition {condition}: {exc}") from exc
@@ -189,7 +189,7 @@ def _shared_plan(navigator, grid, start, goal, seed: int):
     """(route, whether a wall-clock cap bound it) of the episode's first plan (seeded by the episode), made once
     per process for every navigator and condition that shares it."""
     env, cfg = navigator.env.config, navigator.config
-    key = (grid.name, env.mean_current, env.clearance, cfg.energy_cost, cfg.plan_batches, cfg.planner_budget,
+    key = (grid.name, env.world.mean_current_m_s, env.episode.clearance_m, cfg.energy_cost, cfg.plan_batches, cfg.planner_budget,
            tuple(start), tuple(goal), seed)
     if key not in _PLANS:
         if len(_PLANS) > 512:
@@ -204,12 +204,10 @@ def sweep_routes(grid, seeds, env) -> list[tuple[int, np.ndarray, np.ndarray]]:
     """(seed, start, goal) per episode: as the env draws them, or on the fairway's centreline among fairway
     traffic (whose vessels keep to the fairway, so a route off it would meet none of them), as notebook 10."""
     from rivernav.colregs_runs.traffic_runs import fairway_routes
-    from rivernav.env.traffic import traffic_model
     from rivernav.experiments import episode_routes
 
-    model = traffic_model(env.config)
-    if model is not None and model.kind == "fairway":
-        return fairway_routes(grid, seeds, clearance=env.config.clearance)
+    if env.config.traffic.model.keeps_to_fairway:
+        return fairway_routes(grid, seeds, clearance=env.config.episode.clearance_m)
     return episode_routes(grid, seeds, env)
 
 
@@ -223,7 +221,7 @@ def episode_task(condition: dict, seeds: tuple[int, ...], agent: str) -> list[di
 
     name, env_config, nav_config = split_settings(condition)
     env = RiverEnv(env_config)
-    grid = load_map(env_config.map_name)
+    grid = load_map(env_config.world.map_name)
     navigator = watch_caps(_navigator(name, agent, env, nav_config))
     rows = []
     for seed, start, goal in sweep_routes(grid, seeds, env):

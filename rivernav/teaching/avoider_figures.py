@@ -13,7 +13,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -38,9 +37,9 @@ FREE, FORBIDDEN, INSIDE = "#2ca02c", "#ff7f0e", "#d62728"
 def handmade_encounter(targets: dict = TEACHING_TARGETS, heading: float = np.pi / 2):
     """(env, obs) with own ship at OWN_START heading `heading` along a straight route north, and each target
     (name -> (relative position m, velocity m/s)) holding its velocity; no position noise."""
-    from rivernav.env import EnvConfig, RiverEnv
+    from rivernav.env import EnvConfig, RiverEnv, TrafficConfig
 
-    env = RiverEnv(replace(EnvConfig(), obstacle_noise=0.0))
+    env = RiverEnv(EnvConfig(traffic=TrafficConfig(obstacle_noise_m=0.0)))
     positions = np.array([p for p, _ in targets.values()], float).reshape(-1, 2) + OWN_START
     velocities = np.array([v for _, v in targets.values()], float).reshape(-1, 2)
     obs, _ = env.reset(seed=0, options={"map": open_water(), "path": [OWN_START, OWN_START + [0.0, 2000.0]],

@@ -25,10 +25,11 @@ import numpy as np
 import pandas as pd
 from matplotlib.patches import Circle
 
-from rivernav.env import EnvConfig, RiverEnv, WaypointFollower
+from rivernav.env import EnvConfig, RiverEnv, SensingConfig, TrafficConfig, WaypointFollower, WorldConfig
 from rivernav.env.render import map_image
 from rivernav.env.sensing import STUDY_SIGMAS
-from rivernav.env.traffic import DOWNBOUND, FERRY, UPBOUND, TrafficModel, VesselTraffic, traffic_model
+from rivernav.env.traffic import TrafficModel
+from rivernav.env.vessel_traffic import DOWNBOUND, UPBOUND, FairwayTraffic, VesselTraffic
 from rivernav.errors import RivernavError, is_count
 from rivernav.maps import GridMap, load_map
 
@@ -64,13 +65,6 @@ def _coloured_segments(ax, x, y, roles, **style) -> None:
         ax.plot(x[a : b + 1], y[a : b + 1], color=ROLE_COLOURS[roles[a]], **style)
 
 
-def _roles(traffic) -> list[str]:
-    if not isinstance(traffic, VesselTraffic):
-        return ["obstacle"] * traffic.n
-    return ["ferry" if mode == FERRY else "downbound" if direction == DOWNBOUND else "upbound"
-            for mode, direction in zip(traffic.mode, traffic.direction, strict=True)]
-
-
 def sail_traffic(config: EnvConfig, seed: int, steps: int = 120) -> TrafficRun:
     """Reset a `RiverEnv(config)` with `seed` and sail its traffic alone (our vessel kept out of it) for
     `steps` steps, drawing from the env's own random stream as its step does."""
@@ -84,9 +78,9 @@ def sail_traffic(config: EnvConfig, seed: int, steps: int = 120) -> TrafficRun:
 def _sail(env: RiverEnv, steps: int) -> tuple[TrafficRun, np.ndarray]:
     """`env`'s traffic sailed alone for `steps` steps from where it is; and (T + 1, K) which vessels waited
     below a narrows at each step (all False for the paper's traffic)."""
-    traffic, dt = env.traffic, env.config.dt
-    roles, fairway = _roles(traffic), isinstance(traffic, VesselTraffic)
-    ratio = traffic.speed / env.speed if fairway else np.full(traffic.n, env.config.obstacle_speed_ratio)
+    traffic, dt = env.traffic, env.config.world.step_s
+    roles, fairway = traffic.roles(), traffic.fairway is not None  # a model with lanes: its arcs, who waits
+    ratio = traffic.speed / env.speed if fairway else np.full(traffic.n, env.config.traffic.obstacle_speed_ratio)
     positions, velocities, arcs, directions, waiting = [], [], [], [], []
     for step in range(steps + 1):
         if step:
@@ -129,12 +123,12 @@ def draw_traffic(ax, run: TrafficRun, highlight: str | None = None, dots_every_s
     `dots_every_s` s, a ring where it ends); `highlight` (a role) fades the others; speed ratios at the ends."""
     env, grid = run.env, run.env.grid
     ax.imshow(map_image(grid), extent=grid.extent, origin="upper", interpolation="nearest")
-    if isinstance(env.traffic, VesselTraffic):
+    if env.traffic.fairway is not None:
         centre = env.traffic.fairway.points
         ax.plot(centre[:, 0], centre[:, 1], "--", color="0.45", lw=0.8, label="fairway centre line")
     ax.plot(env.guide.points[:, 0], env.guide.points[:, 1], "-", color="0.2", lw=0.8, alpha=0.5, label="our route")
     ax.plot(*env.start, "o", color="k", ms=6, label="our vessel (start)")
-    every = max(int(round(dots_every_s / env.config.dt)), 1)
+    every = max(int(round(dots_every_s / env.config.world.step_s)), 1)
     shown = set()
     for k, role in enumerate(run.roles):
         faded = highlight is not None and role != highlight
@@ -160,7 +154,7 @@ def draw_time_distance(ax, run: TrafficRun) -> None:
     """Arc length along the fairway against time for each fairway vessel; the dashed lines sail at our speed,
     so a vessel line steeper than them would overtake us, and two crossing lines of one colour are an overtake."""
     if run.arcs is None:
-        raise RivernavError("draw_time_distance needs fairway traffic: EnvConfig(traffic=TrafficModel())")
+        raise RivernavError("draw_time_distance needs fairway traffic: TrafficConfig(model=FairwayTraffic())")
     minutes = run.times / 60.0
     for k, role in enumerate(run.roles):
         if role == "ferry":
@@ -191,7 +185,7 @@ ENCOUNTER_GEOMETRY = {  # (start offset from the meeting point, course) of the o
 }
 
 
-def give_way_encounter(kind: str = "crossing", model: TrafficModel | None = None, distance: float = 900.0,
+def give_way_encounter(kind: str = "crossing", model: FairwayTraffic | None = None, distance: float = 900.0,
                        speed: float = 3.0, steps: int = 90, dt: float = 5.0) -> dict:
     """One encounter on Achao's open bay sailed twice: our vessel heads north at `speed` and holds its course;
     the other starts `distance` m from the meeting point, so both would reach it together, and once gives
@@ -200,7 +194,7 @@ def give_way_encounter(kind: str = "crossing", model: TrafficModel | None = None
     offset, course = ENCOUNTER_GEOMETRY.get(kind, (None, None))
     if offset is None:
         raise RivernavError(f"give_way_encounter kind must be one of {', '.join(ENCOUNTER_GEOMETRY)}, got {kind!r}")
-    model = model or TrafficModel()
+    model = model or FairwayTraffic()
     grid = load_map("achao")
     own_velocity = np.array([0.0, speed])
     own_track = OPEN_BAY + [0.0, -distance] + own_velocity * dt * np.arange(steps + 1)[:, None]
@@ -258,14 +252,13 @@ def sensing_snapshots(config: EnvConfig, seed: int, sigmas=STUDY_SIGMAS, min_in_
     (WaypointFollower reads no traffic, so it sails alike at every sigma, and so does the true traffic)
     until `min_in_range` vessels are truly within sensor range. Per sigma: our position, heading and
     velocity, and the true and sensed positions and velocities of every vessel (same order)."""
-    model = traffic_model(config) or TrafficModel(kind="paper")
     snapshots = []
     for sigma in sigmas:
-        env = RiverEnv(replace(config, traffic=replace(model, observation_noise=sigma)))
+        env = RiverEnv(replace(config, sensing=replace(config.sensing, observation_noise=sigma)))
         obs, _ = env.reset(seed=seed)
-        follow = WaypointFollower(env.config.heading_step)
+        follow = WaypointFollower(env.config.world.heading_step_rad)
         for _ in range(max_steps):
-            in_range = np.hypot(*(env.traffic.positions - env.position).T) <= env.config.sensor_range
+            in_range = np.hypot(*(env.traffic.positions - env.position).T) <= env.config.sensing.sensor_range_m
             if in_range.sum() >= min_in_range or env.outcome != "running":
                 break
             obs, *_ = env.step(follow(obs))
@@ -275,7 +268,7 @@ def sensing_snapshots(config: EnvConfig, seed: int, sigmas=STUDY_SIGMAS, min_in_
                           "true_positions": env.traffic.positions.copy(),
                           "true_velocities": env.traffic.velocities.copy(),
                           "sensed_positions": np.array(sensed_p), "sensed_velocities": np.array(sensed_v),
-                          "sensor_range": env.config.sensor_range, "velocity_scale": env.velocity_scale,
+                          "sensor_range": env.config.sensing.sensor_range_m, "velocity_scale": env.velocity_scale,
                           "env": env})
     return snapshots
 
@@ -317,10 +310,11 @@ def draw_sensing(axes, snapshots: list[dict], arrow_s: float = 60.0) -> None:
 
 # ----- what the noise does: one navigator, the same episodes at every sigma ---------------------------
 def noise_runs(agent, map_name: str, seeds, sigmas=STUDY_SIGMAS, navigator: str = "hybrid",
-               traffic: TrafficModel | None = None) -> pd.DataFrame:
+               traffic: TrafficModel | None = None, tracking: bool = False) -> pd.DataFrame:
     """Each seeded episode sailed by `navigator` (a name of `rivernav.navigation.NAVIGATORS`) at every noise
     level: the same start, goal, route and true traffic per seed, only the sensing differs (the noise has
-    its own stream). `traffic`: the model the noise is added to (default: the paper's obstacles). One row
+    its own stream). `traffic`: the model the noise is added to (default: the paper's obstacles); `tracking`:
+    navigators read a target tracker's estimates (SensingConfig.tracking). One row
     per (sigma, episode): the `EpisodeRecord` summary."""
     from rivernav.experiments import episode_routes
     from rivernav.navigation import make_navigator
@@ -328,10 +322,11 @@ def noise_runs(agent, map_name: str, seeds, sigmas=STUDY_SIGMAS, navigator: str 
     seeds = [int(s) for s in seeds]
     if not seeds or not all(is_count(s) for s in seeds):
         raise RivernavError(f"noise_runs needs seeds, whole numbers >= 0, got {seeds!r}")
-    grid, base = load_map(map_name), traffic or TrafficModel(kind="paper")
+    grid, traffic = load_map(map_name), TrafficConfig(model=traffic)
     rows, routes = [], {}
     for sigma in sigmas:
-        env = RiverEnv(EnvConfig(map_name=map_name, traffic=replace(base, observation_noise=sigma)))
+        env = RiverEnv(EnvConfig(world=WorldConfig(map_name=map_name), traffic=traffic,
+                                 sensing=SensingConfig(observation_noise=sigma, tracking=tracking)))
         nav = make_navigator(navigator, agent, env)
         for seed, start, goal in episode_routes(grid, seeds, env):
             if seed not in routes:  # planning reads no traffic: one plan per seed serves every sigma
@@ -387,15 +382,16 @@ def pinched_channel(length: float = 3000.0, width: float = 400.0, narrows: float
 
 def narrows_encounter(narrows_width: float = 250.0, steps: int = 80) -> dict:
     """An upbound vessel 300 m below the pinched channel's narrows at our speed (3 m/s) meets a downbound one
-    entering them at half of it, sailed with the narrows rule on and off (`TrafficModel.narrows_width`).
+    entering them at half of it, sailed with the narrows rule on and off (`FairwayTraffic.narrows_width_m`).
     Per setting ("rule on", "rule off") a `TrafficRun` and whether the upbound vessel waited at each step;
     "narrows": the [top, bottom] arc interval of the narrows."""
     grid = pinched_channel()
     result = {}
     for name, width in (("rule on", narrows_width), ("rule off", 0.0)):
-        env = RiverEnv(EnvConfig(map_name="river_bend", traffic=TrafficModel(narrows_width=width)))
+        env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend"),
+                                 traffic=TrafficConfig(model=FairwayTraffic(narrows_width_m=width))))
         env.reset(seed=0, options={"map": grid, "start": grid.default_start, "goal": grid.default_goal})
-        top, bottom = VesselTraffic(grid, 0, env.speed, TrafficModel(narrows_width=narrows_width)).narrows[0]
+        top, bottom = VesselTraffic(grid, 0, env.speed, FairwayTraffic(narrows_width_m=narrows_width)).narrows[0]
         env.traffic.place_on_fairway([bottom + 300.0, top - 50.0], [UPBOUND, DOWNBOUND], [env.speed, env.speed / 2])
         run, waiting = _sail(env, steps)
         result[name] = {"run": run, "waiting": waiting[:, 0]}
