@@ -1,4 +1,4 @@
-"""How close the sweeps' plans come to their wall-clock safety caps (NavigatorConfig.planner_budget, replan_budget).
+"""How close the sweeps' plans come to their wall-clock safety caps (NavigatorConfig.plan_cap_s, replan_cap_s).
 
     .venv/bin/python benchmarks/plan_caps.py                  # the machine as it is
     .venv/bin/python benchmarks/plan_caps.py --busy 2         # and two extra processes that keep a core busy each
@@ -56,8 +56,8 @@ def main() -> None:
         for hog in hogs:
             hog.kill()
     cfg = NavigatorConfig()
-    for batches, cap, what in ((cfg.plan_batches, cfg.planner_budget, "first plans"),
-                               (cfg.replan_batches, cfg.replan_budget, "replans")):
+    for batches, cap, what in ((cfg.plan_batches, cfg.plan_cap_s, "first plans"),
+                               (cfg.replan_batches, cfg.replan_cap_s, "replans")):
         rows = [r for r in records if r[0] == batches]
         if rows:
             wall, cpu = max(r[1] for r in rows), max(r[2] for r in rows)

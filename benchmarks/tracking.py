@@ -7,7 +7,8 @@
 
 Every Imazu case (`rivernav.colregs_runs.imazu.run_imazu`, the 22 of `rivernav.scenarios`) is sailed by the
 shipped agent (`data/checkpoints/dqn_achao.pt`) inside the plain hybrid (`HybridNavigator.from_agent`) or the
-rule-aware one, with the paper's traffic model sensed through noise (`SensingConfig(observation_noise=sigma)`), once with the raw samples (tracking off, today's behaviour) and once through the
+rule-aware one, with the paper's traffic model sensed through noise (`SensingConfig(observation_noise=sigma)`),
+once with the raw samples (tracking off, today's behaviour) and once through the
 target tracker (`tracking=True`, `rivernav.env.tracking`). The episode seed fixes the noise draws (the
 sensing stream is jumped from it), so tracking off and on see the same noise, case by case and seed by seed;
 seeds 0 .. --seeds - 1 give several noise draws per case. sigma 0 runs once per mode as a check (the tracker

@@ -107,7 +107,8 @@ def dqn_dynamics_episodes(agent, episodes: int = 100) -> pd.DataFrame:
     from rivernav.dqn import evaluate, evaluation_seeds
     from rivernav.env import EnvConfig, RiverEnv, WorldConfig
 
-    parts = [evaluate(RiverEnv(EnvConfig(world=WorldConfig(dynamics=rung))), agent, evaluation_seeds(episodes)).assign(dynamics=rung)
+    parts = [evaluate(RiverEnv(EnvConfig(world=WorldConfig(dynamics=rung))), agent,
+                      evaluation_seeds(episodes)).assign(dynamics=rung)
              for rung in RUNGS]
     return pd.concat(parts, ignore_index=True)[["dynamics", "seed", "success", "outcome", "steps"]]
 

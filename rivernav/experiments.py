@@ -204,10 +204,10 @@ def run_navigation_comparison(agent, profile_name="quick", scenarios=None, map_n
 
 def tune_fusion(agent, margins, land_stops, episodes: int = 100, map_name: str = "achao",
                 progress: bool = True, vessel_stops=None, vessel_horizons=None) -> pd.DataFrame:
-    """The hybrid in dense traffic for each (q_margin, land_stop, vessel_stop, vessel_horizon), on the DQN's
+    """The hybrid in dense traffic for each (q_margin, land_stop_m, vessel_stop_radii, vessel_horizon_s), on the DQN's
     validation seeds only.
 
-    How `NavigatorConfig.q_margin`, `land_stop` and the vessel shield's `vessel_stop` and `vessel_horizon`
+    How `NavigatorConfig.q_margin`, `land_stop_m` and the vessel shield's `vessel_stop_radii` and `vessel_horizon_s`
     were chosen: the evaluation seeds of `run_navigation_comparison` stay unseen until the one final
     measurement. One plan per episode, shared by every setting; vessel settings default to the config's.
     One row per (setting, episode).
@@ -223,9 +223,9 @@ def tune_fusion(agent, margins, land_stops, episodes: int = 100, map_name: str =
     base = HybridNavigator.from_agent(agent, env=env)
     plans = {seed: base.plan(grid, start, goal, seed=seed)
              for seed, start, goal in tqdm(routes, desc="global plans", disable=not progress)}
-    vessel = [(stop, horizon) for stop in (vessel_stops or [base.config.vessel_stop])
-              for horizon in (vessel_horizons or [base.config.vessel_horizon])]
-    settings = [dict(q_margin=m, land_stop=land, vessel_stop=stop, vessel_horizon=horizon)
+    vessel = [(stop, horizon) for stop in (vessel_stops or [base.config.vessel_stop_radii])
+              for horizon in (vessel_horizons or [base.config.vessel_horizon_s])]
+    settings = [dict(q_margin=m, land_stop_m=land, vessel_stop_radii=stop, vessel_horizon_s=horizon)
                 for m in margins for land in land_stops for stop, horizon in vessel]
     rows = []
     jobs = [(setting, r) for setting in settings for r in routes if plans[r[0]] is not None]

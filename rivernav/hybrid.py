@@ -11,13 +11,13 @@
    `q_margin` of its best, the one that steers closest to the route's next waypoint. So the route
    decides where the DQN is indifferent (open water: no zig-zag, no drift toward a bank) and the DQN
    decides where it has a clear preference (traffic, land close by). A land shield first drops the
-   actions whose tentacle range to land in the new heading is under `land_stop`, then a vessel shield
-   (`VesselShield`) those whose closest approach to an observed vessel within `vessel_horizon` is under
-   `vessel_stop` safe radii. While no observed vessel could come within `clear_cpa` safe radii under any
-   heading within `vessel_horizon` (`route_when_clear`), the route decides alone among the headings the
+   actions whose tentacle range to land in the new heading is under `land_stop_m`, then a vessel shield
+   (`VesselShield`) those whose closest approach to an observed vessel within `vessel_horizon_s` is under
+   `vessel_stop_radii` safe radii. While no observed vessel could come within `clear_cpa_radii` safe radii under any
+   heading within `vessel_horizon_s` (`route_when_clear`), the route decides alone among the headings the
    land shield keeps: the DQN's job is the traffic, and with no threat in its state its Q gaps, learnt on
    one map, can point anywhere on another (they turned the vessel off its route and round).
-3. MEO-BIT* replans from the vessel's pose when the vessel has strayed beyond `replan_deviation`
+3. MEO-BIT* replans from the vessel's pose when the vessel has strayed beyond `replan_deviation_m`
    from the route (after a long evasion, say), or when traffic within sensor range, predicted ahead at
    its current velocity, sits on the route ahead (`blocked`): then the obstacles' predicted discs count as land
    for that one plan.
@@ -57,12 +57,12 @@ class NavigatorConfig:
     # Wall seconds, only a safety cap on a stalled planner (a bound cap makes a plan load-dependent; a sweep row
     # says cap_bound). benchmarks/plan_caps.py, two busy processes, load 24: worst plans 18.5 s and 7.0 s of wall,
     # so 300 s and 150 s leave 16x and 21x. A custom `planner_factory` gets only these.
-    planner_budget: float = 300.0
-    replan_budget: float = 150.0
-    replan_deviation: float = 150.0  # m off the route before replanning: 3 safe radii, 10 steps of evasion
-    lookahead: float = 600.0  # m of route ahead checked for traffic: ~ the sensor range
-    horizon: float = 60.0  # s of straight-line traffic prediction for the blocked check
-    block_margin: float = 1.5  # obstacle disc radius = margin x safe radius when it blocks the route
+    plan_cap_s: float = 300.0
+    replan_cap_s: float = 150.0
+    replan_deviation_m: float = 150.0  # m off the route before replanning: 3 safe radii, 10 steps of evasion
+    route_check_m: float = 600.0  # m of route ahead checked for traffic (the blocked check): ~ the sensor range
+    block_horizon_s: float = 60.0  # s of straight-line traffic prediction for the blocked check
+    block_margin_radii: float = 1.5  # obstacle disc radius = margin x safe radius when it blocks the route
     min_replan_interval: int = 6  # steps between replans, so one slow vessel cannot trigger a storm
     max_replans: int = 30  # per episode
     energy_cost: bool = True  # plan with EnergyCost (MEO-BIT*'s objective); False: length
@@ -75,31 +75,31 @@ class NavigatorConfig:
     q_margin: float = 0.5
     # m: shield off headings with land nearer than this (4 steps; turning away takes ~2-3): a safety net
     # under the fusion against land contacts of the greedy DQN (same table).
-    land_stop: float = 60.0
+    land_stop_m: float = 60.0
     # Vessel shield (VesselShield): drop headings whose closest point of approach (CPA) to an observed vessel,
-    # holding that heading for `vessel_horizon` s, is under `vessel_stop` safe radii. 0 switches it off.
+    # holding that heading for `vessel_horizon_s` s, is under `vessel_stop_radii` safe radii. 0 switches it off.
     # Our choice, with experiments.tune_fusion on the validation episodes only (same file): 1.5 radii is the
     # smallest stop that held at every horizon tried, 60 s the middle horizon.
-    vessel_stop: float = 1.5  # safe radii (env safe_radius, 50 m): 75 m
-    vessel_horizon: float = 60.0  # s: 12 steps, ~230 m of head-on closing at 3.9 m/s
+    vessel_stop_radii: float = 1.5  # safe radii (env safe_radius, 50 m): 75 m
+    vessel_horizon_s: float = 60.0  # s: 12 steps, ~230 m of head-on closing at 3.9 m/s
     # While no observed vessel threatens, the route decides among the land-safe headings and the DQN's Q-values
-    # are not consulted (RouteFusion). A threat: a vessel whose CPA within vessel_horizon, under any of our five
-    # headings, is under clear_cpa safe radii (3: the env's caution radius, 150 m). False: the DQN's near-best
+    # are not consulted (RouteFusion). A threat: a vessel whose CPA within vessel_horizon_s, under any of our five
+    # headings, is under clear_cpa_radii safe radii (3: the env's caution radius, 150 m). False: the DQN's near-best
     # set always binds. Why: on waterways the agent never saw, its Q gaps with no threat in the state exceed
     # q_margin for no reason in its traffic or land, turn the vessel off its route and circle it, each time a
     # harmless vessel comes into sensor range (benchmarks/results/unseen_waterways.md).
     route_when_clear: bool = True
-    clear_cpa: float = 3.0  # safe radii: 150 m
+    clear_cpa_radii: float = 3.0  # safe radii: 150 m
 
     def __post_init__(self):
         for name in ("plan_batches", "replan_batches", "min_replan_interval", "max_replans"):
             value, least = getattr(self, name), 1 if name.endswith("batches") else 0
             if not is_count(value, least):
                 raise RivernavError(f"NavigatorConfig.{name} must be a whole number >= {least}, got {value!r}")
-        for name in ("planner_budget", "replan_budget", "lookahead", "block_margin"):
+        for name in ("plan_cap_s", "replan_cap_s", "route_check_m", "block_margin_radii"):
             _check_number(f"NavigatorConfig.{name}", getattr(self, name), positive=True)
-        for name in ("replan_deviation", "horizon", "q_margin", "land_stop", "vessel_stop", "vessel_horizon",
-                     "clear_cpa"):
+        for name in ("replan_deviation_m", "block_horizon_s", "q_margin", "land_stop_m", "vessel_stop_radii",
+                     "vessel_horizon_s", "clear_cpa_radii"):
             _check_number(f"NavigatorConfig.{name}", getattr(self, name), positive=False)
         for name in ("energy_cost", "route_when_clear"):
             if not isinstance(getattr(self, name), bool):
@@ -189,10 +189,12 @@ class HybridNavigator:
             check_fits(agent.obs_dim, agent.n_actions, (env.observation_space.shape[0], actions), "agent")
         if not fuse:
             return cls(agent, env=env, config=cfg, **kw)  # the agent is a Policy: its greedy action
-        vessel = VesselShield.for_env(env, cfg.vessel_stop, cfg.vessel_horizon) if cfg.vessel_stop > 0 else None
-        watch = VesselShield.for_env(env, cfg.clear_cpa, cfg.vessel_horizon) if cfg.route_when_clear else None
-        fusion = RouteFusion(agent.q_values, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m, cfg.q_margin,
-                             cfg.land_stop, vessel, clear_watch=watch)
+        vessel = VesselShield.for_env(env, cfg.vessel_stop_radii,
+                                      cfg.vessel_horizon_s) if cfg.vessel_stop_radii > 0 else None
+        watch = VesselShield.for_env(env, cfg.clear_cpa_radii, cfg.vessel_horizon_s) if cfg.route_when_clear else None
+        fusion = RouteFusion(agent.q_values, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m,
+                             cfg.q_margin,
+                             cfg.land_stop_m, vessel, clear_watch=watch)
         return cls(fusion, env=env, config=cfg, **kw)
 
     # ----- planning --------------------------------------------------------------------------
@@ -211,17 +213,18 @@ class HybridNavigator:
 
         return MEOBITStar(seed=seed)
 
-    def plan(self, grid: GridMap, start, goal, budget: float | None = None, extra_land: np.ndarray | None = None,
+    def plan(self, grid: GridMap, start, goal, cap_s: float | None = None, extra_land: np.ndarray | None = None,
              batches: int | None = None, seed: int = 0, attempt: int = 0):
         """A route start -> goal, or None. `extra_land` (HxW bool) marks cells to avoid for this plan.
 
-        budget (wall seconds, a cap) and batches (the work) default to the config's first-plan values.
+        batches (the work, MEO-BIT* batches) and cap_s (wall seconds, only a safety cap) default to the config's
+        first-plan values (`plan_batches`, `plan_cap_s`).
         seed: the episode's seed, attempt: which plan of the episode (0: the first); the planner is seeded
         with `plan_seed(seed, attempt)`, so `plan(grid, start, goal, seed=s)` is the route `navigate(...,
         seed=s)` plans itself.
         """
         planner = self.planner(plan_seed(seed, attempt))
-        budget = self.config.planner_budget if budget is None else budget
+        cap_s = self.config.plan_cap_s if cap_s is None else cap_s
         batches = self.config.plan_batches if batches is None else batches
         clearance = self.env.config.episode.clearance_m
         plan_grid = grid
@@ -231,7 +234,7 @@ class HybridNavigator:
             problem = PlanningProblem(plan_grid, tuple(start), tuple(goal), cost=self._cost(grid), clearance=clearance)
         except ValueError:
             return None  # start or goal inside a predicted obstacle or the clearance band: keep the old route
-        result = planner.plan(problem, Budget(batches=batches, seconds=budget))
+        result = planner.plan(problem, Budget(batches=batches, seconds=cap_s))
         return result.path if result.solved else None
 
     # ----- the episode loop ------------------------------------------------------------------
@@ -281,7 +284,7 @@ class HybridNavigator:
             due = env.steps - last_replan >= cfg.min_replan_interval and replans < cfg.max_replans
             if not done and self.replan and self.use_path and due and self._needs_replan(info):
                 attempts += 1
-                new = self.plan(grid, env.position, goal, cfg.replan_budget, self._traffic_discs(grid),
+                new = self.plan(grid, env.position, goal, cfg.replan_cap_s, self._traffic_discs(grid),
                                 cfg.replan_batches, seed=seed, attempt=attempts)
                 if new is not None:
                     obs = env.set_path(new)
@@ -290,7 +293,7 @@ class HybridNavigator:
                             traffic_seen)
 
     def _needs_replan(self, info) -> bool:
-        return info["path_deviation"] > self.config.replan_deviation or self._route_blocked()
+        return info["path_deviation"] > self.config.replan_deviation_m or self._route_blocked()
 
     def _predicted_traffic(self) -> np.ndarray:
         """Sensed vessels' positions now and over the prediction horizon, straight ahead at their velocity.
@@ -298,21 +301,21 @@ class HybridNavigator:
         Sensed: within sensor range, all the navigator can know of (the DQN sees the nearest three of them).
         """
         positions, velocities = self.env.sensed_traffic()
-        times = np.linspace(0.0, self.config.horizon, 7)[:, None, None]
+        times = np.linspace(0.0, self.config.block_horizon_s, 7)[:, None, None]
         return (positions[None] + times * velocities[None]).reshape(-1, 2)
 
     def _route_blocked(self) -> bool:
         env, pred = self.env, self._predicted_traffic()
         if not len(pred):
             return False
-        ahead = env.route_ahead(self.config.lookahead, env.grid.resolution)
-        radius = self.config.block_margin * env.config.world.safe_radius_m
+        ahead = env.route_ahead(self.config.route_check_m, env.grid.resolution)
+        radius = self.config.block_margin_radii * env.config.world.safe_radius_m
         d = np.hypot(*(pred[:, None, :] - ahead[None, :, :]).transpose(2, 0, 1))
         return bool((d < radius).any())
 
     def _traffic_discs(self, grid: GridMap) -> np.ndarray:
         """Cells within the block radius of any predicted obstacle position (land for one replan)."""
-        radius = self.config.block_margin * self.env.config.world.safe_radius_m
+        radius = self.config.block_margin_radii * self.env.config.world.safe_radius_m
         mask = np.zeros(grid.shape, dtype=bool)
         cells = grid.world_to_cell(self._predicted_traffic())
         r = int(np.ceil(radius / grid.resolution))

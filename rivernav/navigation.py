@@ -10,7 +10,7 @@ weights for them) and a factory `(agent, env, **settings) -> Navigator`. The set
 The paper's three: the hybrid (MEO-BIT*'s route fused with the DQN), planner-only (a waypoint follower on the
 same route, the same replanning) and DQN-only (the greedy DQN shown the straight line to the goal). The
 ablations that make the comparison fair: "hybrid-unshielded" is the hybrid without its land and vessel
-shields (`land_stop=0`, `vessel_stop=0`); "planner-shielded" the waypoint follower behind the hybrid's
+shields (`land_stop_m=0`, `vessel_stop_radii=0`); "planner-shielded" the waypoint follower behind the hybrid's
 vessel shield (a `RouteFusion` with flat Q-values: every heading is near-best, so it steers to the route as
 the waypoint follower does, among the headings the shield keeps); "DQN-route" the greedy DQN shown the real
 planned route (and its replans) instead of the straight line to the goal, i.e. the hybrid without its
@@ -106,7 +106,7 @@ def dqn_only(agent, env, **settings) -> Navigator:
 
 
 def hybrid_unshielded(agent, env, **settings) -> Navigator:
-    unshielded = replace(_config(settings), vessel_stop=0.0, land_stop=0.0)
+    unshielded = replace(_config(settings), vessel_stop_radii=0.0, land_stop_m=0.0)
     return hybrid(agent, env, **{**settings, "config": unshielded})
 
 
@@ -148,13 +148,15 @@ def flat_q_values(obs: np.ndarray) -> np.ndarray:
 
 
 def shielded_follower(env: RiverEnv, config: NavigatorConfig) -> RouteFusion:
-    """The waypoint follower behind the hybrid's vessel shield (`config.vessel_stop`, `vessel_horizon`), no
+    """The waypoint follower behind the hybrid's vessel shield (`config.vessel_stop_radii`, `vessel_horizon_s`), no
     land shield and no DQN: `RouteFusion` over flat Q-values, so among the headings the shield keeps it
     takes the one closest to the route's next waypoint, as `WaypointFollower` does when nothing is near."""
     from rivernav.hybrid import RouteFusion, VesselShield
 
-    vessel = VesselShield.for_env(env, config.vessel_stop, config.vessel_horizon) if config.vessel_stop > 0 else None
-    return RouteFusion(flat_q_values, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m, margin=0.0, land_stop=0.0,
+    vessel = VesselShield.for_env(env, config.vessel_stop_radii,
+                                  config.vessel_horizon_s) if config.vessel_stop_radii > 0 else None
+    return RouteFusion(flat_q_values, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m, margin=0.0,
+                       land_stop=0.0,
                        vessel=vessel)
 
 
@@ -204,7 +206,7 @@ def describe() -> dict[str, str]:
 
 def make_navigator(name: str, agent=None, env: RiverEnv | None = None, **settings) -> Navigator:
     """A fresh navigator by key or shown name on `env` (default: a new `RiverEnv`):
-    `make_navigator("hybrid", agent, env, config=NavigatorConfig(vessel_stop=2.0))`."""
+    `make_navigator("hybrid", agent, env, config=NavigatorConfig(vessel_stop_radii=2.0))`."""
     entry = navigator_entry(name)
     if env is None:
         from rivernav.env import RiverEnv

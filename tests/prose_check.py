@@ -33,7 +33,7 @@ DECLARED = {
         "90 %": "a discussion question's hypothetical threshold",
     },
     "10_colregs": {
-        "1.2x": "the fairway traffic's top speed, FairwayTraffic.speed_ratio_range (0.3, 1.2) x own speed: a model constant",
+        "1.2x": "the fairway traffic's top speed, FairwayTraffic.speed_ratio_range (0.3, 1.2) x own speed: a constant",
     },
 }
 

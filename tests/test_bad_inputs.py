@@ -222,7 +222,8 @@ API_CASES = [
     ("NavigatorConfig plan_batches 0", lambda g: _nav_config(plan_batches=0), "plan_batches must be a whole"),
     ("NavigatorConfig plan_batches 2.5", lambda g: _nav_config(plan_batches=2.5), "plan_batches must be a whole"),
     ("NavigatorConfig q_margin NaN", lambda g: _nav_config(q_margin=math.nan), "q_margin must be a finite"),
-    ("NavigatorConfig lookahead text", lambda g: _nav_config(lookahead="far"), "lookahead must be a finite"),
+    ("NavigatorConfig route_check_m text", lambda g: _nav_config(route_check_m="far"),
+     "route_check_m must be a finite"),
     ("NavigatorConfig energy_cost 1", lambda g: _nav_config(energy_cost=1), "energy_cost must be True or False"),
     ("HybridNavigator policy not callable", lambda g: __import__("rivernav.hybrid", fromlist=["x"]).HybridNavigator(
         "greedy"), "policy must be callable"),

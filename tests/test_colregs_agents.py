@@ -98,7 +98,8 @@ HEAD_ON = {"start": (500.0, 1500.0), "goal": (2500.0, 1500.0), "heading": 0.0,
 
 @pytest.mark.parametrize("turn, all_breach", [(1, True), (-1, False)])
 def test_duty_breaches_counts_the_steps_that_do_not_turn_to_starboard(turn, all_breach):
-    env = RiverEnv(EnvConfig(world=WorldConfig(map_name=open_water(3000.0, 25.0)), traffic=TrafficConfig(n_obstacles=0)))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name=open_water(3000.0, 25.0)),
+                             traffic=TrafficConfig(n_obstacles=0)))
     action = int(np.flatnonzero(ACTION_TURNS == turn)[0])
     (row,) = duty_breaches(lambda obs: action, env, [0], options=HEAD_ON).to_dict("records")
     assert row["duty_steps"] >= 1  # the head-on is a duty from the first step

@@ -42,7 +42,8 @@ def test_no_targets_no_duty():
 
 
 def head_on_env(colregs_reward: float) -> RiverEnv:
-    env = RiverEnv(EnvConfig(world=WorldConfig(map_name=open_water(3000.0, 25.0)), traffic=TrafficConfig(n_obstacles=0), reward=RewardConfig(colregs_breach=colregs_reward)))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name=open_water(3000.0, 25.0)),
+                             traffic=TrafficConfig(n_obstacles=0), reward=RewardConfig(colregs_breach=colregs_reward)))
     env.reset(seed=0, options={"start": (500.0, 1500.0), "goal": (2500.0, 1500.0), "heading": 0.0,
                                "traffic": {"positions": [(900.0, 1500.0)], "velocities": [(-1.5, 0.0)],
                                            "redraw": False}})

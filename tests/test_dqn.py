@@ -298,7 +298,8 @@ def test_corrupt_or_mismatched_checkpoints_give_clear_errors(tmp_path):
 def test_agent_trains_and_acts_on_river_env(tmp_path):
     from rivernav.env import EnvConfig, RiverEnv, TrafficConfig, WorldConfig
 
-    make_env = lambda: RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend"), traffic=TrafficConfig(n_obstacles=2)))  # noqa: E731
+    make_env = lambda: RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend"),  # noqa: E731
+                                          traffic=TrafficConfig(n_obstacles=2)))
     config = DQNConfig(total_steps=60, learning_starts=20, eval_interval=0)
     result = train(make_env, config, seed=0, checkpoint_path=tmp_path / "run.pt", progress=False)
     assert (result.agent.obs_dim, result.agent.n_actions) == (36, 5)
@@ -473,7 +474,8 @@ def test_the_agent_leaves_torchs_thread_setting_alone():
 def test_two_trainings_with_the_same_seed_end_with_identical_weights():
     from rivernav.env import EnvConfig, RiverEnv, TrafficConfig, WorldConfig
 
-    make_env = lambda: RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend"), traffic=TrafficConfig(n_obstacles=3)))  # noqa: E731
+    make_env = lambda: RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend"),  # noqa: E731
+                                          traffic=TrafficConfig(n_obstacles=3)))
     config = DQNConfig(total_steps=300, learning_starts=50, train_freq=2, eval_interval=150, eval_episodes=2,
                        target_sync_interval=20)
     first, second = (train(make_env, config, seed=3, progress=False) for _ in range(2))

@@ -140,7 +140,8 @@ def test_land_collision_terminates_with_penalty():
 
 
 def test_vessel_collision_terminates_with_penalty():
-    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", mean_current_m_s=0.0), traffic=TrafficConfig(n_obstacles=1, obstacle_noise_m=0.0)))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", mean_current_m_s=0.0),
+                             traffic=TrafficConfig(n_obstacles=1, obstacle_noise_m=0.0)))
     env.reset(seed=0, options={"path": LEG})
     env.traffic.positions = np.array([[1200.0, 600.0]])
     env.traffic.velocities = np.zeros((1, 2))
@@ -187,7 +188,8 @@ def test_current_drifts_the_vessel():
     env.reset(seed=0, options={"path": LEG})
     before = env.position.copy()
     env.step(2)
-    expected = before + env.config.world.step_s * (env.speed * np.array([0.0, 1.0]) + env.flow.velocity(before[None])[0])
+    expected = before + env.config.world.step_s * (env.speed * np.array([0.0,
+                                                                         1.0]) + env.flow.velocity(before[None])[0])
     np.testing.assert_allclose(env.position, expected, atol=1e-9)
     assert np.hypot(*(env.position - before - env.config.world.step_s * env.speed * np.array([0.0, 1.0]))) > 1.0
 
@@ -238,7 +240,8 @@ def test_waypoints_are_in_the_body_frame_and_padded_with_zeros():
 
 
 def test_obstacles_observed_nearest_first_relative_to_the_bow():
-    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", mean_current_m_s=0.0), traffic=TrafficConfig(n_obstacles=4)))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", mean_current_m_s=0.0),
+                             traffic=TrafficConfig(n_obstacles=4)))
     env.reset(seed=0, options={"path": LEG, "heading": math.pi / 2})
     env.traffic.positions = np.array([[1200.0, 900.0], [1300.0, 500.0], [1200.0, 1200.0], [1100.0, 500.0]])
     env.traffic.velocities = np.array([[0.0, -1.0], [0.0, 0.0], [0.0, 0.0], [1.0, 0.0]])
@@ -252,7 +255,8 @@ def test_obstacles_observed_nearest_first_relative_to_the_bow():
 
 
 def test_unseen_obstacles_are_zeros():
-    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", mean_current_m_s=0.0), traffic=TrafficConfig(n_obstacles=2)))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", mean_current_m_s=0.0),
+                             traffic=TrafficConfig(n_obstacles=2)))
     env.reset(seed=0, options={"path": LEG})
     env.traffic.positions = np.array([[50.0, 1200.0], [600.0, 1200.0]])  # both > 500 m away
     obs, _ = env._observe()

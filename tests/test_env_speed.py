@@ -47,7 +47,8 @@ def record_run(config: EnvConfig, seed: int, n_steps: int = 400, rng_seed: int =
 @pytest.mark.parametrize(("name", "extra", "seed"), RECORDED)
 def test_full_speed_actions_reproduce_the_recorded_default_run(levels, name, extra, seed):
     """Default config, and a three-level config driven by actions 0-4: the recorded run, bit for bit."""
-    config = EnvConfig.from_settings(map_name="river_bend", **extra, **({} if levels is None else {"speed_levels": levels}))
+    config = EnvConfig.from_settings(map_name="river_bend", **extra,
+                                     **({} if levels is None else {"speed_levels": levels}))
     recorded = np.load(FIXTURE)
     for key, value in zip(("obs", "rewards", "energy", "positions"), record_run(config, seed), strict=True):
         np.testing.assert_array_equal(value, recorded[f"{name}_{key}"], err_msg=f"{name} {key}")
@@ -108,7 +109,7 @@ def test_slowing_to_half_speed_halves_the_distance_sailed():
     assert half == pytest.approx(full / 2, rel=1e-12)
     # Energy per step follows the speed: the VesselModel's power at 1.5 m/s for dt, four times.
     assert energy == pytest.approx(4 * float(env.vessel.power(0.5 * env.speed)) * env.config.world.step_s, rel=1e-12)
-    assert energy < 0.25 * 4 * float(env.vessel.power(env.speed)) * env.config.world.step_s  # power rises faster than V^2
+    assert energy < 0.25 * 4 * float(env.vessel.power(env.speed)) * env.config.world.step_s  # power: faster than V^2
 
 
 def test_stop_holds_position_in_still_water_and_still_turns():
@@ -126,7 +127,8 @@ def test_stop_holds_position_in_still_water_and_still_turns():
 
 
 def test_a_stopped_vessel_drifts_with_the_current():
-    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", speed_levels=LEVELS), traffic=TrafficConfig(n_obstacles=0)))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name="river_bend", speed_levels=LEVELS),
+                             traffic=TrafficConfig(n_obstacles=0)))
     env.reset(options={"path": LEG})
     before = env.position.copy()
     env.step(env.action_for(0, 0.0))
@@ -140,7 +142,8 @@ def test_reset_restores_full_speed():
     env.reset(options={"path": LEG})
     env.step(env.action_for(0, 0.5))
     env.reset(options={"path": LEG})
-    assert env.speed_level == 1.0 and env.energy_per_step == float(env.vessel.power(env.speed)) * env.config.world.step_s
+    assert env.speed_level == 1.0
+    assert env.energy_per_step == float(env.vessel.power(env.speed)) * env.config.world.step_s
 
 
 @pytest.mark.parametrize("bad", [(), [], (0.5, 1.0), (1.0, 1.2), (1.0, -0.1), (1.0, math.nan), (1.0, 1.0),
@@ -153,7 +156,8 @@ def test_bad_speed_levels_refused(bad):
 def test_speed_levels_from_a_list_are_the_same_levels():
     """A sweep's JSON settings give a list: the config keeps the same levels as a tuple (and stays hashable)."""
     config = EnvConfig(world=WorldConfig(map_name="river_bend", speed_levels=[1.0, 0.5, 0]))
-    assert config.world.speed_levels == (1.0, 0.5, 0.0) and hash(config) == hash(EnvConfig(world=WorldConfig(map_name="river_bend", speed_levels=(1.0, 0.5, 0.0))))
+    same = EnvConfig(world=WorldConfig(map_name="river_bend", speed_levels=(1.0, 0.5, 0.0)))
+    assert config.world.speed_levels == (1.0, 0.5, 0.0) and hash(config) == hash(same)
 
 
 def test_n_actions_is_the_paper_count():

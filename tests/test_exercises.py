@@ -238,7 +238,8 @@ def test_ex3_shaping_without_discount_is_not_potential_based():
 def test_ex3_wrapper_adds_exactly_the_term_to_the_env_reward():
     from rivernav.env import EnvConfig, EpisodeConfig, RiverEnv, WorldConfig
 
-    config = EnvConfig(world=WorldConfig(map_name="river_bend"), episode=EpisodeConfig(route_distance_m=(1000.0, 1500.0)))
+    config = EnvConfig(world=WorldConfig(map_name="river_bend"), episode=EpisodeConfig(route_distance_m=(1000.0,
+                                                                                                         1500.0)))
     plain, shaped = RiverEnv(config), ex3.ProximityShaping(RiverEnv(config), sol3.proximity_penalty)
     plain.reset(seed=0)  # seed 0 meets traffic within 60 steps (if the env changes, pick a seed that does)
     shaped.reset(seed=0)

@@ -46,9 +46,9 @@ def test_tune_fusion_sails_every_setting_on_validation_seeds_only():
 
     table = tune_fusion(IndifferentAgent(), margins=[0.5], land_stops=[60.0], episodes=1, vessel_stops=[0.0, 1.5],
                         vessel_horizons=[60.0], progress=False)
-    assert list(table.vessel_stop) == [0.0, 1.5] and set(table.vessel_horizon) == {60.0}
+    assert list(table.vessel_stop_radii) == [0.0, 1.5] and set(table.vessel_horizon_s) == {60.0}
     assert set(table.seed) == set(validation_seeds(1)) and not set(table.seed) & set(evaluation_seeds(100))
-    assert {"q_margin", "land_stop", "success", "outcome", "decision_latency"} <= set(table.columns)
+    assert {"q_margin", "land_stop_m", "success", "outcome", "decision_latency"} <= set(table.columns)
 
 
 def test_planner_comparison_on_two_workers_plans_the_same_routes_as_in_order(tmp_path):

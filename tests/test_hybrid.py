@@ -14,7 +14,8 @@ from rivernav.hybrid import HybridNavigator, NavigatorConfig, RouteFusion, Vesse
 from rivernav.planning import AStar, Budget, MEOBITStar
 from rivernav.scenarios import encounter_traffic
 
-CONFIG = EnvConfig(world=WorldConfig(map_name="river_bend"), traffic=TrafficConfig(n_obstacles=0), episode=EpisodeConfig(route_distance_m=(900.0, 1400.0), clearance_m=20.0))
+CONFIG = EnvConfig(world=WorldConfig(map_name="river_bend"), traffic=TrafficConfig(n_obstacles=0),
+                   episode=EpisodeConfig(route_distance_m=(900.0, 1400.0), clearance_m=20.0))
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +43,7 @@ def tangent_at_start(route):
 
 
 def test_encounters_are_placed_on_water_and_aimed_as_named(grid, env):
-    route = navigator(env).plan(grid, grid.default_start, grid.default_goal, budget=5.0)
+    route = navigator(env).plan(grid, grid.default_start, grid.default_goal, cap_s=5.0)
     speed, other = 3.0, 0.9
     head_on = encounter_traffic("head_on", route, grid, speed, other)
     overtake = encounter_traffic("overtaking", route, grid, speed, other)
@@ -91,7 +92,8 @@ def test_navigating_without_traffic_reaches_the_goal_on_water(grid, env):
     assert record.success and record.outcome == "success" and record.collisions == {"land": 0, "vessel": 0}
     track = record.trajectory
     assert grid.segments_free(track[:-1], track[1:]).all()
-    assert record.path_length >= np.hypot(*np.subtract(grid.default_goal, grid.default_start)) - env.config.episode.goal_radius_m
+    assert record.path_length >= np.hypot(*np.subtract(grid.default_goal,
+                                                       grid.default_start)) - env.config.episode.goal_radius_m
     assert record.energy == pytest.approx(record.steps * env.energy_per_step)
     assert record.min_clearance_land > 0 and record.decision_latency > 0 and record.replans == 0
 
@@ -104,7 +106,7 @@ def test_straying_from_the_route_triggers_a_replan(grid, env):
         steps["n"] += 1
         return 4 if steps["n"] <= 4 else follow(obs)
 
-    record = navigator(env, wanders_then_follows, replan_deviation=30.0).navigate(
+    record = navigator(env, wanders_then_follows, replan_deviation_m=30.0).navigate(
         grid, grid.default_start, grid.default_goal, seed=4)
     assert record.replans >= 1
     assert record.success
@@ -112,13 +114,13 @@ def test_straying_from_the_route_triggers_a_replan(grid, env):
 
 def test_the_replanner_knows_only_the_vessels_its_sensors_see(grid, env):
     nav = navigator(env)
-    route = nav.plan(grid, grid.default_start, grid.default_goal, budget=5.0)
+    route = nav.plan(grid, grid.default_start, grid.default_goal, cap_s=5.0)
     options = {"map": grid, "start": grid.default_start, "goal": grid.default_goal, "path": route,
                "traffic": {"positions": [route[-1]], "velocities": [[0.0, 0.0]]}}
     env.reset(seed=0, options=options)
-    ahead = env.route_ahead(nav.config.lookahead, 10.0)
+    ahead = env.route_ahead(nav.config.route_check_m, 10.0)
     beyond = ahead[np.hypot(*(ahead - env.position).T) > env.config.sensing.sensor_range_m + 20.0]
-    assert len(beyond)  # the lookahead reaches past the sensors on this route
+    assert len(beyond)  # the route check reaches past the sensors on this route
     env.traffic.place(beyond[:1], [[0.0, 0.0]])  # moored on the route, out of sight
     assert not nav._route_blocked() and not nav._traffic_discs(grid).any()
     env.traffic.place(ahead[20:21], [[0.0, 0.0]])  # 200 m ahead on the route: seen, and in the way
@@ -138,7 +140,7 @@ def test_navigator_plans_are_counted_in_batches_not_seconds(grid):
     assert quiet.replans >= 3  # traffic blocks the route: the replans are under test too
     hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]  # both cores busy
     try:
-        busy = sail(planner_budget=60.0, replan_budget=30.0)
+        busy = sail(plan_cap_s=60.0, replan_cap_s=30.0)
     finally:
         for hog in hogs:
             hog.kill()
@@ -158,7 +160,7 @@ def test_the_default_planner_stops_at_the_configured_batches(grid, env):
 
     nav = HybridNavigator(follower(env), Spy, env=env, config=NavigatorConfig(energy_cost=False))
     assert nav.plan(grid, grid.default_start, grid.default_goal, batches=3) is not None
-    assert budgets == [Budget(batches=3, seconds=NavigatorConfig().planner_budget)]
+    assert budgets == [Budget(batches=3, seconds=NavigatorConfig().plan_cap_s)]
     assert NavigatorConfig().plan_batches > NavigatorConfig().replan_batches >= 1
     assert isinstance(navigator(env).planner(), AStar)  # a custom planner_factory is used as given
 
@@ -273,8 +275,9 @@ def test_the_navigator_hands_the_clear_water_rule_to_its_fusion(env):
             return 0
 
     assert NavigatorConfig().route_when_clear is True
-    watch = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(clear_cpa=2.0)).policy.clear_watch
-    assert watch.stop == 2.0 * env.config.world.safe_radius_m and watch.horizon == NavigatorConfig().vessel_horizon
+    watch = HybridNavigator.from_agent(FakeAgent(), env=env,
+                                       config=NavigatorConfig(clear_cpa_radii=2.0)).policy.clear_watch
+    assert watch.stop == 2.0 * env.config.world.safe_radius_m and watch.horizon == NavigatorConfig().vessel_horizon_s
     off = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(route_when_clear=False))
     assert off.policy.route_when_clear is False
 
@@ -400,8 +403,9 @@ def test_from_agent_shields_with_the_env_s_own_numbers(env):
         def __call__(self, obs):
             return 0
 
-    off = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(vessel_stop=0.0))
-    on = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(vessel_stop=2.0, vessel_horizon=45.0))
+    off = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(vessel_stop_radii=0.0))
+    on = HybridNavigator.from_agent(FakeAgent(), env=env, config=NavigatorConfig(vessel_stop_radii=2.0,
+                                                                                 vessel_horizon_s=45.0))
     assert off.policy.vessel is None
     assert on.policy.vessel.stop == 2.0 * env.config.world.safe_radius_m and on.policy.vessel.horizon == 45.0
     assert (on.policy.vessel.sensor_range, on.policy.vessel.velocity_scale) == (env.config.sensing.sensor_range_m,
@@ -437,7 +441,8 @@ def test_traffic_without_velocities_is_a_clear_error(grid, env):
 def test_the_navigator_reads_the_observation_through_its_named_views(env):
     obs, _ = env.reset(seed=1, options={"traffic": {"positions": [env.grid.default_goal], "velocities": [[0.9, 0.0]]}})
     view = env.decode(obs)
-    fusion = RouteFusion(lambda o: np.zeros(5), env.config.world.heading_step_rad, env.config.sensing.sensor_range_m, 0.5, 60.0)
+    fusion = RouteFusion(lambda o: np.zeros(5), env.config.world.heading_step_rad, env.config.sensing.sensor_range_m,
+                         0.5, 60.0)
     straight = fusion.land_range(obs)[2]  # action 2 keeps the heading: the front ray alone
     assert straight == pytest.approx(view.rays[0]) and view.rays[0] == pytest.approx(env.last_parts["rays"][0], abs=0.1)
 
@@ -446,12 +451,12 @@ def test_the_navigator_reads_the_observation_through_its_named_views(env):
     ("plan_batches", 0, "plan_batches must be a whole number >= 1"),
     ("replan_batches", 2.5, "replan_batches must be a whole number"),
     ("max_replans", -1, "max_replans must be a whole number >= 0"),
-    ("planner_budget", float("inf"), "planner_budget must be a finite number > 0"),
+    ("plan_cap_s", float("inf"), "plan_cap_s must be a finite number > 0"),
     ("q_margin", float("nan"), "q_margin must be a finite number >= 0"),
-    ("lookahead", "600", "lookahead must be a finite number > 0"),
+    ("route_check_m", "600", "route_check_m must be a finite number > 0"),
     ("energy_cost", "yes", "energy_cost must be True or False"),
     ("route_when_clear", 1, "route_when_clear must be True or False"),
-    ("clear_cpa", -1.0, "clear_cpa must be a finite number >= 0"),
+    ("clear_cpa_radii", -1.0, "clear_cpa_radii must be a finite number >= 0"),
 ])
 def test_navigator_config_refuses_values_it_cannot_use(field, value, phrase):
     with pytest.raises(RivernavError, match=phrase):

@@ -36,12 +36,12 @@ def env():
 
 
 def test_every_entry_builds_a_navigator_on_the_env_with_the_config_given(agent, env):
-    config = NavigatorConfig(plan_batches=7, vessel_stop=2.0)
+    config = NavigatorConfig(plan_batches=7, vessel_stop_radii=2.0)
     for name in names():
         nav = make_navigator(name, agent, env, config=config)
         assert isinstance(nav, Navigator) and nav.env is env, name
-        changed = {"vessel_stop": 0.0, "land_stop": 0.0} if name == "hybrid-unshielded" else {}
-        assert nav.config == NavigatorConfig(plan_batches=7, vessel_stop=changed.get("vessel_stop", 2.0),
+        changed = {"vessel_stop_radii": 0.0, "land_stop_m": 0.0} if name == "hybrid-unshielded" else {}
+        assert nav.config == NavigatorConfig(plan_batches=7, vessel_stop_radii=changed.get("vessel_stop_radii", 2.0),
                                              land_stop=changed.get("land_stop", 60.0)), name
     assert isinstance(make_navigator("hybrid", agent, env).policy, RouteFusion)
     assert not make_navigator("DQN-only", agent, env).use_path and make_navigator("DQN-route", agent, env).use_path

@@ -96,7 +96,7 @@ def test_every_episode_row_says_whether_a_cap_bound(tmp_path, client):
     table = run_sweep(sweep, tmp_path / "free", client=client, progress=False)
     assert CAP_BOUND in table and not table[CAP_BOUND].any()
     capped = EpisodeSweep("caps", grid={"navigator": ["planner-only"]}, episodes=2, per_task=1,
-                          fixed={**TINY["fixed"], "planner_budget": 1e-6, "replan_budget": 1e-6})
+                          fixed={**TINY["fixed"], "plan_cap_s": 1e-6, "replan_cap_s": 1e-6})
     with pytest.warns(LoadDependentWarning):
         table = run_sweep(capped, tmp_path / "capped", client=client, progress=False)
     assert table[CAP_BOUND].all()

@@ -284,9 +284,10 @@ def test_the_ablations_are_the_halves_with_what_the_hybrid_adds():
     assert route_fed.use_path and not isinstance(route_fed.policy, RouteFusion)  # greedy DQN on the real route
     assert not _navigator("DQN-only", agent, env, cfg).use_path
     shielded = _navigator("planner-shielded", agent, env, cfg).policy
-    assert shielded.vessel is not None and shielded.vessel.stop == cfg.vessel_stop * env.config.world.safe_radius_m
+    assert shielded.vessel is not None
+    assert shielded.vessel.stop == cfg.vessel_stop_radii * env.config.world.safe_radius_m
     follower, rng = WaypointFollower(env.config.world.heading_step_rad), np.random.default_rng(0)
-    plain = _navigator("planner-shielded", agent, env, NavigatorConfig(vessel_stop=0.0)).policy
+    plain = _navigator("planner-shielded", agent, env, NavigatorConfig(vessel_stop_radii=0.0)).policy
     obs, _ = env.reset(seed=3)
     for _ in range(60):  # without its shield it is the waypoint follower, step by step
         assert plain(obs) == follower(obs)

@@ -106,11 +106,12 @@ class IndifferentAgent:
 
 @pytest.fixture(scope="module")
 def small():
-    config = EnvConfig(world=WorldConfig(map_name="river_bend"), traffic=TrafficConfig(n_obstacles=0), episode=EpisodeConfig(route_distance_m=(900.0, 1400.0), clearance_m=20.0))
+    config = EnvConfig(world=WorldConfig(map_name="river_bend"), traffic=TrafficConfig(n_obstacles=0),
+                       episode=EpisodeConfig(route_distance_m=(900.0, 1400.0), clearance_m=20.0))
     env, grid = RiverEnv(config), load_map("river_bend")
     nav_config = NavigatorConfig(energy_cost=False)
     nav = RecordingNavigator.from_agent(IndifferentAgent(), planner_factory=AStar, env=env, config=nav_config)
-    route = nav.plan(grid, grid.default_start, grid.default_goal, budget=5.0)
+    route = nav.plan(grid, grid.default_start, grid.default_goal, cap_s=5.0)
     traffic = encounter_traffic("head_on", route, grid, env.speed, 0.9)
     return env, grid, nav, route, traffic
 

@@ -182,7 +182,8 @@ def test_at_sigma_0_tracking_passes_the_truth_through_bit_identically(kind):
 
 
 def test_the_default_env_has_no_tracker_and_reads_each_sensed_vessel_as_its_own_track():
-    env = RiverEnv(EnvConfig(world=WorldConfig(map_name=open_water(3000.0, 25.0)), traffic=TrafficConfig(n_obstacles=2)))
+    env = RiverEnv(EnvConfig(world=WorldConfig(map_name=open_water(3000.0, 25.0)),
+                             traffic=TrafficConfig(n_obstacles=2)))
     assert type(env.sensor) is Sensor
     env.reset(seed=0, options=AHEAD)
     tracks = env.tracks()

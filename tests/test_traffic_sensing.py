@@ -47,7 +47,8 @@ def test_sigma_zero_episodes_are_as_recorded_before_the_sensing_module(key):
 
 
 def test_sigma_zero_senses_the_true_arrays_themselves():
-    env = RiverEnv(EnvConfig(traffic=TrafficConfig(model=FairwayTraffic()), sensing=SensingConfig(observation_noise=0.0)))
+    env = RiverEnv(EnvConfig(traffic=TrafficConfig(model=FairwayTraffic()),
+                             sensing=SensingConfig(observation_noise=0.0)))
     env.reset(seed=2)
     positions, velocities = env.sensor.sense(env.traffic.positions, env.traffic.velocities)
     assert positions is env.traffic.positions and velocities is env.traffic.velocities  # nothing drawn or copied

@@ -186,7 +186,8 @@ class SBMPCAvoider:
         g = pr.k_dp * np.abs(factors - self.factor) + np.where(d_chi < 0, pr.k_dchi_starboard,
                                                                  pr.k_dchi_port) * d_chi**2
         courses = nominal + offsets
-        land_free = land_range_along(obs, self.env.config.sensing.sensor_range_m, wrap_angle(courses - own.heading)) >= \
+        land_free = land_range_along(obs, self.env.config.sensing.sensor_range_m,
+                                     wrap_angle(courses - own.heading)) >= \
             min(pr.land_clearance, self.env.config.sensing.sensor_range_m)
         land = np.where(land_free, 0.0, pr.k_land)
         zeros = np.zeros(len(offsets))

@@ -54,7 +54,8 @@ def grade(record, spec, env) -> tuple[pd.DataFrame, pd.DataFrame]:
     cfg = env.config
     targets = np.stack(record.traffic)
     independent = rule_table(grade_episode(record.trajectory, targets, cfg.world.step_s, cfg.world.safe_radius_m))
-    kit = assessment_table(assess_track(record.trajectory, targets, cfg.world.step_s, cfg.world.safe_radius_m, cfg.sensing.sensor_range_m,
+    kit = assessment_table(assess_track(record.trajectory, targets, cfg.world.step_s, cfg.world.safe_radius_m,
+                                        cfg.sensing.sensor_range_m,
                                         initial_heading=spec.heading))
     return independent, kit
 

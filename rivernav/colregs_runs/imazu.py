@@ -73,7 +73,8 @@ def run_case(navigator, case: ImazuCase, seed: int = 0, geometry: ImazuGeometry 
     targets = np.stack(record.traffic)  # (T+1, K, 2)
     cfg = env.config
     shown = route if route is not None else [case.start, case.goal]
-    encounters = assess_track(record.trajectory, targets, cfg.world.step_s, cfg.world.safe_radius_m, cfg.sensing.sensor_range_m,
+    encounters = assess_track(record.trajectory, targets, cfg.world.step_s, cfg.world.safe_radius_m,
+                              cfg.sensing.sensor_range_m,
                               kinds=designed_encounters(case), initial_heading=first_leg_heading(shown))
     return ImazuRun(case.number, record, encounters, case.goal)
 

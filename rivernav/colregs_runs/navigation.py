@@ -172,7 +172,7 @@ class RuleAwareFusion:
         self.course = None  # the committed manoeuvre's course (env heading, rad), None when following the route
         self.held = 0  # steps the manoeuvre has been held
         self.level = 0  # index into speed_levels: 0 = full speed
-        self.look_ahead = self.horizon  # s, this step's: `horizon`, or longer for a slow give-way target
+        self.step_horizon_s = self.horizon  # s, this step's: `horizon`, or longer for a slow give-way target
         self.last_rule = "none"  # which branch acted last: for tests and figures
         self.heading_now = 0.0  # rad, own heading this step (env frame)
 
@@ -206,7 +206,7 @@ class RuleAwareFusion:
         """((C,) closest approach to any sensed vessel in m, (C,) whether the pass breaks a give-way duty's
         geometry: crossing ahead of a crossing or an overtaken vessel (Rules 15, 13(d)) or passing a head-on
         one with her on own starboard side (Rule 14)) for each course change sailed at `speed_share` of full
-        speed over `horizon` s (default: this step's look-ahead)."""
+        speed over `horizon` s (default: this step's `step_horizon_s`)."""
         changes = np.atleast_1d(np.asarray(changes, dtype=float))
         if not len(targets):
             return np.full(len(changes), np.inf), np.zeros(len(changes), dtype=bool)
@@ -215,7 +215,7 @@ class RuleAwareFusion:
         speed = self.full_ground_speed(own) * speed_share
         separation, crossed, port = manoeuvre_separations(targets.positions, ground - [speed, 0.0], speed,
                                                           changes, self.max_turn, self.dt,
-                                                          self.look_ahead if horizon is None else horizon)
+                                                          self.step_horizon_s if horizon is None else horizon)
         keep_astern = np.array([k in (GIVE_WAY, OVERTAKING) for k in duty], dtype=bool)
         head_on = np.array([k == HEAD_ON for k in duty], dtype=bool)
         return separation.min(axis=1), ((crossed & keep_astern) | (~port & head_on)).any(axis=1)
@@ -299,7 +299,7 @@ class RuleAwareFusion:
         held_on = np.isin(duty, STAND_ON_CLASSES)
         stand_on = held_on & (tcpa > 0) & (tcpa <= STAND_ON_HORIZON)
         longest = tcpa[give_way].max() + HORIZON_MARGIN if give_way.any() else 0.0
-        self.look_ahead = float(np.clip(longest, self.horizon, max(self.horizon, RULE_MAX_HORIZON)))
+        self.step_horizon_s = float(np.clip(longest, self.horizon, max(self.horizon, RULE_MAX_HORIZON)))
         if not (give_way.any() or stand_on.any()):
             self.level = 0
         if self.course is not None:
@@ -461,7 +461,8 @@ def rule_aware_navigator(agent, env=None, **kw):
     """The hybrid (HybridNavigator.from_agent) with `RuleAwareFusion` as its policy, reading the env's tracks."""
     nav = RuleAwareNavigator.from_agent(agent, env=env, **kw)
     env = nav.env
-    nav.policy = RuleAwareFusion(nav.policy, env.speed, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m,
+    nav.policy = RuleAwareFusion(nav.policy, env.speed, env.config.world.heading_step_rad,
+                                 env.config.sensing.sensor_range_m,
                                  env.velocity_scale, dt=env.config.world.step_s, targets=lambda obs: env_targets(env),
                                  speed_levels=getattr(env.config, "speed_levels", (1.0,)))
     return nav

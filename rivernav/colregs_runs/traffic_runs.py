@@ -68,7 +68,8 @@ def run_fairway_traffic(navigators: dict, episodes: int, map_name: str = "achao"
     cfg = env.config
     for name, (seed, start, goal) in tqdm(jobs, desc="fairway traffic", disable=not progress):
         record = navigators[name].navigate(grid, start, goal, seed=seed, route=plans[seed])
-        encounters = assess_track(record.trajectory, np.stack(record.traffic), cfg.world.step_s, cfg.world.safe_radius_m,
+        encounters = assess_track(record.trajectory, np.stack(record.traffic), cfg.world.step_s,
+                                  cfg.world.safe_radius_m,
                                   cfg.sensing.sensor_range_m)
         compliant = sum(a.compliant for a in encounters)
         share = starboard_share(record.trajectory, centreline)

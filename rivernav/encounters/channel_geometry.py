@@ -20,7 +20,8 @@ CHANNEL_BENDS_DEG = (0.0, 0.0, 20.0, 30.0, 40.0)  # our choice: 40 % straight, t
 CHANNEL_LEGS_M = (3000.0, 3000.0)  # our choice: room for a 2 km encounter in one reach
 END_MARGIN_M = 300.0  # own route keeps this far from the channel's ends
 TRACK_CLEARANCE_M = 25.0  # m, one cell: a target's track stays off the banks
-FERRY_SPEED_RATIO = (0.3, 0.7)  # x own speed (the fairway traffic's ferries sail at 0.6, FairwayTraffic.ferry_speed_ratio)
+FERRY_SPEED_RATIO = (0.3,
+                     0.7)  # x own speed (the fairway traffic's ferries sail at 0.6, FairwayTraffic.ferry_speed_ratio)
 FERRY_ANGLE_DEG = 30.0  # a ferry's course off straight across, either way (our choice)
 FERRY_BANK_CLEARANCE_M = 50.0  # m, a ferry starts this far off its bank (EpisodeConfig.clearance_m)
 FERRY_MIN_TCPA_S = 90.0  # s, our choice: 18 steps for own ship to see and act on a ferry leaving the bank

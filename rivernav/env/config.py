@@ -108,7 +108,8 @@ class SensingConfig:
         _check_types(self)
         _check_positive(self, ("sensor_range_m", "waypoint_spacing_m"))
         if self.velocity_scale_m_s is not None and self.velocity_scale_m_s <= 0:
-            raise RivernavError(f"SensingConfig.velocity_scale_m_s must be > 0 (or None), got {self.velocity_scale_m_s}")
+            raise RivernavError(f"SensingConfig.velocity_scale_m_s must be > 0 (or None), "
+                                f"got {self.velocity_scale_m_s}")
         if not isinstance(self.tracking, bool | np.bool_):
             raise RivernavError(f"SensingConfig.tracking must be True or False, got {self.tracking!r}")
 
@@ -198,7 +199,7 @@ class EnvConfig:
 
     @classmethod
     def from_settings(cls, settings: dict | None = None, **more) -> EnvConfig:
-        """An EnvConfig from flat settings (`FLAT_SETTINGS`' keys: a sweep condition's, a profile's), the rest default."""
+        """An EnvConfig from flat settings (`FLAT_SETTINGS`' keys: a sweep condition's, a profile's); others default."""
         return cls().with_settings({**(settings or {}), **more})
 
     def with_settings(self, settings: dict | None = None, **more) -> EnvConfig:

@@ -148,7 +148,7 @@ class RiverEnv(gym.Env):
         self.observation_space = gym.spaces.Box(-1.0, 1.0, shape=(OBS_DIM,), dtype=np.float32)
         self.action_space = gym.spaces.Discrete(N_ACTIONS * len(self.config.world.speed_levels))
         self.vessel = default_vessel()
-        self.speed = float(self.config.world.speed_m_s or self.vessel.service_speed)  # m/s, full speed (speed level 1.0)
+        self.speed = float(self.config.world.speed_m_s or self.vessel.service_speed)  # m/s, full speed (level 1.0)
         # m/s and J per step at each speed level; the vessel sails at the level its last action chose.
         self.level_speeds = [level * self.speed for level in self.config.world.speed_levels]
         self.level_energies = [float(self.vessel.power(v)) * self.config.world.step_s for v in self.level_speeds]
@@ -175,7 +175,8 @@ class RiverEnv(gym.Env):
         # Land is surely out of reach of a step that starts this far from it (see collision.tracks_clear).
         self.land_margin = self.config.world.land_clearance_m + math.sqrt(2.0) * grid.resolution
         cfg = self.config  # the traffic model's traffic (rivernav.env.traffic), re-spawned at every reset
-        self.traffic = self._map_traffic = cfg.traffic.model.build(grid, cfg.traffic, self.speed, cfg.episode.clearance_m)
+        self.traffic = self._map_traffic = cfg.traffic.model.build(grid, cfg.traffic, self.speed,
+                                                                   cfg.episode.clearance_m)
         self._background = None  # render cache
 
     def _route(self, options: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -198,7 +199,8 @@ class RiverEnv(gym.Env):
             apart = math.hypot(*(goal - start))
             if apart <= cfg.episode.goal_radius_m:
                 raise RivernavError(f"start {tuple(start)} and goal {tuple(goal)} are {apart:.0f} m apart, within "
-                                    f"the goal radius ({cfg.episode.goal_radius_m:g} m): the episode would end at once; "
+                                    f"the goal radius ({cfg.episode.goal_radius_m:g} m): the episode would end at "
+                                    f"once; "
                                     f"pick a goal further than {cfg.episode.goal_radius_m:g} m from the start")
             path = self._plan(start, goal)
             if path is None:
@@ -232,7 +234,8 @@ class RiverEnv(gym.Env):
                 continue
             goal = goals[np.flatnonzero(ok)[0]]
             path = self._plan(start[0], goal)
-            if path is not None and PathGuide(path, cfg.sensing.waypoint_spacing_m, 1.0).length <= cfg.episode.max_route_length_m:
+            if path is not None and PathGuide(path, cfg.sensing.waypoint_spacing_m,
+                                              1.0).length <= cfg.episode.max_route_length_m:
                 return start[0], goal, path
         raise RivernavError(
             f"could not draw a start and goal {lo:.0f}-{hi:.0f} m apart on connected water of map "
@@ -261,7 +264,8 @@ class RiverEnv(gym.Env):
         self.start, self.goal, path = self._route(options)
         step_length = self.speed * cfg.world.step_s
         # Window of the path projection: the most arc length one step can gain, twice over (corners).
-        self.guide = PathGuide(path, cfg.sensing.waypoint_spacing_m, 2.0 * (self.speed + self.max_current) * cfg.world.step_s)
+        self.guide = PathGuide(path, cfg.sensing.waypoint_spacing_m,
+                               2.0 * (self.speed + self.max_current) * cfg.world.step_s)
         self.position = self.start.astype(float).copy()
         lead = self.guide.points[1] - self.guide.points[0]  # the guide has dropped repeated points
         self.heading = options.get("heading", math.atan2(lead[1], lead[0]))
@@ -282,7 +286,8 @@ class RiverEnv(gym.Env):
         self.steps_since_clear: int | None = None  # None until the first traffic encounter ends
         self.in_encounter = False
         sailing_steps = self.guide.length / step_length
-        self.step_limit = min(cfg.episode.max_episode_steps, math.ceil(cfg.episode.time_limit_factor * sailing_steps) + 20)
+        self.step_limit = min(cfg.episode.max_episode_steps,
+                              math.ceil(cfg.episode.time_limit_factor * sailing_steps) + 20)
         self.outcome = RUNNING
         obs, self.last_parts = self._observe()
         return obs, self._info(None, {})
@@ -412,7 +417,8 @@ class RiverEnv(gym.Env):
             self.sensor.track(self.position, self.traffic.positions, self.traffic.velocities)
         waypoints = self.guide.next_waypoints(self.progress, N_WAYPOINTS)
         return observe(self.grid, self.position, self.heading, self.ground_velocity, self.goal, waypoints,
-                       *self.sensor.sense(self.traffic.positions, self.traffic.velocities), self.config.sensing.sensor_range_m,
+                       *self.sensor.sense(self.traffic.positions,
+                                          self.traffic.velocities), self.config.sensing.sensor_range_m,
                        self.velocity_scale)
 
     def _info(self, collision, terms) -> dict:
@@ -473,7 +479,7 @@ class RiverEnv(gym.Env):
                               self.traffic.velocities[seen], RISK_DCPA_RADII * self.config.world.safe_radius_m)
 
     def action_for(self, turn: int, speed_level: float = 1.0) -> int:
-        """The action that turns `turn` heading steps (-2..2) at `speed_level`, one of `EnvConfig.world.speed_levels`."""
+        """The action that turns `turn` heading steps (-2..2) at `speed_level`, one of `WorldConfig.speed_levels`."""
         levels = self.config.world.speed_levels
         if speed_level not in levels:
             raise RivernavError(f"speed_level {speed_level!r} is not one of this env's EnvConfig.world.speed_levels "

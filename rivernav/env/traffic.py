@@ -128,7 +128,7 @@ class PaperTraffic:
     keeps_to_fairway: ClassVar[bool] = False
 
     def build(self, grid: GridMap, traffic, own_speed: float, clearance_m: float) -> Traffic:
-        """`traffic.n_obstacles` obstacles at `traffic.obstacle_speed_ratio` x `own_speed` (`traffic`: a TrafficConfig)."""
+        """`traffic.n_obstacles` obstacles (`traffic`: a TrafficConfig) at its obstacle_speed_ratio x `own_speed`."""
         return Traffic(grid, traffic.n_obstacles, traffic.obstacle_speed_ratio * own_speed, traffic.obstacle_noise_m,
                        traffic.redraw_s)
 

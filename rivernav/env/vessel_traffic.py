@@ -23,7 +23,7 @@ from rivernav.maps import GridMap
 
 @dataclass(frozen=True)
 class FairwayTraffic:
-    """Vessel-like traffic (`VesselTraffic`), a `rivernav.env.traffic.TrafficModel`: `TrafficConfig(model=FairwayTraffic())`.
+    """Vessel-like traffic (`VesselTraffic`), a traffic model: TrafficConfig(model=FairwayTraffic()).
 
     Vessels sail the fairway both ways on their starboard lane (Rule 9), at speeds drawn from a range of own
     ship's speed (so they can overtake us), give way to own ship as the rules say when they are the give-way
@@ -128,7 +128,8 @@ class VesselTraffic:
         self.yield_heading = np.full(self.n, np.nan)  # set while giving way
         self.hold_heading = np.zeros(self.n)  # placed vessels: the course they hold
         self.lane_factor = np.ones(self.n)  # share of the lane offset steered for: halves when land blocks a move
-        self.waiting = np.zeros(self.n, dtype=bool)  # upbound vessels held below a narrows (FairwayTraffic.narrows_width_m)
+        self.waiting = np.zeros(self.n,
+                                dtype=bool)  # upbound vessels held below a narrows (FairwayTraffic.narrows_width_m)
         self.clock = 0.0
 
     # ----- placing -------------------------------------------------------------------------------

@@ -132,7 +132,8 @@ class ProximityShaping(gym.Wrapper):
         obs, reward, terminated, truncated, info = self.env.step(action)
         cfg = self.env.unwrapped.config
         gap = self.gap()
-        term = float(np.asarray(self.penalty(np.array([gap]), cfg.world.safe_radius_m, cfg.reward.caution_radius_m)).ravel()[0])
+        term = float(np.asarray(self.penalty(np.array([gap]), cfg.world.safe_radius_m,
+                                             cfg.reward.caution_radius_m)).ravel()[0])
         info = {**info, "traffic_gap": gap, "reward_terms": {**info.get("reward_terms", {}), "proximity": term}}
         return obs, reward + term, terminated, truncated, info
 

@@ -19,7 +19,7 @@ class CapWatch:
 
 def watch_caps(navigator):
     """`navigator`, its planner wrapped so `navigator.caps_bound` counts the plans a wall-clock cap
-    (`planner_budget`, `replan_budget`) stopped before their batches were done: such a plan, and so its
+    (`plan_cap_s`, `replan_cap_s`) stopped before their batches were done: such a plan, and so its
     episode, depends on the machine's load."""
     make = navigator.planner
     navigator.caps_bound = 0

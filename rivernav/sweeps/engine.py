@@ -353,7 +353,7 @@ def _compute(client, task, cells, records, todo, results, cache, per_task, progr
         warnings.warn(f"{desc}: in {len(bound)} cell(s) (numbers {shown}) a wall-clock safety cap stopped a "
                       f"plan before its counted work was done, so those rows (cap_bound=True) depend on the "
                       f"machine's load; they are not cached: rerun on a quieter machine, or raise "
-                      f"NavigatorConfig.planner_budget / replan_budget", LoadDependentWarning, stacklevel=3)
+                      f"NavigatorConfig.plan_cap_s / replan_cap_s", LoadDependentWarning, stacklevel=3)
 
 
 class LoadDependentWarning(UserWarning):

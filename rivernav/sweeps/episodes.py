@@ -3,7 +3,7 @@
 A setting is `navigator` (a name of `rivernav.navigation.NAVIGATORS`: the paper's three, the ablations
 that make the comparison fair, the rule-aware hybrid), any flat env setting (`rivernav.env.config.FLAT_SETTINGS`:
 `n_obstacles`, `obstacle_speed_ratio`, `mean_current`, `map_name`, `traffic` as a dict, ...) or any `NavigatorConfig`
-field (`vessel_stop`, `land_stop`, `plan_batches`, ...). Each episode is the navigator's `navigate` on
+field (`vessel_stop_radii`, `land_stop_m`, `plan_batches`, ...). Each episode is the navigator's `navigate` on
 the DQN's evaluation seeds (held out from training and tuning) from one global plan that every
 navigator of the cell's map and current shares, as `run_navigation_comparison` does; the plans are
 seeded by the episode. MEO-BIT* plans with one thread and counted batches, so an episode is the same
@@ -189,7 +189,8 @@ def _shared_plan(navigator, grid, start, goal, seed: int):
     """(route, whether a wall-clock cap bound it) of the episode's first plan (seeded by the episode), made once
     per process for every navigator and condition that shares it."""
     env, cfg = navigator.env.config, navigator.config
-    key = (grid.name, env.world.mean_current_m_s, env.episode.clearance_m, cfg.energy_cost, cfg.plan_batches, cfg.planner_budget,
+    key = (grid.name, env.world.mean_current_m_s, env.episode.clearance_m, cfg.energy_cost, cfg.plan_batches,
+           cfg.plan_cap_s,
            tuple(start), tuple(goal), seed)
     if key not in _PLANS:
         if len(_PLANS) > 512:

@@ -65,18 +65,18 @@ def contrast_candidates(table, regime: str = "dense", navigators=("hybrid", "pla
     return [int(seed) for seed in sorted(distinct.index, key=lambda seed: (-distinct[seed], steps[seed], seed))]
 
 
-def sail_all(navs: dict, grid, seed: int, env=None, planner_budget: float | None = None) -> Contrast | None:
+def sail_all(navs: dict, grid, seed: int, env=None, plan_cap_s: float | None = None) -> Contrast | None:
     """Every navigator on episode `seed`, from one shared first plan (None: no plan within the budget)."""
     first = next(iter(navs.values()))
     (_, start, goal), = episode_routes(grid, [seed], env if env is not None else first.env)
-    route = first.plan(grid, start, goal, planner_budget, seed=seed)
+    route = first.plan(grid, start, goal, plan_cap_s, seed=seed)
     if route is None:
         return None
     records = {name: nav.navigate(grid, start, goal, seed=seed, route=route) for name, nav in navs.items()}
     return Contrast(int(seed), start, goal, route, records, 0)
 
 
-def find_contrast(navs: dict, grid, seeds, env=None, planner_budget: float | None = None,
+def find_contrast(navs: dict, grid, seeds, env=None, plan_cap_s: float | None = None,
                   tries: int = CONTRAST_TRIES) -> Contrast:
     """The first of `seeds` where every navigator ends differently; else, of the first `tries` seeds sailed, the
     one with the most distinct outcomes (the earliest on a tie)."""
@@ -85,7 +85,7 @@ def find_contrast(navs: dict, grid, seeds, env=None, planner_budget: float | Non
     best, searched = None, 0
     for seed in list(seeds)[:int(tries)]:
         searched += 1
-        found = sail_all(navs, grid, int(seed), env, planner_budget)
+        found = sail_all(navs, grid, int(seed), env, plan_cap_s)
         if found is None:
             continue
         if best is None or found.distinct > best.distinct:
@@ -94,7 +94,7 @@ def find_contrast(navs: dict, grid, seeds, env=None, planner_budget: float | Non
             break
     if best is None:
         raise RivernavError(f"no seed of {list(seeds)} gave a first plan on {grid.name!r}: give more seeds or a "
-                            "larger planner_budget")
+                            "larger plan_cap_s")
     best.searched = searched
     return best
 

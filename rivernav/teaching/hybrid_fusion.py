@@ -269,7 +269,7 @@ class FusionReplay:
         """The navigator config of a setting: the shields off set their stop distances to 0."""
         if not (np.isfinite(q_margin) and q_margin >= 0):
             raise RivernavError(f"q_margin must be >= 0 (Q units), got {q_margin}")
-        return replace(self.base, q_margin=float(q_margin), land_stop=self.base.land_stop if land_shield else 0.0,
+        return replace(self.base, q_margin=float(q_margin), land_stop_m=self.base.land_stop_m if land_shield else 0.0,
                        vessel_stop=self.base.vessel_stop if vessel_shield else 0.0)
 
     def key(self, q_margin, land_shield, vessel_shield) -> tuple:
