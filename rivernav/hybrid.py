@@ -189,12 +189,11 @@ class HybridNavigator:
             check_fits(agent.obs_dim, agent.n_actions, (env.observation_space.shape[0], actions), "agent")
         if not fuse:
             return cls(agent, env=env, config=cfg, **kw)  # the agent is a Policy: its greedy action
-        vessel = VesselShield.for_env(env, cfg.vessel_stop_radii,
-                                      cfg.vessel_horizon_s) if cfg.vessel_stop_radii > 0 else None
-        watch = VesselShield.for_env(env, cfg.clear_cpa_radii, cfg.vessel_horizon_s) if cfg.route_when_clear else None
+        horizon = cfg.vessel_horizon_s
+        vessel = VesselShield.for_env(env, cfg.vessel_stop_radii, horizon) if cfg.vessel_stop_radii > 0 else None
+        watch = VesselShield.for_env(env, cfg.clear_cpa_radii, horizon) if cfg.route_when_clear else None
         fusion = RouteFusion(agent.q_values, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m,
-                             cfg.q_margin,
-                             cfg.land_stop_m, vessel, clear_watch=watch)
+                             cfg.q_margin, cfg.land_stop_m, vessel, clear_watch=watch)
         return cls(fusion, env=env, config=cfg, **kw)
 
     # ----- planning --------------------------------------------------------------------------

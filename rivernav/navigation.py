@@ -153,10 +153,10 @@ def shielded_follower(env: RiverEnv, config: NavigatorConfig) -> RouteFusion:
     takes the one closest to the route's next waypoint, as `WaypointFollower` does when nothing is near."""
     from rivernav.hybrid import RouteFusion, VesselShield
 
-    vessel = VesselShield.for_env(env, config.vessel_stop_radii,
-                                  config.vessel_horizon_s) if config.vessel_stop_radii > 0 else None
-    return RouteFusion(flat_q_values, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m, margin=0.0,
-                       land_stop=0.0,
+    stop, horizon = config.vessel_stop_radii, config.vessel_horizon_s
+    vessel = VesselShield.for_env(env, stop, horizon) if stop > 0 else None
+    world, sensing = env.config.world, env.config.sensing
+    return RouteFusion(flat_q_values, world.heading_step_rad, sensing.sensor_range_m, margin=0.0, land_stop=0.0,
                        vessel=vessel)
 
 

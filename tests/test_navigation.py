@@ -42,7 +42,7 @@ def test_every_entry_builds_a_navigator_on_the_env_with_the_config_given(agent, 
         assert isinstance(nav, Navigator) and nav.env is env, name
         changed = {"vessel_stop_radii": 0.0, "land_stop_m": 0.0} if name == "hybrid-unshielded" else {}
         assert nav.config == NavigatorConfig(plan_batches=7, vessel_stop_radii=changed.get("vessel_stop_radii", 2.0),
-                                             land_stop=changed.get("land_stop", 60.0)), name
+                                             land_stop_m=changed.get("land_stop_m", 60.0)), name
     assert isinstance(make_navigator("hybrid", agent, env).policy, RouteFusion)
     assert not make_navigator("DQN-only", agent, env).use_path and make_navigator("DQN-route", agent, env).use_path
     rule = make_navigator("rule-aware hybrid", agent, env)  # the shown name works as the key does
