@@ -189,12 +189,11 @@ class HybridNavigator:
             check_fits(agent.obs_dim, agent.n_actions, (env.observation_space.shape[0], actions), "agent")
         if not fuse:
             return cls(agent, env=env, config=cfg, **kw)  # the agent is a Policy: its greedy action
-        horizon = cfg.vessel_horizon_s
-        vessel = VesselShield.for_env(env, cfg.vessel_stop_radii, horizon) if cfg.vessel_stop_radii > 0 else None
+        stop, horizon = cfg.vessel_stop_radii, cfg.vessel_horizon_s
+        vessel = VesselShield.for_env(env, stop, horizon) if stop > 0 else None
         watch = VesselShield.for_env(env, cfg.clear_cpa_radii, horizon) if cfg.route_when_clear else None
-        fusion = RouteFusion(agent.q_values, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m,
-                             cfg.q_margin, cfg.land_stop_m, vessel, clear_watch=watch)
-        return cls(fusion, env=env, config=cfg, **kw)
+        return cls(RouteFusion(agent.q_values, env.config.world.heading_step_rad, env.config.sensing.sensor_range_m,
+                               cfg.q_margin, cfg.land_stop_m, vessel, clear_watch=watch), env=env, config=cfg, **kw)
 
     # ----- planning --------------------------------------------------------------------------
     def _cost(self, grid: GridMap):
@@ -216,8 +215,7 @@ class HybridNavigator:
              batches: int | None = None, seed: int = 0, attempt: int = 0):
         """A route start -> goal, or None. `extra_land` (HxW bool) marks cells to avoid for this plan.
 
-        batches (the work, MEO-BIT* batches) and cap_s (wall seconds, only a safety cap) default to the config's
-        first-plan values (`plan_batches`, `plan_cap_s`).
+        batches (MEO-BIT* batches, the work) and cap_s (wall seconds, a safety cap) default to the first plan's.
         seed: the episode's seed, attempt: which plan of the episode (0: the first); the planner is seeded
         with `plan_seed(seed, attempt)`, so `plan(grid, start, goal, seed=s)` is the route `navigate(...,
         seed=s)` plans itself.

@@ -1,14 +1,13 @@
 """`RiverEnv`: a vessel following a global path down a river through moving traffic (Gymnasium API).
 
-One step: the agent picks one of five heading changes (the paper's Eq. 5 read as -2d, -d, 0, +d, +2d
-with d = `EnvConfig.world.heading_step_rad`), and, where `EnvConfig.world.speed_levels` offers more than full speed, a
-speed level (`rivernav.env.actions`: action = heading index + 5 x speed index, so actions 0-4 are the
-paper's at full speed); the vessel turns, sails `dt` seconds at its speed through water
-and drifts with the river current; the traffic moves; then the env checks, over the whole step's
-track, for land (a land cell touched: terminal), traffic (closer than the safe radius: terminal) and
-the goal (within the goal radius: terminal success). Energy per step is the `VesselModel`'s power at
-the speed through water times `dt`: at constant speed through water, sailing against the current
-costs more energy per metre made good.
+One step: the agent picks one of five heading changes (the paper's Eq. 5 read as -2d, -d, 0, +d, +2d with
+d = `WorldConfig.heading_step_rad`), and, where `WorldConfig.speed_levels` offers more than full speed, a speed
+level (`rivernav.env.actions`: action = heading index + 5 x speed index, so actions 0-4 are the paper's at full
+speed); the vessel turns, sails `WorldConfig.step_s` (dt) at its speed through water and drifts with the river
+current; the traffic moves; then the env checks, over the whole step's track, for land (a land cell touched:
+terminal), traffic (closer than the safe radius: terminal) and the goal (within the goal radius: terminal
+success). Energy per step is the `VesselModel`'s power at the speed through water times dt: at constant speed
+through water, sailing against the current costs more energy per metre made good.
 
 Rewards (`RewardConfig`): terminal land/vessel penalties and goal reward; progress along the global
 path per metre; a step cost; a small cross-track penalty; and the paper's safe-navigation term
@@ -23,10 +22,10 @@ Choices where the paper is silent (see `EnvConfig` for each value):
 - Traffic re-draws its directions every 30 s, not the paper's 5 s: that 5 s runs on the paper's pixel
   clock; at our 5 s step a 5 s re-draw would turn every obstacle at every step, so its velocity
   (which the state reports so the agent can "predict the obstacle motion trend") would mean nothing.
-- Traffic spawns on water within `traffic_corridor` of the global path (uniformly over it), not over
+- Traffic spawns on water within `TrafficConfig.spawn_corridor_m` of the global path (uniformly over it), not over
   the whole map: on a 20 km map, ten obstacles spread everywhere would almost never meet the vessel.
-- Episodes without options: start and goal on the same water body at `clearance`, a straight-line
-  distance in `route_distance` apart (shrunk on maps too small for it), path planned by A*.
+- Episodes without options: start and goal on the same water body at `clearance_m`, a straight-line
+  distance in `route_distance_m` apart (shrunk on maps too small for it), path planned by A*.
 """
 
 from __future__ import annotations
@@ -174,9 +173,8 @@ class RiverEnv(gym.Env):
         self.current_at = PointCurrent(self.flow)
         # Land is surely out of reach of a step that starts this far from it (see collision.tracks_clear).
         self.land_margin = self.config.world.land_clearance_m + math.sqrt(2.0) * grid.resolution
-        cfg = self.config  # the traffic model's traffic (rivernav.env.traffic), re-spawned at every reset
-        self.traffic = self._map_traffic = cfg.traffic.model.build(grid, cfg.traffic, self.speed,
-                                                                   cfg.episode.clearance_m)
+        traffic, clearance = self.config.traffic, self.config.episode.clearance_m  # rivernav.env.traffic's protocol
+        self.traffic = self._map_traffic = traffic.model.build(grid, traffic, self.speed, clearance)  # spawned at reset
         self._background = None  # render cache
 
     def _route(self, options: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -197,11 +195,10 @@ class RiverEnv(gym.Env):
             start = self.grid.validate_point(options["start"], "start", cfg.episode.clearance_m)
             goal = self.grid.validate_point(options["goal"], "goal", cfg.episode.clearance_m)
             apart = math.hypot(*(goal - start))
-            if apart <= cfg.episode.goal_radius_m:
+            if apart <= (radius := cfg.episode.goal_radius_m):
                 raise RivernavError(f"start {tuple(start)} and goal {tuple(goal)} are {apart:.0f} m apart, within "
-                                    f"the goal radius ({cfg.episode.goal_radius_m:g} m): the episode would end at "
-                                    f"once; "
-                                    f"pick a goal further than {cfg.episode.goal_radius_m:g} m from the start")
+                                    f"the goal radius ({radius:g} m): the episode would end at once; "
+                                    f"pick a goal further than {radius:g} m from the start")
             path = self._plan(start, goal)
             if path is None:
                 raise RivernavError(f"no water route from start {tuple(start)} to goal {tuple(goal)} "
@@ -234,8 +231,8 @@ class RiverEnv(gym.Env):
                 continue
             goal = goals[np.flatnonzero(ok)[0]]
             path = self._plan(start[0], goal)
-            if path is not None and PathGuide(path, cfg.sensing.waypoint_spacing_m,
-                                              1.0).length <= cfg.episode.max_route_length_m:
+            length = None if path is None else PathGuide(path, cfg.sensing.waypoint_spacing_m, 1.0).length
+            if length is not None and length <= cfg.episode.max_route_length_m:
                 return start[0], goal, path
         raise RivernavError(
             f"could not draw a start and goal {lo:.0f}-{hi:.0f} m apart on connected water of map "
@@ -286,8 +283,8 @@ class RiverEnv(gym.Env):
         self.steps_since_clear: int | None = None  # None until the first traffic encounter ends
         self.in_encounter = False
         sailing_steps = self.guide.length / step_length
-        self.step_limit = min(cfg.episode.max_episode_steps,
-                              math.ceil(cfg.episode.time_limit_factor * sailing_steps) + 20)
+        episode = cfg.episode
+        self.step_limit = min(episode.max_episode_steps, math.ceil(episode.time_limit_factor * sailing_steps) + 20)
         self.outcome = RUNNING
         obs, self.last_parts = self._observe()
         return obs, self._info(None, {})
@@ -416,10 +413,9 @@ class RiverEnv(gym.Env):
             self.sensor.sample(len(self.traffic.positions))
             self.sensor.track(self.position, self.traffic.positions, self.traffic.velocities)
         waypoints = self.guide.next_waypoints(self.progress, N_WAYPOINTS)
-        return observe(self.grid, self.position, self.heading, self.ground_velocity, self.goal, waypoints,
-                       *self.sensor.sense(self.traffic.positions,
-                                          self.traffic.velocities), self.config.sensing.sensor_range_m,
-                       self.velocity_scale)
+        sensed = self.sensor.sense(self.traffic.positions, self.traffic.velocities)
+        return observe(self.grid, self.position, self.heading, self.ground_velocity, self.goal, waypoints, *sensed,
+                       self.config.sensing.sensor_range_m, self.velocity_scale)
 
     def _info(self, collision, terms) -> dict:
         return {
