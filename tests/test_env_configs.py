@@ -20,9 +20,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_every_concern_field_has_exactly_one_flat_setting():
+    """Each setting of the world, traffic, sensing and episode has one flat key (the reward constants of Eqs. 6-8
+    are RewardConfig's alone, as before: only its caution radius and COLREG term are env settings)."""
     targets = sorted(FLAT_SETTINGS.values())
     assert len(targets) == len(set(targets))
-    reachable = {(concern, f.name) for concern, kind in CONCERNS.items() for f in fields(kind)}
+    reachable = {(concern, f.name) for concern, kind in CONCERNS.items() for f in fields(kind)
+                 if concern != "reward" or f.name in ("caution_radius_m", "colregs_breach")}
     assert set(targets) == reachable
 
 
