@@ -178,13 +178,13 @@ def test_the_current_has_one_name_and_one_default(bend):
     """`mean_current` everywhere (flow, env, CLI, experiments), one default: rivernav.flow.MEAN_CURRENT."""
     import inspect
 
-    from rivernav.env import EnvConfig
+    from rivernav.env import WorldConfig
     from rivernav.experiments import run_planner_comparison
     from rivernav.flow import MEAN_CURRENT
 
     grid, _ = bend
     assert inspect.signature(FlowField.from_map).parameters["mean_current"].default == MEAN_CURRENT
-    assert EnvConfig().mean_current == MEAN_CURRENT
+    assert WorldConfig().mean_current_m_s == MEAN_CURRENT
     assert inspect.signature(run_planner_comparison).parameters["mean_current"].default == MEAN_CURRENT
     assert "mean_speed" not in inspect.signature(FlowField.from_map).parameters  # the former name is gone
     with pytest.raises(RivernavError, match="mean_current must be a finite speed"):

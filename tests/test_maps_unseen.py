@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from build_maps_loader import build_maps_module
 
-from rivernav.env import EnvConfig
+from rivernav.env import WorldConfig
 from rivernav.maps import bundled_map_names, grid_sha256, is_held_out, load_map, unseen_map_names
 from rivernav.maps.library import UNSEEN_DIR
 from rivernav.maps.shoreline import LocalTransverseMercator
@@ -63,9 +63,9 @@ def test_nothing_trains_or_tunes_on_a_held_out_map():
     from rivernav import experiments, profiles
 
     unseen = set(unseen_map_names())
-    assert EnvConfig().map_name not in unseen
+    assert WorldConfig().map_name not in unseen
     for prof in profiles.PROFILES.values():
-        assert prof.training.env.get("map_name", EnvConfig().map_name) not in unseen
+        assert prof.training.env.get("map_name", WorldConfig().map_name) not in unseen
         assert not set(prof.experiments.maps) & unseen
     assert inspect.signature(experiments.tune_fusion).parameters["map_name"].default not in unseen
 

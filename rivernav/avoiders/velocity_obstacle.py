@@ -63,8 +63,8 @@ DEVIATION_TIEBREAK = 0.5
 #: rad. A candidate heading further left of own ship's than this is a turn to port (Rule 17(c)): one degree,
 #: our choice, so that holding course (0 up to rounding) never counts as one.
 PORT_TURN_RAD = np.deg2rad(1.0)
-#: m: the hybrid's land shield distance (NavigatorConfig.land_stop).
-LAND_STOP = NavigatorConfig.land_stop
+#: m: the hybrid's land shield distance (NavigatorConfig.land_stop_m).
+LAND_STOP = NavigatorConfig.land_stop_m
 
 
 def closest_approach_within(rel_position: np.ndarray, rel_velocity: np.ndarray, horizon: float):
