@@ -63,8 +63,8 @@ DEVIATION_TIEBREAK = 0.5
 #: rad. A candidate heading further left of own ship's than this is a turn to port (Rule 17(c)): one degree,
 #: our choice, so that holding course (0 up to rounding) never counts as one.
 PORT_TURN_RAD = np.deg2rad(1.0)
-#: m: the hybrid's land shield distance (NavigatorConfig.land_stop).
-LAND_STOP = NavigatorConfig.land_stop
+#: m: the hybrid's land shield distance (NavigatorConfig.land_stop_m).
+LAND_STOP = NavigatorConfig.land_stop_m
 
 
 def closest_approach_within(rel_position: np.ndarray, rel_velocity: np.ndarray, horizon: float):
@@ -103,11 +103,11 @@ class VelocityObstacleAvoider:
                 raise RivernavError(f"VelocityObstacleAvoider {name} must be a finite number >= 0, got {value!r}")
         self.env, self.horizon, self.colregs = env, float(horizon), bool(colregs)
         cfg = env.config
-        self.radius = cfg.safe_radius * (1.0 + float(margin_radii))
-        self.risk_distance = COLREG_RISK_RADII * cfg.safe_radius
-        self.colreg_fallback = float(fallback_share) * cfg.safe_radius * float(margin_radii)  # m
+        self.radius = cfg.world.safe_radius_m * (1.0 + float(margin_radii))
+        self.risk_distance = COLREG_RISK_RADII * cfg.world.safe_radius_m
+        self.colreg_fallback = float(fallback_share) * cfg.world.safe_radius_m * float(margin_radii)  # m
         self.actions = ActionSet.for_env(env)
-        self.shield = LandShield(self.actions, cfg.heading_step, cfg.sensor_range, land_stop)
+        self.shield = LandShield(self.actions, cfg.world.heading_step_rad, cfg.sensing.sensor_range_m, land_stop)
         self.last: VOAssessment | None = None
 
     def reset(self) -> None:
