@@ -126,15 +126,21 @@ lab: $(STAMP)
 	$(BIN)/jupyter lab --ip=127.0.0.1 $(if $(filter 0,$(shell id -u)),--allow-root) notebooks
 
 # The class profile (notebooks/profiles/class/NN.json, for live teaching on a shared hub) reads the results of its slow cells
-# from data/class/ (rivernav.classroom). This runs each notebook that asks for them with the class
-# parameters and cache=build, which computes those cells and writes them there with their provenance.
+# from data/class/ (rivernav.classroom). This runs every section notebook once with the class parameters: a
+# notebook that asks for shipped results with cache=build, which computes those cells and writes them there
+# with their provenance; the others as the class will run them. Running them all also compiles every numba
+# function the class calls into numba's on-disk cache (__pycache__/*.nbi), which the first plan in a fresh
+# checkout otherwise compiles in the lesson (some 40 s of CPU); first it stores the river current of every
+# bundled map (rivernav.flow_store: the potential-flow solve, some 2 s of CPU per kernel that builds one).
 CLASS_PROFILE := notebooks/profiles/class
 class: $(STAMP)
 	@mkdir -p $(BUILD)/class
+	$(BIN)/python -m rivernav.flow_store
 	@for nb in $(NOTEBOOKS); do \
-	  json=$(CLASS_PROFILE)/$$(basename $$nb .ipynb).json; grep -q '"cache"' $$json 2>/dev/null || continue; \
-	  echo "papermill $$nb (class profile, cache=build)"; \
-	  $(BIN)/papermill --no-progress-bar -k $(KERNEL) --cwd notebooks -f $$json -p cache build \
+	  json=$(CLASS_PROFILE)/$$(basename $$nb .ipynb).json; \
+	  if grep -q '"cache"' $$json 2>/dev/null; then build="-p cache build"; else build=""; fi; \
+	  echo "papermill $$nb (class profile$${build:+, cache=build})"; \
+	  $(BIN)/papermill --no-progress-bar -k $(KERNEL) --cwd notebooks -f $$json $$build \
 	    "$$nb" "$(BUILD)/class/$$(basename $$nb)" || exit 1; \
 	done
 

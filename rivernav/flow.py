@@ -230,12 +230,16 @@ def _body_mask(grid: GridMap, upstream) -> np.ndarray:
 
 
 def _unit_field(grid: GridMap, upstream, downstream, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
-    """-grad phi times the bank profile, before scaling to the mean speed (cached)."""
+    """-grad phi times the bank profile, before scaling to the mean speed (cached in memory; read from
+    `rivernav.flow_store` when `make class` stored this very solve)."""
     key = (grid_sha256(grid.occupancy), grid.resolution, upstream, downstream, config)
     if key not in _CACHE:
         if len(_CACHE) >= _CACHE_SIZE:
             _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = _solve_unit_field(grid, upstream, downstream, config)
+        from rivernav import flow_store  # `make class` stores the solves of the bundled maps
+
+        stored = flow_store.load(grid, upstream, downstream, config)
+        _CACHE[key] = stored if stored is not None else _solve_unit_field(grid, upstream, downstream, config)
     return _CACHE[key]
 
 
