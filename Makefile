@@ -135,7 +135,7 @@ lab: $(STAMP)
 CLASS_PROFILE := notebooks/profiles/class
 class: $(STAMP)
 	@mkdir -p $(BUILD)/class
-	$(BIN)/python -m rivernav.flow_store
+	$(BIN)/python -m rivernav.classroom
 	@for nb in $(NOTEBOOKS); do \
 	  json=$(CLASS_PROFILE)/$$(basename $$nb .ipynb).json; \
 	  if grep -q '"cache"' $$json 2>/dev/null; then build="-p cache build"; else build=""; fi; \

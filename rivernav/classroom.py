@@ -114,3 +114,19 @@ def cached(name: str, key: dict, mode: str, compute: Callable[[], T], folder: Pa
     if mode == "build":
         write(name, key, value, time.perf_counter() - started, folder)
     return value
+
+
+def main(argv=None) -> int:
+    """`python -m rivernav.classroom [MAP ...]`: store the river current of every bundled and unseen map (or of
+    the maps named), so the class's kernels read it instead of solving it (`rivernav.flow_store`)."""
+    from rivernav.flow import store_currents
+    from rivernav.maps import bundled_map_names, unseen_map_names
+
+    names = list(argv if argv is not None else sys.argv[1:])
+    for stored in store_currents(names or [*bundled_map_names(), *unseen_map_names()]):
+        print(f"stored {stored}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -334,3 +334,22 @@ def _bank_profile(distance: np.ndarray, body: np.ndarray, config: FlowConfig) ->
 def _discharge_weighted_mean(speed: np.ndarray) -> float:
     total = float(speed.sum())
     return float((speed**2).sum()) / total if total > 0 else 0.0
+
+
+# ----- storing the bundled maps' currents (make class) -----------------------------------------
+def store_currents(map_names, folder=None) -> list:
+    """Solve the current of each named map at its default start and goal and store it (`rivernav.flow_store`)."""
+    from rivernav import flow_store
+    from rivernav.maps import load_map
+
+    written = []
+    for name in map_names:
+        grid = load_map(name)
+        if grid.default_start is None or grid.default_goal is None:
+            continue  # no upstream and downstream: still water, nothing to solve
+        config = FlowConfig()
+        upstream = _endpoint(grid, None, grid.default_start, "upstream", "default_start")
+        downstream = _endpoint(grid, None, grid.default_goal, "downstream", "default_goal")
+        field = _solve_unit_field(grid, upstream, downstream, config)
+        written.append(flow_store.save(grid, upstream, downstream, config, field, folder))
+    return written

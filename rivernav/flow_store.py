@@ -3,19 +3,19 @@
 Building a map's current solves a sparse linear system over every water cell (about 2 s of CPU for the
 800 x 800 Achao map), and every notebook, episode runner and sweep worker that makes a `RiverEnv` or an
 `EnergyCost` solves it again in its own process. `make class` writes the solve of every bundled map at its
-default start and goal here (`python -m rivernav.flow_store`), so a class's kernels read it instead:
+default start and goal here (`python -m rivernav.classroom`, `rivernav.flow.store_currents`), so a class's
+kernels read it instead:
 
 - a stored field is read only when its key matches exactly: the map's occupancy (SHA-256) and resolution,
   the two endpoints, the `FlowConfig`, the source of `rivernav/flow.py` (a changed solver is another key)
   and the numpy and scipy versions (another build could round differently);
 - what is read is the array the solve returned, bit for bit (`.npy`), so every result is the same as with
   the solve done live;
-- nothing is written unless asked (`build`), and with no store every current is solved as before.
+- nothing is written unless asked (`save`), and with no store every current is solved as before.
 """
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import json
 from dataclasses import asdict
@@ -65,36 +65,3 @@ def save(grid, upstream, downstream, config, field, folder: Path | None = None) 
     tmp.replace(data)
     atomic.write_text(meta, json.dumps({"map": grid.name, "key": key}, indent=1) + "\n")
     return data
-
-
-def build(map_names, folder: Path | None = None) -> list[Path]:
-    """Solve and store the current of each named map at its default start and goal (the kit's default)."""
-    from rivernav import flow, load_map
-
-    written = []
-    for name in map_names:
-        grid = load_map(name)
-        if grid.default_start is None or grid.default_goal is None:
-            continue  # no upstream and downstream: still water, nothing to solve
-        config = flow.FlowConfig()
-        upstream = flow._endpoint(grid, None, grid.default_start, "upstream", "default_start")
-        downstream = flow._endpoint(grid, None, grid.default_goal, "downstream", "default_goal")
-        field = flow._solve_unit_field(grid, upstream, downstream, config)
-        written.append(save(grid, upstream, downstream, config, field, folder))
-    return written
-
-
-def main(argv=None) -> int:
-    from rivernav.maps import bundled_map_names, unseen_map_names
-
-    ap = argparse.ArgumentParser(description="solve and store the current of every bundled map (make class)")
-    ap.add_argument("maps", nargs="*", help="map names (default: every bundled and unseen map)")
-    args = ap.parse_args(argv)
-    names = args.maps or [*bundled_map_names(), *unseen_map_names()]
-    for path in build(names):
-        print(f"stored {path}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

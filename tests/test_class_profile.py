@@ -45,7 +45,7 @@ def test_make_class_runs_every_section_notebook_and_builds_only_where_the_profil
         (fake / tool).chmod(0o755)
     done = subprocess.run(["make", "-s", "class", "STAMP=", f"BIN={fake}", f"BUILD={tmp_path / 'build'}"], cwd=ROOT,
                           capture_output=True, text=True, timeout=60, check=True)
-    assert "python -m rivernav.flow_store" in done.stdout.splitlines()[0]  # the currents stored first
+    assert "python -m rivernav.classroom" in done.stdout.splitlines()[0]  # the currents stored first
     calls = [line for line in done.stdout.splitlines() if line.startswith("papermill --no-progress-bar")]
     notebooks = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
     assert [Path(c.split()[-2]).name for c in calls] == [nb.name for nb in notebooks]
@@ -76,7 +76,7 @@ def test_a_stored_current_is_read_bit_for_bit_and_only_for_its_own_solve(tmp_pat
 
     grid = load_map("river_bend")
     live = flow.FlowField.from_map(grid, mean_current=0.5)
-    assert flow_store.build(["river_bend"], tmp_path)
+    assert flow.store_currents(["river_bend"], tmp_path)
     monkeypatch.setattr(flow_store, "STORE", tmp_path)
     monkeypatch.setattr(flow, "_CACHE", {})
 
