@@ -230,12 +230,16 @@ def _body_mask(grid: GridMap, upstream) -> np.ndarray:
 
 
 def _unit_field(grid: GridMap, upstream, downstream, config: FlowConfig) -> tuple[np.ndarray, np.ndarray]:
-    """-grad phi times the bank profile, before scaling to the mean speed (cached)."""
+    """-grad phi times the bank profile, before scaling to the mean speed (cached in memory; read from
+    `rivernav.flow_store` when `make class` stored this very solve)."""
     key = (grid_sha256(grid.occupancy), grid.resolution, upstream, downstream, config)
     if key not in _CACHE:
         if len(_CACHE) >= _CACHE_SIZE:
             _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = _solve_unit_field(grid, upstream, downstream, config)
+        from rivernav import flow_store  # `make class` stores the solves of the bundled maps
+
+        stored = flow_store.load(grid, upstream, downstream, config)
+        _CACHE[key] = stored if stored is not None else _solve_unit_field(grid, upstream, downstream, config)
     return _CACHE[key]
 
 
@@ -330,3 +334,22 @@ def _bank_profile(distance: np.ndarray, body: np.ndarray, config: FlowConfig) ->
 def _discharge_weighted_mean(speed: np.ndarray) -> float:
     total = float(speed.sum())
     return float((speed**2).sum()) / total if total > 0 else 0.0
+
+
+# ----- storing the bundled maps' currents (make class) -----------------------------------------
+def store_currents(map_names, folder=None) -> list:
+    """Solve the current of each named map at its default start and goal and store it (`rivernav.flow_store`)."""
+    from rivernav import flow_store
+    from rivernav.maps import load_map
+
+    written = []
+    for name in map_names:
+        grid = load_map(name)
+        if grid.default_start is None or grid.default_goal is None:
+            continue  # no upstream and downstream: still water, nothing to solve
+        config = FlowConfig()
+        upstream = _endpoint(grid, None, grid.default_start, "upstream", "default_start")
+        downstream = _endpoint(grid, None, grid.default_goal, "downstream", "default_goal")
+        field = _solve_unit_field(grid, upstream, downstream, config)
+        written.append(flow_store.save(grid, upstream, downstream, config, field, folder))
+    return written
