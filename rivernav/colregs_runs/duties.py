@@ -41,6 +41,11 @@ SETTLED_TRACK_STEPS = 3
 UNSTEADY_DEG, UNSTEADY_STEPS = 60.0, 12
 #: m/s. A vessel slower than this has no course to read steadiness from (a sensor's noise swings it).
 STEADY_SPEED = 0.5
+#: steps. A duty ends only once its end (past and clear, or an unsteady course) has been seen on
+#: RELEASE_STEPS steps in a row: one noisy estimate of a closing vessel can read as opening, or her course as
+#: swinging, and own ship would then leave her course for a step and take it up again (Rule 7(b): systematic
+#: observation, not a single sample). Our choice: 15 s at the env's 5 s, the tracker's settling time.
+RELEASE_STEPS = 3
 #: m. How far astern an overtaken vessel must be before the overtaking duty ends (Rule 13(d)). Our choice:
 #: 5 safe radii, beyond the 4 a compliance protocol asks before own ship may cross her bow.
 OVERTAKE_CLEAR = 250.0
@@ -70,8 +75,10 @@ def observation_targets(obs, sensor_range: float, velocity_scale: float, own_spe
 
 
 def env_targets(env) -> Targets:
-    """Every vessel `env` senses this step (its tracks: identity, position and velocity), in own ship's body frame."""
-    tracks = env.tracks()
+    """Every vessel `env` tracks this step (identity, position and velocity), in own ship's body frame: those
+    sensed, and those whose track coasts through a missed detection, so that a duty toward a vessel near the
+    range limit holds through the steps its noisy sample falls outside the range."""
+    tracks = env.tracks(coasting=True)
     c, s = np.cos(env.heading), np.sin(env.heading)
     to_body = np.array([[c, s], [-s, c]])  # world -> (forward, left)
     positions = (tracks.positions - env.position) @ to_body.T
@@ -111,16 +118,17 @@ class DutyBook:
         self.memory: dict[int, tuple[str, float]] = {}  # vessel -> (class, own heading in rad when frozen)
         self.suspect: set[int] = set()  # vessels seen on a risk of collision while their track was young
         self.courses: dict[int, list[float]] = {}  # vessel -> its last UNSTEADY_STEPS courses over ground, rad
+        self.ending: dict[int, int] = {}  # vessel -> steps in a row its frozen duty has looked ended
         self.pending = np.zeros(0, dtype=bool)
         self.at_risk = np.zeros(0, dtype=bool)  # this step's vessels still on a risk of collision
 
     def reset(self) -> None:
         self.frozen, self.memory, self.suspect, self.pending = {}, {}, set(), np.zeros(0, dtype=bool)
-        self.courses = {}
+        self.courses, self.ending = {}, {}
 
     def unsteady(self, targets: Targets, heading: float) -> np.ndarray:
         """(K,) bool: each vessel's course over ground (world frame: body course + own `heading`) has swung by
-        more than UNSTEADY_DEG over the last UNSTEADY_STEPS steps; records this step's courses."""
+        more than UNSTEADY_DEG over the last UNSTEADY_STEPS steps of its settled track; records this step's."""
         world = ground_courses(targets) + float(heading)
         moving = np.hypot(*(targets.velocities + targets.own_velocity).T) >= STEADY_SPEED if len(targets) else []
         seen = [int(i) for i in targets.ids]
@@ -128,6 +136,8 @@ class DutyBook:
         swung = np.zeros(len(seen), dtype=bool)
         for k, vessel in enumerate(seen):
             history = self.courses.setdefault(vessel, [])
+            if targets.age[k] < SETTLED_TRACK_STEPS:  # a young track's course is its first raw samples' noise
+                continue
             history.append(float(world[k]))
             del history[:-UNSTEADY_STEPS]
             gap = np.abs(np.angle(np.exp(1j * (np.asarray(history) - world[k]))))
@@ -149,11 +159,14 @@ class DutyBook:
         settled = targets.age >= SETTLED_TRACK_STEPS
         swung = self.unsteady(targets, heading)
         risk = (tcpa > 0) & (dcpa < self.risk_distance) & ~swung
-        self.pending = risk & ~settled  # a risk whose class is not read yet: own ship should not act on a guess
+        ids = [int(i) for i in targets.ids]
+        sensed = set(ids)
         # Rule 7(a): a risk seen once is deemed to exist; a vessel on a risk while its track was young has its
         # class read as soon as the track settles, even if the settled estimate puts the pass a little wider.
-        self.suspect = {int(i) for i in targets.ids[self.pending]} | (self.suspect & set(int(i) for i in targets.ids))
-        suspected = np.array([int(i) in self.suspect for i in targets.ids], dtype=bool)
+        suspected = np.array([i in self.suspect for i in ids], dtype=bool)
+        self.pending = (risk | (suspected & (tcpa > 0))) & ~settled  # not read yet: own ship does not act on a guess
+        self.suspect = {i for i, young in zip(ids, self.pending) if young} | (self.suspect & sensed)
+        suspected = np.array([i in self.suspect for i in ids], dtype=bool)
         risk = (risk | (suspected & (tcpa > 0))) & settled
         past = (tcpa <= 0) & (distance >= self.clear_distance)
         # Rule 13(d): an overtaking vessel keeps out of the way until finally past and clear: OVERTAKE_CLEAR m
@@ -162,19 +175,28 @@ class DutyBook:
         ahead_of_her = -(targets.positions[:, 0] * np.cos(course) + targets.positions[:, 1] * np.sin(course))
         abaft = ahead_of_her >= OVERTAKE_CLEAR
         now = current_classes(targets)
-        seen = set(int(i) for i in targets.ids) - set(int(i) for i in targets.ids[swung])
-        self.frozen = {i: kind for i, kind in self.frozen.items() if i in seen}
-        self.memory = {i: kept for i, kept in self.memory.items() if i in seen}
-        self.suspect &= seen
-        for k, vessel in enumerate(int(i) for i in targets.ids):
-            if vessel in self.frozen and past[k] and (self.frozen[vessel] != OVERTAKING or abaft[k]):
-                del self.frozen[vessel]
-            elif vessel not in self.frozen and risk[k] and vessel in self.memory:
+        self.frozen = {i: kind for i, kind in self.frozen.items() if i in sensed}
+        self.memory = {i: kept for i, kept in self.memory.items() if i in sensed}
+        self.ending = {i: n for i, n in self.ending.items() if i in self.frozen}
+        self.suspect -= {i for i, s in zip(ids, swung) if s}
+        for vessel in {i for i, s in zip(ids, swung) if s} - set(self.frozen):
+            self.memory.pop(vessel, None)  # no duty toward her, and her intentions cannot be read
+        for k, vessel in enumerate(ids):
+            if vessel in self.frozen:
+                ended = swung[k] or (past[k] and (self.frozen[vessel] != OVERTAKING or abaft[k]))
+                self.ending[vessel] = self.ending.get(vessel, 0) + 1 if ended else 0
+                if self.ending[vessel] >= RELEASE_STEPS:
+                    del self.frozen[vessel], self.ending[vessel]
+                    if swung[k]:  # her intentions cannot be read: the encounter is over, not merely paused
+                        self.memory.pop(vessel, None)
+            elif risk[k] and vessel in self.memory:
                 self.frozen[vessel] = self.memory[vessel][0]
-            elif vessel not in self.frozen and risk[k] and now[k] in GIVE_WAY_CLASSES + STAND_ON_CLASSES:
+            elif risk[k] and now[k] in GIVE_WAY_CLASSES + STAND_ON_CLASSES:
                 self.frozen[vessel] = now[k]
                 self.memory[vessel] = (now[k], float(heading))
             if vessel in self.frozen:
                 self.suspect.discard(vessel)
+        frozen = np.array([i in self.frozen for i in ids], dtype=bool)
+        self.pending |= risk & ~frozen  # settled on a risk, but its class reads as none of the duties' yet
         self.at_risk = (tcpa > 0) & (dcpa < self.risk_distance)
         return np.array([self.frozen.get(int(i), "") for i in targets.ids], dtype=object)

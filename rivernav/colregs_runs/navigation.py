@@ -95,6 +95,12 @@ PORT_LIMIT_DEG = 4.0
 #: deg. Acting in extremis (Rule 17(b)), the stand-on vessel turns at most this far to starboard of its
 #: course at first risk. Our choice: a right angle and a half, away from the vessel but short of a round turn.
 MAX_EXTREMIS_TURN_DEG = 135.0
+#: steps. A stand-on vessel leaves her course and speed only once holding on has looked wrong (too close a
+#: pass, Rule 17(a)(ii)/(b), or a third vessel or land ahead) on HOLD_DOUBT_STEPS steps in a row while the
+#: shields still allow holding: one noisy estimate must not turn her off her course and back (Rule 7(b),
+#: Rule 8(b) "a succession of small alterations ... should be avoided"). Once she acts in extremis she keeps
+#: acting until the vessel she stood on for is no longer closing. Our choice: 10 s at the env's 5 s.
+HOLD_DOUBT_STEPS = 2
 #: m, s. A stand-on vessel beyond STAND_ON_RANGE keeps course and speed unless holding on brings any other
 #: vessel within the safe radius (the env's 50 m) within the vessel shield's horizon (60 s): the hybrid's
 #: shield, which looks at every vessel alike, would otherwise veto holding on for the give-way vessel itself.
@@ -175,10 +181,13 @@ class RuleAwareFusion:
         self.look_ahead = self.horizon  # s, this step's: `horizon`, or longer for a slow give-way target
         self.last_rule = "none"  # which branch acted last: for tests and figures
         self.heading_now = 0.0  # rad, own heading this step (env frame)
+        self.doubt = 0  # steps in a row holding on has looked wrong to a stand-on vessel (HOLD_DOUBT_STEPS)
+        self.in_extremis = False  # the stand-on vessel has acted in extremis (Rule 17(b)) this encounter
 
     def reset(self) -> None:
         """Forget the duties and a committed manoeuvre (a new episode)."""
         self.course, self.held, self.level = None, 0, 0
+        self.doubt, self.in_extremis = 0, False
         self.duties.reset()
 
     def safe_actions(self, obs) -> np.ndarray:
@@ -302,6 +311,8 @@ class RuleAwareFusion:
         self.look_ahead = float(np.clip(longest, self.horizon, max(self.horizon, RULE_MAX_HORIZON)))
         if not (give_way.any() or stand_on.any()):
             self.level = 0
+        if not stand_on.any():
+            self.doubt, self.in_extremis = 0, False
         if self.course is not None:
             self.keep_or_end_manoeuvre(obs, targets, duty, heading, give_way)
         if (self.course is None and give_way.any() and self.goal_distance(obs) >= GOAL_APPROACH
@@ -385,12 +396,19 @@ class RuleAwareFusion:
         away = safe & self.away_from(targets, duty, stand_on) & self.within_round_turn(targets, self.heading_now)
         if distance > STAND_ON_RANGE:
             if self.hold_is_safe(obs, targets, duty, stand_on):
+                self.doubt = 0
+                return self.act("stand-on: keep course and speed", self.hold)
+            if self.doubting(safe):
                 return self.act("stand-on: keep course and speed", self.hold)
             if away.any():  # land or a third vessel: the safe heading nearest the course, at the same speed
                 return self.act("stand-on: nearest safe course", int(np.flatnonzero(away)[np.argmin(
                     np.abs(self.turns[away]))]))
-        if safe[self.hold] and holding[0] >= EXTREMIS_PASS:
+        if not self.in_extremis and safe[self.hold] and holding[0] >= EXTREMIS_PASS:
+            self.doubt = 0
             return self.act("stand-on: keep course and speed", self.hold)
+        if not self.in_extremis and distance <= STAND_ON_RANGE and self.doubting(safe):
+            return self.act("stand-on: keep course and speed", self.hold)
+        self.in_extremis = distance <= STAND_ON_RANGE
         options = np.flatnonzero(away)
         if not len(options):
             return self.act("stand-on: shields", self.base(obs) % len(self.turns))
@@ -402,6 +420,12 @@ class RuleAwareFusion:
                 best, best_level, best_pass = int(options[k]), level, float(passes[k])
         self.level = best_level
         return self.act("stand-on: in extremis", best)
+
+    def doubting(self, safe: np.ndarray) -> bool:
+        """Whether a stand-on vessel that finds holding on wrong this step still holds (HOLD_DOUBT_STEPS): the
+        shields allow holding and the doubt is younger than HOLD_DOUBT_STEPS steps; counts the doubt."""
+        self.doubt += 1
+        return bool(safe[self.hold]) and self.doubt < HOLD_DOUBT_STEPS
 
     def within_round_turn(self, targets, heading: float) -> np.ndarray:
         """(5,) bool: the headings no more than MAX_EXTREMIS_TURN_DEG to starboard of own course at the first

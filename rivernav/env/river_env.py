@@ -441,12 +441,13 @@ class RiverEnv(gym.Env):
         seen = np.flatnonzero(np.hypot(*(positions - self.position).T) <= self.config.sensor_range)
         return positions[seen], velocities[seen]
 
-    def tracks(self):
+    def tracks(self, coasting: bool = False):
         """The tracked vessels a navigator sees this step (`rivernav.env.tracking.Tracks`: positions, velocities,
-        course, speed, track age and ids), the same vessels as `sensed_traffic()`. Without tracking each vessel
-        sensed this step is its own track (identity = its index, the raw sample, age = the episode's steps + 1)."""
+        course, speed, track age and ids), the same vessels as `sensed_traffic()`; with `coasting`, also those
+        whose track coasts through a missed detection. Without tracking each vessel sensed this step is its
+        own track (identity = its index, the raw sample, age = the episode's steps + 1)."""
         if self.sensor.sensing.tracking:
-            return self.sensor.tracks(self.position)
+            return self.sensor.tracks(self.position, coasting)
         from rivernav.env.tracking import Tracks
 
         positions, velocities = self.sensor.sense(self.traffic.positions, self.traffic.velocities)

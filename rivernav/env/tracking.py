@@ -198,12 +198,15 @@ class TrackingSensor(Sensor):
             raise RivernavError("the tracker has no sample yet; reset() the env before reading what it senses")
         return self.tracker.estimates(raw_p, raw_v)
 
-    def tracks(self, own_position: np.ndarray) -> Tracks:
-        """The tracks a navigator sees now: vessels detected this step whose estimate is within sensor range."""
+    def tracks(self, own_position: np.ndarray, coasting: bool = False) -> Tracks:
+        """The tracks a navigator sees now: vessels detected this step whose estimate is within sensor range;
+        with `coasting`, also the tracks coasting through a missed detection (a vessel near the range limit
+        whose noisy sample fell outside it), at their predicted estimates."""
         t = self.tracker
         if t is None:
             raise RivernavError("the tracker has no sample yet; reset() the env before reading its tracks")
-        seen = t.detected & (np.hypot(*(t.state[:, :2] - own_position).T) <= self.sensor_range)
+        shown = t.active if coasting else t.detected
+        seen = shown & (np.hypot(*(t.state[:, :2] - own_position).T) <= self.sensor_range)
         idx = np.flatnonzero(seen)
         return Tracks(idx, t.track[idx].copy(), t.state[idx, :2].copy(), t.state[idx, 2:].copy(), t.age[idx].copy())
 
