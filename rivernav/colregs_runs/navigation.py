@@ -33,6 +33,7 @@ from rivernav.colregs.cpa import cpa_tcpa
 from rivernav.colregs.encounters import GIVE_WAY, HEAD_ON, OVERTAKEN, OVERTAKING, STAND_ON
 from rivernav.colregs_runs.duties import (
     GIVE_WAY_CLASSES,
+    SETTLED_TRACK_STEPS,
     STAND_ON_CLASSES,
     DutyBook,
     Targets,
@@ -80,6 +81,11 @@ STAND_ON_HORIZON = 400.0
 #: vessel at this distance or more; nearer, collision can no longer be avoided by the give-way vessel alone
 #: and it acts. Our choice: 2 safe radii, the independent protocol's safe passing distance.
 EXTREMIS_PASS = 100.0
+#: s. Rule 17(b) is about time as much as distance: a stand-on vessel inside STAND_ON_RANGE still holds on
+#: while the give-way vessel is more than this from the closest approach (a vessel overtaking at 1-2 m/s
+#: takes minutes to close from 300 m, and the tracker's range is good to some 20 m at sigma 0.1, so acting
+#: on range alone turns before the true 300 m). Our choice: the vessel shield's 60 s horizon.
+EXTREMIS_TCPA = 60.0
 #: m. A vessel closing to pass within this, holding course, is a risk of collision and its class is frozen
 #: (Rule 7(a): "if there is any doubt such risk shall be deemed to exist"): a margin over the risk distance,
 #: so that a sensor's or an observer's slightly other estimate of the CPA still finds the duty taken up.
@@ -101,6 +107,12 @@ MAX_EXTREMIS_TURN_DEG = 135.0
 #: Rule 8(b) "a succession of small alterations ... should be avoided"). Once she acts in extremis she keeps
 #: acting until the vessel she stood on for is no longer closing. Our choice: 10 s at the env's 5 s.
 HOLD_DOUBT_STEPS = 2
+#: s. While a vessel's class is not read yet (its track younger than SETTLED_TRACK_STEPS), own ship holds course
+#: even if the vessel shield, reading that track's first raw samples, forbids it, as long as the young track
+#: is at least YOUNG_TRACK_TCPA from its closest approach and holding passes every settled vessel as the
+#: shield asks (Rule 7(c): no assumptions on scanty information; the settled track comes within 10 s). Our
+#: choice: twice the settling time and the shield's 60 s horizon halved, so a real threat still leaves 20 s.
+YOUNG_TRACK_TCPA = 30.0
 #: m, s. A stand-on vessel beyond STAND_ON_RANGE keeps course and speed unless holding on brings any other
 #: vessel within the safe radius (the env's 50 m) within the vessel shield's horizon (60 s): the hybrid's
 #: shield, which looks at every vessel alike, would otherwise veto holding on for the give-way vessel itself.
@@ -336,7 +348,7 @@ class RuleAwareFusion:
             options = safe & self.away_from(targets, duty, held_on)
             if options.any():
                 return self.act("stand-on: passing, no turn toward it", self.choose(obs, options))
-        if self.duties.pending.any() and safe[self.hold]:
+        if self.duties.pending.any() and (safe[self.hold] or self.hold_despite_young(obs, targets, duty, tcpa)):
             return self.act("risk: hold course until the class is read", self.hold)
         if not limits.all() and (shielded & limits).any():
             return self.act("fusion within the encounter's limits", self.choose(obs, safe))
@@ -385,16 +397,31 @@ class RuleAwareFusion:
         passes, _ = self.separations(subset, duty[others], [0.0], float(self.levels[self.level]), HOLD_HORIZON)
         return bool(passes[0] >= HOLD_PASS)
 
+    def hold_despite_young(self, obs, targets, duty, tcpa: np.ndarray) -> bool:
+        """Whether holding course is safe but for young tracks at least YOUNG_TRACK_TCPA from their closest
+        approach: land allows it (the land shield) and it passes every other vessel at the vessel shield's stop
+        distance within its horizon."""
+        shield = self.base.vessel
+        if shield is None or self.base.land_range(obs)[self.hold] < self.base.land_stop:
+            return False
+        others = ~((targets.age < SETTLED_TRACK_STEPS) & (tcpa >= YOUNG_TRACK_TCPA))
+        subset = Targets(targets.ids[others], targets.positions[others], targets.velocities[others],
+                         targets.age[others], targets.own_velocity)
+        passes, _ = self.separations(subset, duty[others], [0.0], float(self.levels[self.level]), shield.horizon)
+        return bool(passes[0] >= shield.stop)
+
     def stand_on(self, obs, targets, duty, stand_on: np.ndarray, safe: np.ndarray) -> int:
         """Rule 17: keep course and speed (17(a)(i)) while every stand-on vessel is beyond STAND_ON_RANGE or
-        holding on still passes it at EXTREMIS_PASS; else act to best avoid collision (17(b)): of the safe
+        EXTREMIS_TCPA from the closest approach, or holding on still passes it at EXTREMIS_PASS (a doubt must
+        last HOLD_DOUBT_STEPS steps); else act, and keep acting, to best avoid collision (17(b)): of the safe
         headings that turn toward none of them (`away_from`, 17(c)), at each speed level, the one that passes
         farthest (holding course and speed first among equals)."""
         distance = np.hypot(*targets.positions[stand_on].T).min()
+        _, tcpa = cpa_tcpa(np.zeros(2), np.zeros(2), targets.positions[stand_on], targets.velocities[stand_on])
         share = float(self.levels[self.level])
         holding, _ = self.separations(targets, duty, [0.0], share)
         away = safe & self.away_from(targets, duty, stand_on) & self.within_round_turn(targets, self.heading_now)
-        if distance > STAND_ON_RANGE:
+        if distance > STAND_ON_RANGE or tcpa.min() > EXTREMIS_TCPA:
             if self.hold_is_safe(obs, targets, duty, stand_on):
                 self.doubt = 0
                 return self.act("stand-on: keep course and speed", self.hold)
