@@ -82,10 +82,14 @@ STAND_ON_HORIZON = 400.0
 #: and it acts. Our choice: 2 safe radii, the independent protocol's safe passing distance.
 EXTREMIS_PASS = 100.0
 #: s. Rule 17(b) is about time as much as distance: a stand-on vessel inside STAND_ON_RANGE still holds on
-#: while the give-way vessel is more than this from the closest approach (a vessel overtaking at 1-2 m/s
-#: takes minutes to close from 300 m, and the tracker's range is good to some 20 m at sigma 0.1, so acting
-#: on range alone turns before the true 300 m). Our choice: the vessel shield's 60 s horizon.
-EXTREMIS_TCPA = 60.0
+#: while holding would bring the give-way vessel within EXTREMIS_PASS only after more than this (a vessel
+#: overtaking at 1-2 m/s takes minutes to close from 300 m, and the tracker's range is good to some 20 m at
+#: sigma 0.1, so acting on range alone turns before the true 300 m). Our choice: the vessel shield's horizon.
+EXTREMIS_TIME = 60.0
+#: m. ... but not nearer than this: within it a vessel closing however slowly is close enough to act on
+#: (17(b)), so that a slow crossing vessel does not hold own ship up for minutes. Our choice: 3 safe radii,
+#: the env's caution radius.
+EXTREMIS_RANGE = 150.0
 #: m. A vessel closing to pass within this, holding course, is a risk of collision and its class is frozen
 #: (Rule 7(a): "if there is any doubt such risk shall be deemed to exist"): a margin over the risk distance,
 #: so that a sensor's or an observer's slightly other estimate of the CPA still finds the duty taken up.
@@ -159,6 +163,17 @@ def manoeuvre_separations(position, velocity, own_speed: float, changes, max_tur
     flips = (side[:, 1:] != side[:, :-1]) & (side[:, 1:] != 0) & (side[:, :-1] != 0)
     crossed = (flips & ahead[:, 1:] & ahead[:, :-1]).any(axis=1)
     return separations, crossed, port
+
+
+def time_within(position, velocity, distance: float) -> np.ndarray:
+    """(K,) s until each vessel at relative `position` (K, 2) m, moving at relative `velocity` (K, 2) m/s,
+    first comes within `distance` m of own ship if both hold on: 0 if already within, inf if never."""
+    p, v = np.atleast_2d(np.asarray(position, float)), np.atleast_2d(np.asarray(velocity, float))
+    a, b, c = (v * v).sum(1), 2.0 * (p * v).sum(1), (p * p).sum(1) - distance**2
+    disc = b * b - 4.0 * a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where((a > 1e-12) & (disc >= 0), (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a), np.inf)
+    return np.where(c <= 0, 0.0, np.where(t >= 0, t, np.inf))
 
 
 class RuleAwareFusion:
@@ -411,17 +426,17 @@ class RuleAwareFusion:
         return bool(passes[0] >= shield.stop)
 
     def stand_on(self, obs, targets, duty, stand_on: np.ndarray, safe: np.ndarray) -> int:
-        """Rule 17: keep course and speed (17(a)(i)) while every stand-on vessel is beyond STAND_ON_RANGE or
-        EXTREMIS_TCPA from the closest approach, or holding on still passes it at EXTREMIS_PASS (a doubt must
-        last HOLD_DOUBT_STEPS steps); else act, and keep acting, to best avoid collision (17(b)): of the safe
-        headings that turn toward none of them (`away_from`, 17(c)), at each speed level, the one that passes
-        farthest (holding course and speed first among equals)."""
+        """Rule 17: keep course and speed (17(a)(i)) while every stand-on vessel is beyond STAND_ON_RANGE, or
+        beyond EXTREMIS_RANGE and more than EXTREMIS_TIME from coming within EXTREMIS_PASS, or holding on still
+        passes it at EXTREMIS_PASS (a doubt must last HOLD_DOUBT_STEPS steps); else act, and keep acting, to
+        best avoid collision (17(b)): of the safe headings that turn toward none of them (`away_from`, 17(c)),
+        at each speed level, the one that passes farthest (holding course and speed first among equals)."""
         distance = np.hypot(*targets.positions[stand_on].T).min()
-        _, tcpa = cpa_tcpa(np.zeros(2), np.zeros(2), targets.positions[stand_on], targets.velocities[stand_on])
+        closing = time_within(targets.positions[stand_on], targets.velocities[stand_on], EXTREMIS_PASS)
         share = float(self.levels[self.level])
         holding, _ = self.separations(targets, duty, [0.0], share)
         away = safe & self.away_from(targets, duty, stand_on) & self.within_round_turn(targets, self.heading_now)
-        if distance > STAND_ON_RANGE or tcpa.min() > EXTREMIS_TCPA:
+        if distance > STAND_ON_RANGE or (distance > EXTREMIS_RANGE and closing.min() > EXTREMIS_TIME):
             if self.hold_is_safe(obs, targets, duty, stand_on):
                 self.doubt = 0
                 return self.act("stand-on: keep course and speed", self.hold)
