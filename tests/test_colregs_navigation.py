@@ -66,10 +66,36 @@ def test_stand_on_keeps_course_and_speed_while_the_give_way_vessel_is_far():
 
 
 def test_stand_on_never_turns_to_port_for_a_vessel_on_its_port_side():
+    from rivernav.colregs_runs.navigation import HOLD_DOUBT_STEPS
+
     policy = fusion()
-    action = policy(observation([-200.0, 200.0], [SPEED, 0.0]))  # 283 m, on collision course: in extremis
+    obs = observation([-200.0, 200.0], [SPEED, 0.0])  # 283 m, on collision course, 43 s from 100 m: in extremis
+    for _ in range(HOLD_DOUBT_STEPS - 1):  # one step's estimate is not yet enough to leave her course
+        assert ACTION_TURNS[policy(obs)] == 0 and policy.last_rule == "stand-on: keep course and speed"
+    action = policy(obs)
     assert ACTION_TURNS[action] <= 0  # the route's fusion wants hard port: Rule 17(c) forbids it
     assert policy.last_rule == "stand-on: in extremis"
+    assert policy(observation([-190.0, 180.0], [SPEED, 0.0])) == action  # once acting, she keeps acting
+
+
+def test_stand_on_holds_against_a_slow_overtaker_inside_the_range_while_she_is_minutes_away():
+    from rivernav.colregs_runs.navigation import EXTREMIS_RANGE
+
+    policy = fusion()
+    for _ in range(3):  # dead astern at 280 m, gaining 1 m/s: 180 s from the extremis pass
+        action = policy(observation([0.0, -280.0], [0.0, SPEED + 1.0]))
+    assert ACTION_TURNS[action] == 0 and policy.last_rule == "stand-on: keep course and speed"
+    for _ in range(3):  # within EXTREMIS_RANGE she is close enough to act on, however slowly she gains
+        action = policy(observation([0.0, -(EXTREMIS_RANGE - 20.0)], [0.0, SPEED + 1.0]))
+    assert policy.last_rule == "stand-on: in extremis"
+
+
+def test_time_within_solves_for_the_first_time_inside_the_distance():
+    from rivernav.colregs_runs.navigation import time_within
+
+    t = time_within([[300.0, 0.0], [50.0, 0.0], [300.0, 0.0], [300.0, 200.0]],
+                    [[-6.0, 0.0], [-1.0, 0.0], [6.0, 0.0], [-6.0, 0.0]], 100.0)
+    assert t[0] == pytest.approx(200.0 / 6.0) and t[1] == 0.0 and np.isinf(t[2]) and np.isinf(t[3])
 
 
 def test_a_class_is_frozen_at_the_first_risk_and_held():
@@ -205,7 +231,7 @@ def test_a_young_track_is_pending_not_frozen():
 
 def test_an_overtaking_duty_lasts_until_own_ship_is_well_ahead_of_her():
     from rivernav.colregs import OVERTAKING
-    from rivernav.colregs_runs.duties import OVERTAKE_CLEAR, DutyBook
+    from rivernav.colregs_runs.duties import OVERTAKE_CLEAR, RELEASE_STEPS, DutyBook
 
     book = DutyBook(200.0, 150.0)
     slow = [-SPEED * 0.6, 0.0]  # she sails our way at 0.4 x our speed: relative velocity -0.6 x ours
@@ -213,6 +239,9 @@ def test_an_overtaking_duty_lasts_until_own_ship_is_well_ahead_of_her():
     assert book.frozen == {0: OVERTAKING}
     book.update(targets_at([[-160.0, 150.0]], [slow]))  # abeam and opening, but only 160 m ahead of her
     assert book.frozen == {0: OVERTAKING}
+    for _ in range(RELEASE_STEPS - 1):
+        book.update(targets_at([[-OVERTAKE_CLEAR - 10.0, 150.0]], [slow]))
+        assert book.frozen == {0: OVERTAKING}  # the end needs RELEASE_STEPS steps of evidence
     book.update(targets_at([[-OVERTAKE_CLEAR - 10.0, 150.0]], [slow]))
     assert book.frozen == {}
 
@@ -228,12 +257,13 @@ def test_a_vessel_out_of_sight_drops_its_duty():
 
 
 def test_a_vessel_that_closes_again_keeps_the_class_it_had():
-    from rivernav.colregs_runs.duties import DutyBook
+    from rivernav.colregs_runs.duties import RELEASE_STEPS, DutyBook
 
     book = DutyBook(200.0, 150.0)
     book.update(targets_at([[400.0, 0.0]], [[-2 * SPEED, 0.0]]), heading=0.3)
     assert book.frozen == {0: HEAD_ON} and book.memory == {0: (HEAD_ON, 0.3)}
-    book.update(targets_at([[-200.0, 100.0]], [[-2 * SPEED, 0.0]]))  # past and clear: the duty ends
+    for _ in range(RELEASE_STEPS):
+        book.update(targets_at([[-200.0, 100.0]], [[-2 * SPEED, 0.0]]))  # past and clear: the duty ends
     assert book.frozen == {} and book.memory == {0: (HEAD_ON, 0.3)}
     # she is a risk again, seen now 18 deg on the starboard bow (a crossing read afresh); the class stays head-on
     book.update(targets_at([[300.0, -100.0]], [[-2 * SPEED, 0.0]]))
@@ -241,15 +271,29 @@ def test_a_vessel_that_closes_again_keeps_the_class_it_had():
 
 
 def test_a_vessel_whose_course_swings_holds_no_class():
-    from rivernav.colregs_runs.duties import UNSTEADY_DEG, DutyBook
+    from rivernav.colregs_runs.duties import RELEASE_STEPS, UNSTEADY_DEG, DutyBook
 
     book = DutyBook(200.0, 150.0)
     book.update(targets_at([[400.0, 0.0]], [[-2 * SPEED, 0.0]]))
     assert book.frozen == {0: HEAD_ON}
     swing = np.deg2rad(UNSTEADY_DEG + 10.0)  # her course over ground turns by more than the steady limit
     ground = SPEED * np.array([-np.cos(swing), -np.sin(swing)])
-    book.update(targets_at([[380.0, 0.0]], [ground - [SPEED, 0.0]]))
+    for _ in range(RELEASE_STEPS):
+        assert book.frozen == {0: HEAD_ON}  # one swung estimate does not end the duty
+        book.update(targets_at([[380.0, 0.0]], [ground - [SPEED, 0.0]]))
     assert book.frozen == {} and book.memory == {}
+
+
+def test_a_young_tracks_raw_course_does_not_count_as_a_swing():
+    from rivernav.colregs_runs.duties import SETTLED_TRACK_STEPS, UNSTEADY_DEG, DutyBook
+
+    book = DutyBook(200.0, 150.0)
+    swing = np.deg2rad(UNSTEADY_DEG + 30.0)
+    raw = SPEED * np.array([-np.cos(swing), -np.sin(swing)]) - [SPEED, 0.0]
+    book.update(targets_at([[420.0, 0.0]], [raw], age=1))  # the first raw sample: course far off
+    book.update(targets_at([[400.0, 0.0]], [[-2 * SPEED, 0.0]], age=SETTLED_TRACK_STEPS))
+    assert book.frozen == {0: HEAD_ON}
+
 
 
 def test_a_risk_seen_on_a_young_track_is_read_when_the_track_settles():
@@ -273,3 +317,21 @@ def test_no_port_turn_past_the_course_at_first_risk_while_a_head_on_vessel_close
     assert limits.tolist() == (ACTION_TURNS <= 0).tolist()  # starboard or hold only
     turned = policy.encounter_limits(targets, np.pi / 2 - np.deg2rad(45))  # after a 45 deg starboard turn
     assert turned.all()  # turning back to port toward the course at first risk is allowed
+
+
+def test_coasting_tracks_keep_a_vessel_whose_sample_fell_outside_the_range():
+    from rivernav.colregs_runs.duties import env_targets
+    from rivernav.env import RiverEnv
+    from rivernav.env.traffic import TrafficModel
+
+    env = RiverEnv(EnvConfig(n_obstacles=40, traffic=TrafficModel(kind="paper", observation_noise=0.1, tracking=True)))
+    env.reset(seed=3)
+    for _ in range(60):  # sail on until a vessel is in sight
+        seen = env_targets(env)
+        if len(seen):
+            break
+        env.step(int(np.flatnonzero(ACTION_TURNS == 0)[0]))
+    assert len(seen) > 0
+    env.sensor.tracker.detected[:] = False  # every sample fell outside the range this step: the tracks coast
+    assert len(env.tracks().vessel) == 0  # what the other navigators see
+    assert set(env_targets(env).ids) == set(seen.ids)  # the rule-aware navigator keeps its vessels
