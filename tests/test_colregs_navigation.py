@@ -239,6 +239,7 @@ def test_an_overtaking_duty_lasts_until_own_ship_is_well_ahead_of_her():
     assert book.frozen == {0: OVERTAKING}
     book.update(targets_at([[-160.0, 150.0]], [slow]))  # abeam and opening, but only 160 m ahead of her
     assert book.frozen == {0: OVERTAKING}
+    assert RELEASE_STEPS >= 2  # one estimate is never evidence enough to end a duty
     for _ in range(RELEASE_STEPS - 1):
         book.update(targets_at([[-OVERTAKE_CLEAR - 10.0, 150.0]], [slow]))
         assert book.frozen == {0: OVERTAKING}  # the end needs RELEASE_STEPS steps of evidence
