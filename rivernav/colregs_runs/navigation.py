@@ -33,6 +33,7 @@ from rivernav.colregs.cpa import cpa_tcpa
 from rivernav.colregs.encounters import GIVE_WAY, HEAD_ON, OVERTAKEN, OVERTAKING, STAND_ON
 from rivernav.colregs_runs.duties import (
     GIVE_WAY_CLASSES,
+    SETTLED_TRACK_STEPS,
     STAND_ON_CLASSES,
     DutyBook,
     Targets,
@@ -80,6 +81,15 @@ STAND_ON_HORIZON = 400.0
 #: vessel at this distance or more; nearer, collision can no longer be avoided by the give-way vessel alone
 #: and it acts. Our choice: 2 safe radii, the independent protocol's safe passing distance.
 EXTREMIS_PASS = 100.0
+#: s. Rule 17(b) is about time as much as distance: a stand-on vessel inside STAND_ON_RANGE still holds on
+#: while holding would bring the give-way vessel within EXTREMIS_PASS only after more than this (a vessel
+#: overtaking at 1-2 m/s takes minutes to close from 300 m, and the tracker's range is good to some 20 m at
+#: sigma 0.1, so acting on range alone turns before the true 300 m). Our choice: the vessel shield's horizon.
+EXTREMIS_TIME = 60.0
+#: m. ... but not nearer than this: within it a vessel closing however slowly is close enough to act on
+#: (17(b)), so that a slow crossing vessel does not hold own ship up for minutes. Our choice: 3 safe radii,
+#: the env's caution radius.
+EXTREMIS_RANGE = 150.0
 #: m. A vessel closing to pass within this, holding course, is a risk of collision and its class is frozen
 #: (Rule 7(a): "if there is any doubt such risk shall be deemed to exist"): a margin over the risk distance,
 #: so that a sensor's or an observer's slightly other estimate of the CPA still finds the duty taken up.
@@ -95,6 +105,18 @@ PORT_LIMIT_DEG = 4.0
 #: deg. Acting in extremis (Rule 17(b)), the stand-on vessel turns at most this far to starboard of its
 #: course at first risk. Our choice: a right angle and a half, away from the vessel but short of a round turn.
 MAX_EXTREMIS_TURN_DEG = 135.0
+#: steps. A stand-on vessel leaves her course and speed only once holding on has looked wrong (too close a
+#: pass, Rule 17(a)(ii)/(b), or a third vessel or land ahead) on HOLD_DOUBT_STEPS steps in a row while the
+#: shields still allow holding: one noisy estimate must not turn her off her course and back (Rule 7(b),
+#: Rule 8(b) "a succession of small alterations ... should be avoided"). Once she acts in extremis she keeps
+#: acting until the vessel she stood on for is no longer closing. Our choice: 10 s at the env's 5 s.
+HOLD_DOUBT_STEPS = 2
+#: s. While a vessel's class is not read yet (its track younger than SETTLED_TRACK_STEPS), own ship holds course
+#: even if the vessel shield, reading that track's first raw samples, forbids it, as long as the young track
+#: is at least YOUNG_TRACK_TCPA from its closest approach and holding passes every settled vessel as the
+#: shield asks (Rule 7(c): no assumptions on scanty information; the settled track comes within 10 s). Our
+#: choice: twice the settling time and the shield's 60 s horizon halved, so a real threat still leaves 20 s.
+YOUNG_TRACK_TCPA = 30.0
 #: m, s. A stand-on vessel beyond STAND_ON_RANGE keeps course and speed unless holding on brings any other
 #: vessel within the safe radius (the env's 50 m) within the vessel shield's horizon (60 s): the hybrid's
 #: shield, which looks at every vessel alike, would otherwise veto holding on for the give-way vessel itself.
@@ -143,6 +165,17 @@ def manoeuvre_separations(position, velocity, own_speed: float, changes, max_tur
     return separations, crossed, port
 
 
+def time_within(position, velocity, distance: float) -> np.ndarray:
+    """(K,) s until each vessel at relative `position` (K, 2) m, moving at relative `velocity` (K, 2) m/s,
+    first comes within `distance` m of own ship if both hold on: 0 if already within, inf if never."""
+    p, v = np.atleast_2d(np.asarray(position, float)), np.atleast_2d(np.asarray(velocity, float))
+    a, b, c = (v * v).sum(1), 2.0 * (p * v).sum(1), (p * p).sum(1) - distance**2
+    disc = b * b - 4.0 * a * c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where((a > 1e-12) & (disc >= 0), (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a), np.inf)
+    return np.where(c <= 0, 0.0, np.where(t >= 0, t, np.inf))
+
+
 class RuleAwareFusion:
     """`base` (a RouteFusion) with the COLREG duties above; `speed` m/s, `heading_step` rad, `dt` s.
 
@@ -175,10 +208,13 @@ class RuleAwareFusion:
         self.step_horizon_s = self.horizon  # s, this step's: `horizon`, or longer for a slow give-way target
         self.last_rule = "none"  # which branch acted last: for tests and figures
         self.heading_now = 0.0  # rad, own heading this step (env frame)
+        self.doubt = 0  # steps in a row holding on has looked wrong to a stand-on vessel (HOLD_DOUBT_STEPS)
+        self.in_extremis = False  # the stand-on vessel has acted in extremis (Rule 17(b)) this encounter
 
     def reset(self) -> None:
         """Forget the duties and a committed manoeuvre (a new episode)."""
         self.course, self.held, self.level = None, 0, 0
+        self.doubt, self.in_extremis = 0, False
         self.duties.reset()
 
     def safe_actions(self, obs) -> np.ndarray:
@@ -302,6 +338,8 @@ class RuleAwareFusion:
         self.step_horizon_s = float(np.clip(longest, self.horizon, max(self.horizon, RULE_MAX_HORIZON)))
         if not (give_way.any() or stand_on.any()):
             self.level = 0
+        if not stand_on.any():
+            self.doubt, self.in_extremis = 0, False
         if self.course is not None:
             self.keep_or_end_manoeuvre(obs, targets, duty, heading, give_way)
         if (self.course is None and give_way.any() and self.goal_distance(obs) >= GOAL_APPROACH
@@ -325,7 +363,7 @@ class RuleAwareFusion:
             options = safe & self.away_from(targets, duty, held_on)
             if options.any():
                 return self.act("stand-on: passing, no turn toward it", self.choose(obs, options))
-        if self.duties.pending.any() and safe[self.hold]:
+        if self.duties.pending.any() and (safe[self.hold] or self.hold_despite_young(obs, targets, duty, tcpa)):
             return self.act("risk: hold course until the class is read", self.hold)
         if not limits.all() and (shielded & limits).any():
             return self.act("fusion within the encounter's limits", self.choose(obs, safe))
@@ -374,23 +412,45 @@ class RuleAwareFusion:
         passes, _ = self.separations(subset, duty[others], [0.0], float(self.levels[self.level]), HOLD_HORIZON)
         return bool(passes[0] >= HOLD_PASS)
 
+    def hold_despite_young(self, obs, targets, duty, tcpa: np.ndarray) -> bool:
+        """Whether holding course is safe but for young tracks at least YOUNG_TRACK_TCPA from their closest
+        approach: land allows it (the land shield) and it passes every other vessel at the vessel shield's stop
+        distance within its horizon."""
+        shield = self.base.vessel
+        if shield is None or self.base.land_range(obs)[self.hold] < self.base.land_stop:
+            return False
+        others = ~((targets.age < SETTLED_TRACK_STEPS) & (tcpa >= YOUNG_TRACK_TCPA))
+        subset = Targets(targets.ids[others], targets.positions[others], targets.velocities[others],
+                         targets.age[others], targets.own_velocity)
+        passes, _ = self.separations(subset, duty[others], [0.0], float(self.levels[self.level]), shield.horizon)
+        return bool(passes[0] >= shield.stop)
+
     def stand_on(self, obs, targets, duty, stand_on: np.ndarray, safe: np.ndarray) -> int:
-        """Rule 17: keep course and speed (17(a)(i)) while every stand-on vessel is beyond STAND_ON_RANGE or
-        holding on still passes it at EXTREMIS_PASS; else act to best avoid collision (17(b)): of the safe
-        headings that turn toward none of them (`away_from`, 17(c)), at each speed level, the one that passes
-        farthest (holding course and speed first among equals)."""
+        """Rule 17: keep course and speed (17(a)(i)) while every stand-on vessel is beyond STAND_ON_RANGE, or
+        beyond EXTREMIS_RANGE and more than EXTREMIS_TIME from coming within EXTREMIS_PASS, or holding on still
+        passes it at EXTREMIS_PASS (a doubt must last HOLD_DOUBT_STEPS steps); else act, and keep acting, to
+        best avoid collision (17(b)): of the safe headings that turn toward none of them (`away_from`, 17(c)),
+        at each speed level, the one that passes farthest (holding course and speed first among equals)."""
         distance = np.hypot(*targets.positions[stand_on].T).min()
+        closing = time_within(targets.positions[stand_on], targets.velocities[stand_on], EXTREMIS_PASS)
         share = float(self.levels[self.level])
         holding, _ = self.separations(targets, duty, [0.0], share)
         away = safe & self.away_from(targets, duty, stand_on) & self.within_round_turn(targets, self.heading_now)
-        if distance > STAND_ON_RANGE:
+        if distance > STAND_ON_RANGE or (distance > EXTREMIS_RANGE and closing.min() > EXTREMIS_TIME):
             if self.hold_is_safe(obs, targets, duty, stand_on):
+                self.doubt = 0
+                return self.act("stand-on: keep course and speed", self.hold)
+            if self.doubting(safe):
                 return self.act("stand-on: keep course and speed", self.hold)
             if away.any():  # land or a third vessel: the safe heading nearest the course, at the same speed
                 return self.act("stand-on: nearest safe course", int(np.flatnonzero(away)[np.argmin(
                     np.abs(self.turns[away]))]))
-        if safe[self.hold] and holding[0] >= EXTREMIS_PASS:
+        if not self.in_extremis and safe[self.hold] and holding[0] >= EXTREMIS_PASS:
+            self.doubt = 0
             return self.act("stand-on: keep course and speed", self.hold)
+        if not self.in_extremis and distance <= STAND_ON_RANGE and self.doubting(safe):
+            return self.act("stand-on: keep course and speed", self.hold)
+        self.in_extremis = distance <= STAND_ON_RANGE
         options = np.flatnonzero(away)
         if not len(options):
             return self.act("stand-on: shields", self.base(obs) % len(self.turns))
@@ -402,6 +462,12 @@ class RuleAwareFusion:
                 best, best_level, best_pass = int(options[k]), level, float(passes[k])
         self.level = best_level
         return self.act("stand-on: in extremis", best)
+
+    def doubting(self, safe: np.ndarray) -> bool:
+        """Whether a stand-on vessel that finds holding on wrong this step still holds (HOLD_DOUBT_STEPS): the
+        shields allow holding and the doubt is younger than HOLD_DOUBT_STEPS steps; counts the doubt."""
+        self.doubt += 1
+        return bool(safe[self.hold]) and self.doubt < HOLD_DOUBT_STEPS
 
     def within_round_turn(self, targets, heading: float) -> np.ndarray:
         """(5,) bool: the headings no more than MAX_EXTREMIS_TURN_DEG to starboard of own course at the first
