@@ -91,7 +91,7 @@ def test_stand_on_holds_against_a_slow_overtaker_inside_the_range_while_she_is_m
 
 
 def test_time_within_solves_for_the_first_time_inside_the_distance():
-    from rivernav.colregs_runs.navigation import time_within
+    from rivernav.colregs_runs.passing import time_within
 
     t = time_within([[300.0, 0.0], [50.0, 0.0], [300.0, 0.0], [300.0, 200.0]],
                     [[-6.0, 0.0], [-1.0, 0.0], [6.0, 0.0], [-6.0, 0.0]], 100.0)
@@ -164,7 +164,7 @@ def test_designed_encounters_name_each_target():
 
 # ----- the committed give-way manoeuvre -------------------------------------------------------------
 def test_manoeuvre_separations_sail_each_course_change_forward():
-    from rivernav.colregs_runs.navigation import manoeuvre_separations
+    from rivernav.colregs_runs.passing import manoeuvre_separations
 
     ahead, closing = np.array([[450.0, 0.0]]), np.array([[-2 * SPEED, 0.0]])  # head-on, body frame
     sep, crossed, port = manoeuvre_separations(ahead, closing, SPEED, [0.0, -np.pi / 2, np.pi / 2],
@@ -176,7 +176,7 @@ def test_manoeuvre_separations_sail_each_course_change_forward():
 
 
 def test_manoeuvre_separations_see_a_crossing_ahead_of_the_target():
-    from rivernav.colregs_runs.navigation import manoeuvre_separations
+    from rivernav.colregs_runs.passing import manoeuvre_separations
 
     # A slow target 200 m to starboard, 100 m ahead, heading to our port side: holding course we pass its bow.
     position, relative = np.array([[100.0, -200.0]]), np.array([[-SPEED, 0.5]])
@@ -323,9 +323,8 @@ def test_no_port_turn_past_the_course_at_first_risk_while_a_head_on_vessel_close
 def test_coasting_tracks_keep_a_vessel_whose_sample_fell_outside_the_range():
     from rivernav.colregs_runs.duties import env_targets
     from rivernav.env import RiverEnv
-    from rivernav.env.traffic import TrafficModel
-
-    env = RiverEnv(EnvConfig(n_obstacles=40, traffic=TrafficModel(kind="paper", observation_noise=0.1, tracking=True)))
+    env = RiverEnv(EnvConfig.from_settings({"n_obstacles": 40, "traffic": {"kind": "paper", "observation_noise": 0.1,
+                                                                           "tracking": True}}))
     env.reset(seed=3)
     for _ in range(60):  # sail on until a vessel is in sight
         seen = env_targets(env)

@@ -179,7 +179,6 @@ def test_the_current_has_one_name_and_one_default(bend):
     import inspect
 
     from rivernav.env import WorldConfig
-    from rivernav.study.planner_runs import run_planner_comparison
     from rivernav.flow import MEAN_CURRENT
     from rivernav.study.planner_runs import run_planner_comparison
 

@@ -451,10 +451,9 @@ class RiverEnv(gym.Env):
         return positions[seen], velocities[seen]
 
     def tracks(self, coasting: bool = False):
-        """The tracked vessels a navigator sees this step (`rivernav.env.tracking.Tracks`: positions, velocities,
-        course, speed, track age and ids), the same vessels as `sensed_traffic()`; with `coasting`, also those
-        whose track coasts through a missed detection. Without tracking each vessel sensed this step is its
-        own track (identity = its index, the raw sample, age = the episode's steps + 1)."""
+        """The tracked vessels a navigator sees this step (`rivernav.env.tracking.Tracks`), as `sensed_traffic()`;
+        with `coasting`, also those whose track coasts through a missed detection. Without tracking each vessel
+        sensed this step is its own track (identity = its index, the raw sample, age = the episode's steps + 1)."""
         if self.sensor.sensing.tracking:
             return self.sensor.tracks(self.position, coasting)
         from rivernav.env.tracking import Tracks

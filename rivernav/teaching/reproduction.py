@@ -12,9 +12,9 @@ import math
 import pandas as pd
 
 from rivernav.errors import RivernavError
+from rivernav.stats import episodes_per_arm, paired_episodes
 from rivernav.study.compare import compare_against, paired_against
 from rivernav.study.shipped import load_shipped
-from rivernav.stats import episodes_per_arm, paired_episodes
 from rivernav.teaching.prose import spread
 
 FULL_SWEEP = "claims"  # the sweep claim 3 is judged on at every profile (the larger ones decide where they hold)
