@@ -21,8 +21,10 @@ from rivernav.sweeps.engine import canonical
 from rivernav.sweeps.named import SWEEPS
 
 
-def finished_cells(folder: Path, name: str = "comparison", leave_out=()) -> tuple[pd.DataFrame, list[str], set[str]]:
-    spec = SWEEPS[name]
+def finished_cells(folder: Path, name="comparison", leave_out=()) -> tuple[pd.DataFrame, list[str], set[str]]:
+    """(the rows of `name`'s finished cells, the labels of the missing ones, the kit versions that made them);
+    `name`: a named sweep or an `EpisodeSweep` itself (benchmarks/comparison_dense.py)."""
+    spec = SWEEPS[name] if isinstance(name, str) else name
     stored = [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))]
     by_condition = {canonical(s["condition"]): s for s in stored}
     keys, rows, missing, versions = spec.columns(), [], [], set()

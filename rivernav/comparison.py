@@ -77,24 +77,28 @@ def winners(table: pd.DataFrame, alpha: float = ALPHA) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def sim_to_sim(table: pd.DataFrame, navigator: str = "hybrid", alpha: float = ALPHA) -> pd.DataFrame:
-    """Per regime and dynamic rung: `navigator`'s success there against its own on `kinematic`, the difference,
-    p-value and gap ("lower", "higher", "no resolved gap")."""
+def sim_to_sim(table: pd.DataFrame, navigator: str = "hybrid", alpha: float = ALPHA,
+               base: str = "kinematic") -> pd.DataFrame:
+    """Per regime and every other rung: `navigator`'s success there against its own on `base` (the rung it was
+    trained on; the column named `base` holds that rate), the difference, p-value and gap
+    ("lower", "higher", "no resolved gap")."""
     _check(table)
+    if base not in RUNGS:
+        raise RivernavError(f"base rung {base!r} is not one of {RUNGS}")
     mine = table[table.navigator == navigator]
     if mine.empty:
         raise RivernavError(f"navigator {navigator!r} is not in the table; it has {sorted(set(table.navigator))}")
     rows = []
     for regime, group in mine.groupby("regime", sort=False):
-        base = group[group.dynamics == "kinematic"].success
-        if base.empty:
+        own = group[group.dynamics == base].success
+        if own.empty:
             continue
-        for rung in RUNGS[1:]:
+        for rung in (r for r in RUNGS if r != base):
             other = group[group.dynamics == rung].success
             if other.empty:
                 continue
-            diff, p = two_proportion_test(int(other.sum()), len(other), int(base.sum()), len(base))
-            rows.append({"regime": regime, "dynamics": rung, "navigator": navigator, "kinematic": float(base.mean()),
+            diff, p = two_proportion_test(int(other.sum()), len(other), int(own.sum()), len(own))
+            rows.append({"regime": regime, "dynamics": rung, "navigator": navigator, base: float(own.mean()),
                          "success": float(other.mean()), "episodes": len(other), "difference": diff, "p_value": p,
                          "gap": GAP_WORDS[proportion_verdict(diff, p, alpha)]})
     return pd.DataFrame(rows)
@@ -112,7 +116,28 @@ def dqn_dynamics_episodes(agent, episodes: int = 100) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True)[["dynamics", "seed", "success", "outcome", "steps"]]
 
 
-def dqn_dynamics_gap(episodes: pd.DataFrame, alpha: float = ALPHA) -> pd.DataFrame:
-    """`dqn_dynamics_episodes`' table read as the sim-to-sim gap: each dynamic rung against kinematic."""
+def dqn_dynamics_gap(episodes: pd.DataFrame, alpha: float = ALPHA, trained_on: str = "kinematic") -> pd.DataFrame:
+    """`dqn_dynamics_episodes`' table read as the sim-to-sim gap: each other rung against the one the DQN was
+    trained on (the column of that name holds the success there)."""
     table = episodes.assign(regime="held-out (paper world)", navigator=DQN_ALONE)
-    return sim_to_sim(table, DQN_ALONE, alpha)
+    return sim_to_sim(table, DQN_ALONE, alpha, base=trained_on)
+
+
+def trained_on_table(by_training: dict[str, pd.DataFrame], alpha: float = ALPHA) -> pd.DataFrame:
+    """DQNs trained on different rungs, side by side: per rung (rows) each DQN's held-out success (one column per
+    `by_training` key, the rung it was trained on; values `dqn_dynamics_episodes` tables), and, for two DQNs,
+    the second's difference from the first with the kit's two-proportion test (`verdict`: better, worse, tied)."""
+    if not 1 <= len(by_training) <= 2:
+        raise RivernavError(f"trained_on_table compares one or two DQNs, got {len(by_training)}")
+    names = list(by_training)
+    rows = []
+    for rung in RUNGS:
+        cells = {name: by_training[name][by_training[name].dynamics == rung].success for name in names}
+        row = {"dynamics": rung, **{f"trained {name}": float(c.mean()) for name, c in cells.items()},
+               "episodes": min(len(c) for c in cells.values())}
+        if len(names) == 2:
+            b, a = (cells[n] for n in names)
+            diff, p = two_proportion_test(int(a.sum()), len(a), int(b.sum()), len(b))
+            row.update(difference=diff, p_value=p, verdict=proportion_verdict(diff, p, alpha))
+        rows.append(row)
+    return pd.DataFrame(rows)

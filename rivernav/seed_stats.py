@@ -139,6 +139,16 @@ def navigator_scores(episodes: pd.DataFrame) -> dict[str, np.ndarray]:
     return {name: as_scores(rates.loc[name].to_numpy()) for name in rates.index.get_level_values(0).unique()}
 
 
+def pooled_test(episodes: pd.DataFrame, a: str, b: str) -> dict:
+    """The kit's two-proportion test (`rivernav.stats`) of `a` against `b` on their pooled held-out episodes (every
+    training seed's of the hybrid together): shown beside P(a > b), deciding nothing (claim4_rule.md)."""
+    from rivernav.stats import proportion_verdict, two_proportion_test
+
+    x, y = episodes[episodes.navigator == a].success, episodes[episodes.navigator == b].success
+    diff, p = two_proportion_test(int(x.sum()), len(x), int(y.sum()), len(y))
+    return {"episodes": [len(x), len(y)], "difference": diff, "p_value": p, "reading": proportion_verdict(diff, p)}
+
+
 def claim4_summary(held_out: pd.Series, episodes: pd.DataFrame | None = None, seed: int = BOOTSTRAP_SEED) -> dict:
     """Every figure of claim 4's rliable reading from the shipped results: the DQN's held-out success per seed,
     its IQM and interval, the share of seeds at 0.8, and (with the navigators' episodes) each navigator's
@@ -155,8 +165,24 @@ def claim4_summary(held_out: pd.Series, episodes: pd.DataFrame | None = None, se
             out["improvement"] = {}
             for other in sorted(set(navs) - {"hybrid"}):
                 est = improvement(navs["hybrid"], navs[other], seed)
-                out["improvement"][other] = {**est, "verdict": improvement_verdict(est, other)}
+                out["improvement"][other] = {**est, "verdict": improvement_verdict(est, other),
+                                             "pooled": pooled_test(episodes, "hybrid", other)}
     return out
+
+
+# Table 1's names (data/paper/table1.json) -> DQNConfig's: the settings notebook 09 checks for claim 4
+TABLE1_SETTINGS = {"gamma": "gamma", "learning_rate": "learning_rate", "epsilon_start": "epsilon_start",
+                   "epsilon_decay": "epsilon_decay", "epsilon_min": "epsilon_min",
+                   "replay_buffer_size": "buffer_size", "batch_size": "batch_size",
+                   "target_update_every": "target_sync_interval"}
+
+
+def table1_mismatches(configs: dict[int, dict], table1: dict) -> list[str]:
+    """Every departure of a seed's training config (its JSON's `config`) from Table 1, as "seed s: name kit
+    value != paper value"; empty when every seed trained with Table 1 ("Table 1 matched" of the rule)."""
+    return [f"seed {s}: {paper} {config.get(kit)!r} != {table1[paper]['value']!r}"
+            for s, config in sorted(configs.items()) for paper, kit in TABLE1_SETTINGS.items()
+            if config.get(kit) != table1[paper]["value"]]
 
 
 # ----- the shipped reading ---------------------------------------------------------------------------
@@ -181,13 +207,31 @@ def summary_path(folder=None):
     return Path(folder or SEED_RUNS_DIR) / "rliable.json"
 
 
+def shipped_summary(folder=None) -> dict:
+    """`claim4_summary` of the shipped inputs, with the Table 1 check of every seed's config and, from ten seeds
+    on, the verdict of claim 4 by the written rule (`claim4`: verdict and reason)."""
+    import json
+
+    from rivernav.dqn.seed_runs import SEED_RUNS_DIR, load_seed_runs
+    from rivernav.resources import data_path
+
+    runs = load_seed_runs(folder or SEED_RUNS_DIR)
+    table1 = json.loads(data_path("paper", "table1.json").read_text())
+    mismatches = table1_mismatches({s: runs.summaries[s]["config"] for s in runs.seeds}, table1)
+    summary = {**claim4_summary(*shipped_inputs(folder)), "table1_mismatches": mismatches}
+    if len(runs.seeds) >= SEED_RULE_RUNS:
+        verdict, reason = ten_seed_verdict(not mismatches, runs.held_out_success())
+        summary["claim4"] = {"verdict": verdict, "reason": reason}
+    return summary
+
+
 def write_summary(folder=None) -> dict:
-    """`claim4_summary` of the shipped inputs, written to data/training_seeds/rliable.json (what notebooks and
-    the README quote; tests/test_seed_stats.py recomputes it to the last digit)."""
+    """`shipped_summary`, written to data/training_seeds/rliable.json (what notebooks and the README quote;
+    tests/test_seed_stats.py recomputes it to the last digit)."""
     import json
 
     from rivernav.atomic import write_text
 
-    summary = claim4_summary(*shipped_inputs(folder))
+    summary = shipped_summary(folder)
     write_text(summary_path(folder), json.dumps(summary, indent=1) + "\n")
     return summary

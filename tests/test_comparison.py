@@ -49,3 +49,30 @@ def test_a_navigator_alone_in_a_cell_wins_nothing():
     table = _table({("paper", "kinematic", "hybrid"): 1.0})
     assert pd.isna(C.winners(table).winner[0])
     assert C.comparison_verdicts(table).empty
+
+
+def _dqn(rates: dict, n: int = 100) -> pd.DataFrame:
+    """A `dqn_dynamics_episodes` table: rung -> success rate over n episodes."""
+    return pd.DataFrame([{"dynamics": rung, "seed": i, "success": i < round(rate * n)}
+                         for rung, rate in rates.items() for i in range(n)])
+
+
+def test_the_gap_of_a_dqn_is_taken_from_the_rung_it_trained_on():
+    nomoto = _dqn({"kinematic": 0.6, "nomoto": 0.9, "mmg": 0.85})
+    gap = C.dqn_dynamics_gap(nomoto, trained_on="nomoto").set_index("dynamics")
+    assert list(gap.index) == ["kinematic", "mmg"] and (gap["nomoto"] == 0.9).all()
+    assert gap.gap["kinematic"] == "lower" and gap.gap["mmg"] == "no resolved gap"
+    assert gap.difference["kinematic"] == pytest.approx(-0.3)
+    assert list(C.dqn_dynamics_gap(nomoto).dynamics) == ["nomoto", "mmg"]  # default: against kinematic
+    with pytest.raises(RivernavError, match="base rung"):
+        C.sim_to_sim(nomoto.assign(regime="r", navigator="n"), "n", base="rk4")
+
+
+def test_two_dqns_side_by_side_per_rung():
+    kin = _dqn({"kinematic": 0.9, "nomoto": 0.7, "mmg": 0.7})
+    nom = _dqn({"kinematic": 0.88, "nomoto": 0.9, "mmg": 0.72})
+    side = C.trained_on_table({"kinematic": kin, "nomoto": nom}).set_index("dynamics")
+    assert side["trained kinematic"]["nomoto"] == 0.7 and side["trained nomoto"]["nomoto"] == 0.9
+    assert side.verdict["nomoto"] == "better" and side.verdict["kinematic"] == "tied"  # the second against the first
+    assert side.difference["nomoto"] == pytest.approx(0.2)
+    assert "verdict" not in C.trained_on_table({"kinematic": kin})

@@ -77,4 +77,24 @@ def test_shipped_figures_reproduce_to_the_last_digit():
     path = S.summary_path()
     if not path.is_file():
         pytest.skip("no shipped rliable.json")
-    assert S.claim4_summary(*S.shipped_inputs()) == json.loads(path.read_text())
+    shipped = json.loads(path.read_text())
+    assert S.shipped_summary() == shipped
+    assert shipped["held_out"] == [float(v) for v in S.shipped_inputs()[0]]  # the seeds' own JSONs, none left out
+
+
+def test_table1_mismatches_name_the_seed_and_setting():
+    table1 = {"gamma": {"value": 0.9}, "replay_buffer_size": {"value": 20000}, "batch_size": {"value": 32},
+              **{k: {"value": 1} for k in S.TABLE1_SETTINGS if k not in ("gamma", "replay_buffer_size", "batch_size")}}
+    good = {S.TABLE1_SETTINGS[k]: v["value"] for k, v in table1.items()}
+    assert S.table1_mismatches({0: good, 1: dict(good)}, table1) == []
+    assert S.table1_mismatches({0: good, 4: {**good, "buffer_size": 10000}}, table1) == [
+        "seed 4: replay_buffer_size 10000 != 20000"]
+
+
+def test_pooled_test_pools_every_seed_of_the_hybrid():
+    episodes = pd.DataFrame({"navigator": ["hybrid"] * 40 + ["VO"] * 20,
+                             "training_seed": [0] * 20 + [1] * 20 + [None] * 20,
+                             "success": [1] * 38 + [0] * 2 + [1] * 10 + [0] * 10})
+    pooled = S.pooled_test(episodes, "hybrid", "VO")
+    assert pooled["episodes"] == [40, 20] and pooled["difference"] == pytest.approx(0.95 - 0.5)
+    assert pooled["reading"] == "better" and pooled["p_value"] < 0.001
