@@ -10,7 +10,8 @@ shipped DQN (trained kinematic):
 
 Writes data/training_seeds/nomoto/seed_<s>.{json,validation.csv,episodes.csv} (the run, its held-out
 success on Nomoto) and data/sweeps/comparison-dqn-nomoto.{csv,json} (the episodes on the three rungs).
-A seed whose checkpoint exists is not trained again (`--retrain` to do it).
+A seed whose run JSON exists is not trained again (`--retrain` to do it); a checkpoint alone may be a
+stopped run's, so it does not count.
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ def main() -> None:
     args.checkpoints.mkdir(parents=True, exist_ok=True)
     command = "python benchmarks/dqn_nomoto.py " + " ".join(sys.argv[1:])
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    if args.retrain or not full.is_file():
+    if args.retrain or not (RUNS / f"seed_{args.seed}.json").is_file():  # a run is done when its JSON is written
         summary = train_seed_run(lambda: RiverEnv(EnvConfig(**env)), run.config, args.seed, RUNS, run.test_episodes,
                                  checkpoint_path=full, command=command, commit=commit, trained_on=TRAINED_ON,
                                  date=datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"))
