@@ -68,7 +68,7 @@ def main() -> None:
                run=f"data/training_seeds/nomoto/seed_{args.seed}.json",
                cpu_minutes=round((time.process_time() - cpu) / 60, 2))
     print(table.groupby("dynamics", sort=False).success.mean().to_string())
-    print(dqn_dynamics_gap(table).to_string(index=False))
+    print(dqn_dynamics_gap(table, trained_on=TRAINED_ON).to_string(index=False))
 
 
 if __name__ == "__main__":
