@@ -59,7 +59,7 @@ def test_unknown_or_misplaced_settings_are_one_clear_error():
 
 
 def test_every_shipped_sweep_condition_still_builds_its_configs():
-    from rivernav.sweeps.episodes import SETTINGS, split_settings
+    from rivernav.study.episode_sweeps import SETTINGS, split_settings
 
     seen = 0
     for table in sorted((ROOT / "data" / "sweeps").glob("*.csv")):
