@@ -14,9 +14,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from rivernav.study.shipped import ship_table
 from rivernav.study.episode_sweeps import EpisodeSweep, run_sweep
 from rivernav.study.named_sweeps import CLAIM_REGIMES, SWEEPS
+from rivernav.study.shipped import ship_table
 
 NAME = "comparison-dense"
 BASE = SWEEPS["comparison"]

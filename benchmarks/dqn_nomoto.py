@@ -21,12 +21,13 @@ import subprocess
 import sys
 import time
 from datetime import UTC, datetime
+from functools import partial
 from pathlib import Path
 
-from rivernav.study.comparison import dqn_dynamics_episodes, dqn_dynamics_gap
 from rivernav.dqn import DQNAgent, checkpoint
 from rivernav.dqn.seed_runs import SEED_RUNS_DIR, train_seed_run
 from rivernav.env import EnvConfig, RiverEnv
+from rivernav.study.comparison import dqn_dynamics_episodes, dqn_dynamics_gap
 from rivernav.study.profiles import PROFILES
 from rivernav.study.shipped import ship_table
 
@@ -57,9 +58,9 @@ def main() -> None:
     command = "python benchmarks/dqn_nomoto.py " + " ".join(sys.argv[1:])
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     if args.retrain or not (RUNS / f"seed_{args.seed}.json").is_file():  # a run is done when its JSON is written
-        summary = train_seed_run(lambda: RiverEnv(EnvConfig.from_settings(env)), run.config, args.seed, RUNS, run.test_episodes,
-                                 checkpoint_path=full, command=command, commit=commit, trained_on=TRAINED_ON,
-                                 date=datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"))
+        make_env = partial(RiverEnv, EnvConfig.from_settings(env))
+        summary = train_seed_run(make_env, run.config, args.seed, RUNS, run.test_episodes, checkpoint_path=full,
+                                 command=command, commit=commit, trained_on=TRAINED_ON, date=datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"))
         print(f"seed {args.seed} on {TRAINED_ON}: held-out success {summary['held_out']['success_rate']:.2f} "
               f"(best step {summary['best_step']}), {summary['train_cpu_minutes']} CPU min of training", flush=True)
     cpu = time.process_time()
