@@ -60,7 +60,8 @@ def main() -> None:
     if args.retrain or not (RUNS / f"seed_{args.seed}.json").is_file():  # a run is done when its JSON is written
         make_env = partial(RiverEnv, EnvConfig.from_settings(env))
         summary = train_seed_run(make_env, run.config, args.seed, RUNS, run.test_episodes, checkpoint_path=full,
-                                 command=command, commit=commit, trained_on=TRAINED_ON, date=datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"))
+                                 command=command, commit=commit, trained_on=TRAINED_ON,
+                                 date=datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"))
         print(f"seed {args.seed} on {TRAINED_ON}: held-out success {summary['held_out']['success_rate']:.2f} "
               f"(best step {summary['best_step']}), {summary['train_cpu_minutes']} CPU min of training", flush=True)
     cpu = time.process_time()
