@@ -49,7 +49,7 @@ class Navigator(Protocol):
 
     def planner(self, seed: int = 0): ...
 
-    def plan(self, grid: GridMap, start, goal, budget: float | None = None, extra_land: np.ndarray | None = None,
+    def plan(self, grid: GridMap, start, goal, cap_s: float | None = None, extra_land: np.ndarray | None = None,
              batches: int | None = None, seed: int = 0, attempt: int = 0) -> np.ndarray | None: ...
 
     def navigate(self, grid: GridMap | str, start, goal, traffic=None, seed: int = 0,

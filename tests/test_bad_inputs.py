@@ -210,8 +210,8 @@ API_CASES = [
     ("DQNAgent config as dict", lambda g: _agent(36, 5, {"gamma": 0.9}), "config must be a DQNConfig"),
     # the environment and its policies
     ("EnvConfig n_obstacles 2.5", lambda g: _env_config(n_obstacles=2.5), "n_obstacles must be a whole number"),
-    ("EnvConfig mean_current text", lambda g: _env_config(mean_current="0.5"), "mean_current must be a finite"),
-    ("EnvConfig dt NaN", lambda g: _env_config(dt=math.nan), "dt must be a"),
+    ("EnvConfig mean_current text", lambda g: _env_config(mean_current="0.5"), "mean_current_m_s must be a finite"),
+    ("EnvConfig dt NaN", lambda g: _env_config(dt=math.nan), "step_s must be a"),
     ("RandomPolicy seed -1", lambda g: _random_policy(seed=-1), "seed must be a whole number >= 0"),
     ("RewardConfig goal as text", lambda g: _reward_config(goal="50"), "RewardConfig.goal must be a finite number"),
     ("WaypointFollower heading step 0", lambda g: _waypoint_follower(0.0), "heading_step must be a positive angle"),

@@ -68,5 +68,5 @@ def test_term_is_absent_when_off_and_rewards_are_otherwise_equal():
 
 @pytest.mark.parametrize("value", [0.5, float("nan")])
 def test_a_positive_or_nan_term_is_refused(value):
-    with pytest.raises(RivernavError, match="colregs_reward"):
+    with pytest.raises(RivernavError, match="colregs_breach"):
         EnvConfig(reward=RewardConfig(colregs_breach=value))

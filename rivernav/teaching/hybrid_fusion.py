@@ -202,8 +202,8 @@ class RecordingNavigator(HybridNavigator):
         self.replans, self.followed_route = [], route
         return super().navigate(grid, start, goal, traffic=traffic, seed=seed, route=route)
 
-    def plan(self, grid, start, goal, budget=None, extra_land=None, batches=None, seed=0, attempt=0):
-        new = super().plan(grid, start, goal, budget, extra_land, batches, seed=seed, attempt=attempt)
+    def plan(self, grid, start, goal, cap_s=None, extra_land=None, batches=None, seed=0, attempt=0):
+        new = super().plan(grid, start, goal, cap_s, extra_land, batches, seed=seed, attempt=attempt)
         if extra_land is None:  # the first plan
             self.followed_route = new
             return new
@@ -270,7 +270,7 @@ class FusionReplay:
         if not (np.isfinite(q_margin) and q_margin >= 0):
             raise RivernavError(f"q_margin must be >= 0 (Q units), got {q_margin}")
         return replace(self.base, q_margin=float(q_margin), land_stop_m=self.base.land_stop_m if land_shield else 0.0,
-                       vessel_stop=self.base.vessel_stop if vessel_shield else 0.0)
+                       vessel_stop_radii=self.base.vessel_stop_radii if vessel_shield else 0.0)
 
     def key(self, q_margin, land_shield, vessel_shield) -> tuple:
         return (round(float(q_margin), 6), bool(land_shield), bool(vessel_shield))
@@ -294,7 +294,7 @@ class FusionReplay:
     def precompute(self, settings) -> int:
         """Sail every (q_margin, land_shield, vessel_shield) of `settings` now; returns how many are cached.
 
-        The settings share their replans: a plan asked for with the same start, goal, blocked cells, budget and
+        The settings share their replans: a plan asked for with the same start, goal, blocked cells, cap and
         seed is made once (the planner is seeded and counts its work, so it would give the same route again)."""
         for setting in settings:
             self.record(*setting)
@@ -331,16 +331,16 @@ class FusionReplay:
 
 class SharedPlanNavigator(HybridNavigator):
     """A HybridNavigator whose plans come from `shared_plans` (a dict it fills) when the same plan was asked
-    for before: same start, goal, blocked cells, budget, batches, seed and attempt give the same route."""
+    for before: same start, goal, blocked cells, cap, batches, seed and attempt give the same route."""
 
     shared_plans: dict
 
-    def plan(self, grid, start, goal, budget=None, extra_land=None, batches=None, seed=0, attempt=0):
+    def plan(self, grid, start, goal, cap_s=None, extra_land=None, batches=None, seed=0, attempt=0):
         blocked = None if extra_land is None else np.packbits(extra_land).tobytes()
-        key = (grid.name, np.asarray(start, float).tobytes(), np.asarray(goal, float).tobytes(), blocked, budget,
+        key = (grid.name, np.asarray(start, float).tobytes(), np.asarray(goal, float).tobytes(), blocked, cap_s,
                batches, int(seed), int(attempt))
         if key not in self.shared_plans:
-            self.shared_plans[key] = super().plan(grid, start, goal, budget, extra_land, batches, seed=seed,
+            self.shared_plans[key] = super().plan(grid, start, goal, cap_s, extra_land, batches, seed=seed,
                                                   attempt=attempt)
         route = self.shared_plans[key]
         return None if route is None else route.copy()
