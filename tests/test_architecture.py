@@ -364,10 +364,7 @@ def test_only_an_exercise_has_an_answer_cell_and_each_has_one():
 
 
 # Section notebooks whose computed prose still uses Markdown(...), with why: this list only shrinks.
-PROSE_PENDING = {
-    "11_avoiders.ipynb": "issue 23 item 5 rewrites notebook 11 (the avoiders' comparison); its two sentences move "
-                         "to say() with that rewrite",
-}
+PROSE_PENDING: dict[str, str] = {}  # notebook -> why its Markdown(...) prose has not moved to say() yet
 
 
 def test_computed_prose_comes_from_say_in_every_section_notebook():

@@ -149,3 +149,20 @@ def test_the_agents_line_and_figure_show_both_agents_in_both_navigators():
     (ax,) = fig.axes
     assert [round(p.get_height(), 2) for p in ax.patches] == [1.0, 0.75, 0.5, 1.0, 0.5, 1.0, 0.25, 0.8]
     plt.close(fig)
+
+
+def test_notebook_11s_sentences_count_winners_and_pairings_from_the_tables():
+    import pandas as pd
+
+    from rivernav.teaching.avoider_prose import plain_values, winner_lines
+
+    won = pd.DataFrame({"regime": ["paper", "dense"], "dynamics": ["kinematic", "nomoto"], "winner": [None, "VO"],
+                        "top_success": [1.0, 0.7], "leaders": ["hybrid, VO", "VO"], "episodes": [20, 20]})
+    verdicts = pd.DataFrame({"regime": ["paper", "dense", "dense"], "dynamics": ["kinematic", "nomoto", "nomoto"],
+                             "other": ["VO", "VO", "SB-MPC"], "verdict": ["tie", "worse", "better"]})
+    values = plain_values(won, verdicts)
+    assert (values["cells"], values["winners"], values["pairings"], values["better"], values["worse"]) == (2, 1, 3, 1, 1)
+    assert values["winners_where"] == " (VO in dense, nomoto)" and values["worse_where"] == " (VO in dense, nomoto)"
+    assert values["better_where"] == " (SB-MPC in dense, nomoto)" and values["per_arm"] == 20
+    lines = winner_lines(won).splitlines()
+    assert lines[0].startswith("- **paper, kinematic**: no winner") and "VO wins (70%)" in lines[1]
