@@ -161,7 +161,8 @@ def test_notebook_11s_sentences_count_winners_and_pairings_from_the_tables():
     verdicts = pd.DataFrame({"regime": ["paper", "dense", "dense"], "dynamics": ["kinematic", "nomoto", "nomoto"],
                              "other": ["VO", "VO", "SB-MPC"], "verdict": ["tie", "worse", "better"]})
     values = plain_values(won, verdicts)
-    assert (values["cells"], values["winners"], values["pairings"], values["better"], values["worse"]) == (2, 1, 3, 1, 1)
+    counts = (values["cells"], values["winners"], values["pairings"], values["better"], values["worse"])
+    assert counts == (2, 1, 3, 1, 1)
     assert values["winners_where"] == " (VO in dense, nomoto)" and values["worse_where"] == " (VO in dense, nomoto)"
     assert values["better_where"] == " (SB-MPC in dense, nomoto)" and values["per_arm"] == 20
     lines = winner_lines(won).splitlines()
