@@ -196,7 +196,5 @@ class DutyBook:
                 self.memory[vessel] = (now[k], float(heading))
             if vessel in self.frozen:
                 self.suspect.discard(vessel)
-        frozen = np.array([i in self.frozen for i in ids], dtype=bool)
-        self.pending |= risk & ~frozen  # settled on a risk, but its class reads as none of the duties' yet
         self.at_risk = (tcpa > 0) & (dcpa < self.risk_distance)
         return np.array([self.frozen.get(int(i), "") for i in targets.ids], dtype=object)
